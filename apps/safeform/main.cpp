@@ -1,0 +1,44 @@
+// The safeform command-line tool.
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <exception>
+
+#include "demo.hpp"
+#include "safeform/core/error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"safeform: safe multi-robot formation control"};
+  app.set_version_flag("--version", "safeform 0.1.0");
+  app.require_subcommand(1);
+
+  safeform::app::DemoOptions demo;
+  CLI::App* demo_cmd = app.add_subcommand("demo", "Run the geometry and QP kernels on one robot");
+  demo_cmd->add_option("--position", demo.position_m, "Robot position x y [m]")
+      ->expected(2)
+      ->capture_default_str();
+  demo_cmd->add_option("--goal", demo.goal_m, "Goal position x y [m]")
+      ->expected(2)
+      ->capture_default_str();
+  demo_cmd->add_option("--max-speed", demo.max_speed_mps, "Speed bound |u|inf [m/s]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  demo_cmd->add_option("--gamma", demo.gamma_per_s, "CBF class-K gain [1/s]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  demo_cmd->add_option("--safety-margin", demo.safety_margin_m, "Obstacle clearance [m]")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (demo_cmd->parsed()) return safeform::app::run_demo(demo);
+  } catch (const safeform::Error& error) {
+    fmt::print(stderr, "safeform: error: {}\n", error.what());
+    return 2;
+  } catch (const std::exception& error) {
+    fmt::print(stderr, "safeform: internal error: {}\n", error.what());
+    return 3;
+  }
+  return 0;
+}

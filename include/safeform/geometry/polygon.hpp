@@ -1,0 +1,71 @@
+#pragma once
+/// @file
+/// Simple polygons (convex or not), stored counter-clockwise and validated at construction.
+
+#include <cstddef>
+#include <vector>
+
+#include "safeform/core/types.hpp"
+
+namespace safeform::geometry {
+
+/// Axis-aligned bounding box [m].
+struct Aabb {
+  Vec2 min_m = Vec2::Zero();  ///< lower-left corner [m]
+  Vec2 max_m = Vec2::Zero();  ///< upper-right corner [m]
+
+  /// The smallest box holding every point; @pre points is non-empty.
+  [[nodiscard]] static Aabb around(const std::vector<Vec2>& points);
+
+  /// Parameter interval [t_enter, t_exit] of the ray origin + t·direction inside the box, clipped
+  /// to [0, max_t]; returns false when the ray misses the box in that range.
+  /// `inverse_direction` holds 1/direction per axis (±inf for a zero component).
+  [[nodiscard]] bool ray_overlap(const Vec2& origin, const Vec2& inverse_direction, double max_t,
+                                 double& t_enter, double& t_exit) const;
+};
+
+/// A simple polygon: at least 3 vertices, finite coordinates, no repeated consecutive vertex,
+/// non-zero area, and no two edges that touch or cross except neighbours at their shared vertex.
+/// Vertices are stored counter-clockwise (a clockwise input is reversed) and the ring is closed
+/// implicitly.
+class Polygon {
+ public:
+  /// Validates and stores the vertices [m].
+  /// @throws safeform::Error naming the first problem found (vertex or edge indices refer to the
+  ///         input order).
+  explicit Polygon(std::vector<Vec2> vertices);
+
+  /// Vertices in counter-clockwise order [m].
+  [[nodiscard]] const std::vector<Vec2>& vertices() const { return vertices_; }
+
+  /// Outward unit normal of edge i, from vertex i to vertex (i + 1) mod size().
+  [[nodiscard]] const Vec2& edge_normal(std::size_t i) const { return edge_normals_[i]; }
+
+  /// Number of vertices (= number of edges).
+  [[nodiscard]] std::size_t size() const { return vertices_.size(); }
+
+  /// Enclosed area, positive [m²].
+  [[nodiscard]] double area_m2() const { return area_m2_; }
+
+  /// Bounding box of the vertices [m].
+  [[nodiscard]] const Aabb& bounds() const { return bounds_; }
+
+  /// This polygon's vertices, read in body frame B, mapped to the frame A of `X_AB`.
+  /// A rigid transform keeps a polygon simple and counter-clockwise, so it is not validated again.
+  [[nodiscard]] Polygon transformed(const Pose2& X_AB) const;
+
+ private:
+  struct Trusted {};
+  Polygon(Trusted, std::vector<Vec2> vertices, double area_m2);
+  void compute_derived();
+
+  std::vector<Vec2> vertices_;
+  std::vector<Vec2> edge_normals_;
+  double area_m2_ = 0.0;
+  Aabb bounds_;
+};
+
+/// Twice the signed area of the ring (positive when counter-clockwise) [m²].
+[[nodiscard]] double twice_signed_area(const std::vector<Vec2>& ring);
+
+}  // namespace safeform::geometry

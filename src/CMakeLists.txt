@@ -1,0 +1,15 @@
+# One library per module; see docs/architecture.md for the layering (checked by scripts/check-layering).
+safeform_add_module(core
+  SOURCES core/angles.cpp core/random.cpp
+  PUBLIC_DEPS Eigen3::Eigen)
+
+safeform_add_module(geometry
+  SOURCES geometry/polygon.cpp geometry/signed_distance.cpp geometry/raycast.cpp
+          geometry/convex_hull.cpp
+  PUBLIC_DEPS safeform::core
+  PRIVATE_DEPS fmt::fmt)
+
+safeform_add_module(qp
+  SOURCES qp/dense_qp.cpp
+  PUBLIC_DEPS safeform::core
+  PRIVATE_DEPS fmt::fmt)

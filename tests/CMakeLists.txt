@@ -1,0 +1,27 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# safeform_add_test(NAME MODULE SOURCES ...): one GoogleTest binary, labelled with its module.
+function(safeform_add_test name module)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE safeform::safeform safeform_test_support GTest::gtest_main
+                        safeform_warnings)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${module} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_library(safeform_test_support STATIC support/random_problems.cpp)
+target_include_directories(safeform_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(safeform_test_support PUBLIC safeform::safeform PRIVATE safeform_warnings)
+
+safeform_add_test(core_test core core/angles_test.cpp core/random_test.cpp)
+safeform_add_test(geometry_test geometry geometry/polygon_test.cpp geometry/signed_distance_test.cpp
+                  geometry/raycast_test.cpp geometry/convex_hull_test.cpp)
+target_link_libraries(geometry_test PRIVATE Boost::headers)
+safeform_add_test(qp_test qp qp/dense_qp_test.cpp qp/brute_force_test.cpp)
+
+add_test(NAME layering COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layering)
+set_tests_properties(layering PROPERTIES LABELS meta)
+if(SAFEFORM_BUILD_APPS)
+  add_test(NAME cli_demo COMMAND safeform_cli demo)
+  set_tests_properties(cli_demo PROPERTIES LABELS cli PASS_REGULAR_EXPRESSION "status solved")
+endif()

@@ -1,0 +1,87 @@
+#include "safeform/geometry/convex_hull.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <boost/geometry.hpp>
+#include <boost/geometry/geometries/multi_point.hpp>
+#include <boost/geometry/geometries/point_xy.hpp>
+#include <boost/geometry/geometries/polygon.hpp>
+#include <limits>
+
+#include "safeform/core/error.hpp"
+#include "safeform/core/random.hpp"
+#include "safeform/geometry/polygon.hpp"
+#include "safeform/geometry/signed_distance.hpp"
+
+namespace safeform::geometry {
+namespace {
+
+namespace bg = boost::geometry;
+using BgPoint = bg::model::d2::point_xy<double>;
+
+TEST(ConvexHull, SquareWithInteriorAndEdgePoints) {
+  const std::vector<Vec2> points{{0.5, 0.5}, {1, 1}, {0, 0},     {0.5, 0},
+                                 {1, 0},     {0, 1}, {0.2, 0.7}, {1, 0.5}};
+  const std::vector<Vec2> hull = convex_hull(points);
+  const std::vector<Vec2> expected{{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  EXPECT_EQ(hull, expected);
+}
+
+TEST(ConvexHull, DegenerateSets) {
+  EXPECT_TRUE(convex_hull({}).empty());
+  EXPECT_EQ(convex_hull(std::vector<Vec2>{{1, 2}, {1, 2}, {1, 2}}), (std::vector<Vec2>{{1, 2}}));
+  EXPECT_EQ(convex_hull(std::vector<Vec2>{{2, 2}, {0, 0}, {1, 1}, {3, 3}}),
+            (std::vector<Vec2>{{0, 0}, {3, 3}}));
+  EXPECT_THROW((void)convex_hull(std::vector<Vec2>{{0, 0}, {std::nan(""), 1}, {1, 0}}), Error);
+}
+
+TEST(ConvexHullProperty, MatchesBoostGeometryAndContainsEveryPoint) {
+  Rng rng(5);
+  for (int trial = 0; trial < 500; ++trial) {
+    const auto count = static_cast<int>(rng.uniform_int(3, 200));
+    std::vector<Vec2> points;
+    bg::model::multi_point<BgPoint> bg_points;
+    for (int k = 0; k < count; ++k) {
+      // Snap some coordinates to a grid so that collinear and repeated points occur.
+      Vec2 p(rng.normal(0, 1), rng.normal(0, 1));
+      if (rng.bernoulli(0.3)) p = (p * 4).array().round() / 4;
+      points.push_back(p);
+      bg_points.emplace_back(p.x(), p.y());
+    }
+    const std::vector<Vec2> hull = convex_hull(points);
+    bg::model::polygon<BgPoint, false> bg_hull;  // counter-clockwise
+    bg::convex_hull(bg_points, bg_hull);
+    std::vector<Vec2> expected;
+    for (const BgPoint& p : bg_hull.outer()) expected.emplace_back(p.x(), p.y());
+    expected.pop_back();  // Boost closes the ring
+    // Boost may keep collinear points; drop them before comparing vertex sets.
+    std::vector<Vec2> strict;
+    for (std::size_t i = 0; i < expected.size(); ++i) {
+      const Vec2& a = expected[(i + expected.size() - 1) % expected.size()];
+      const Vec2& b = expected[i];
+      const Vec2& c = expected[(i + 1) % expected.size()];
+      if (cross(b - a, c - b) != 0.0) strict.push_back(b);
+    }
+    auto lexicographic = [](const Vec2& a, const Vec2& b) {
+      return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+    };
+    std::vector<Vec2> sorted_hull = hull;
+    std::sort(sorted_hull.begin(), sorted_hull.end(), lexicographic);
+    std::sort(strict.begin(), strict.end(), lexicographic);
+    ASSERT_EQ(sorted_hull, strict) << "trial " << trial;
+    if (hull.size() < 3) continue;
+    // Strictly convex and counter-clockwise, and no point outside.
+    for (std::size_t i = 0; i < hull.size(); ++i) {
+      const Vec2& a = hull[i];
+      const Vec2& b = hull[(i + 1) % hull.size()];
+      const Vec2& c = hull[(i + 2) % hull.size()];
+      EXPECT_GT(cross(b - a, c - b), 0.0);
+    }
+    const Polygon polygon(hull);
+    for (const Vec2& p : points) EXPECT_LE(signed_distance(polygon, p).distance_m, 1e-12);
+  }
+}
+
+}  // namespace
+}  // namespace safeform::geometry
