@@ -40,7 +40,10 @@ class GoldfarbIdnani {
   GoldfarbIdnani(const QpProblemView& p, const QpSettings& settings, QpResult& result,
                  std::vector<double>& j, std::vector<double>& r, std::vector<double>& d,
                  std::vector<double>& z, std::vector<double>& step, std::vector<double>& u,
-                 std::vector<double>& work, std::vector<int>& active, std::vector<double>& row_norm)
+                 std::vector<double>& work, std::vector<int>& active,
+                 std::vector<std::uint8_t>& active_flag, std::vector<double>& row_norm2,
+                 std::vector<double>& row_tol_base, std::vector<double>& row_tol_slope,
+                 std::vector<double>& columns, std::vector<double>& violation)
       : p_(p),
         settings_(settings),
         result_(result),
@@ -56,20 +59,35 @@ class GoldfarbIdnani {
         u_(u.data()),
         work_(work.data()),
         active_(active.data()),
-        row_norm_(row_norm.data()),
+        active_flag_(active_flag.data()),
+        row_norm2_(row_norm2.data()),
+        columns_(columns.data()),
+        violation_(violation.data()),
+        row_tol_base_(row_tol_base.data()),
+        row_tol_slope_(row_tol_slope.data()),
         x_(result.x.data()) {}
 
   QpStatus solve(std::span<const QpConstraint> warm_start) {
-    if (!inputs_finite()) return QpStatus::InvalidInput;
+    if (!hessian_and_bounds_valid()) return QpStatus::InvalidInput;
     if (!factorize_hessian()) return QpStatus::InvalidInput;
-    if (!prepare_constraints()) return QpStatus::Infeasible;
+    if (const QpStatus rows = prepare_rows(); rows != QpStatus::Solved) return rows;
+    if (bounds_infeasible()) return QpStatus::Infeasible;
+    std::fill(active_flag_, active_flag_ + m_ + 2 * n_, std::uint8_t{0});
     set_unconstrained_minimiser();
     if (!warm_start.empty()) apply_warm_start(warm_start);
-    const int limit = iteration_limit();
+    const int limit = settings_.max_iterations > 0
+                          ? settings_.max_iterations
+                          : 5 * (n_ + m_ + (has_bounds_ ? 2 * n_ : 0)) + 20;
     int iterations = 0;
     while (true) {
-      const int p = most_violated();
-      if (p < 0) break;
+      const Scan scan = scan_constraints();
+      if (scan.outcome != QpStatus::Solved) return scan.outcome;
+      if (scan.most_violated < 0) {
+        result_.iterations = iterations;
+        finish(scan.max_violation);
+        return QpStatus::Solved;
+      }
+      const int p = scan.most_violated;
       // Raise the multiplier of p from zero until p is satisfied, dropping blocking constraints.
       double u_new = 0.0;
       while (true) {
@@ -86,12 +104,9 @@ class GoldfarbIdnani {
             blocking = k;
           }
         }
-        const double d_norm2 = squared_norm(d_, 0, n_);
-        const double d2_norm2 = squared_norm(d_, q_, n_);
-        const double dependence = settings_.dependence_tolerance;
-        const bool dependent = d2_norm2 <= dependence * dependence * d_norm2;
+        const bool dependent = is_dependent();
         if (dependent && blocking < 0) return QpStatus::Infeasible;
-        const double t_full = dependent ? kInf : -slack(p) / d2_norm2;
+        const double t_full = dependent ? kInf : -slack(p) / squared_norm(d_, q_, n_);
         const double t = std::min(t_partial, t_full);
         for (int k = 0; k < q_; ++k) u_[k] -= t * step_[k];
         u_new += t;
@@ -105,9 +120,6 @@ class GoldfarbIdnani {
         drop_active(blocking);
       }
     }
-    result_.iterations = iterations;
-    finish();
-    return QpStatus::Solved;
   }
 
  private:
@@ -120,10 +132,16 @@ class GoldfarbIdnani {
     return sum;
   }
 
-  bool inputs_finite() const {
-    const auto no_nan = [](const auto& v) { return !v.hasNaN(); };
-    return p_.hessian.allFinite() && p_.linear.allFinite() && p_.constraints.allFinite() &&
-           no_nan(p_.constraint_lower) && no_nan(p_.lower) && no_nan(p_.upper);
+  // The new normal, whose d = Jᵀn is in d_, lies (numerically) in the span of the active normals.
+  [[nodiscard]] bool is_dependent() const {
+    const double tol = settings_.dependence_tolerance;
+    return squared_norm(d_, q_, n_) <= tol * tol * squared_norm(d_, 0, n_);
+  }
+
+  // Finite H and f, and bounds without NaN. A and b are checked by copy_rows().
+  [[nodiscard]] bool hessian_and_bounds_valid() const {
+    return p_.hessian.allFinite() && p_.linear.allFinite() && !p_.lower.hasNaN() &&
+           !p_.upper.hasNaN();
   }
 
   // H = L Lᵀ, then J = L⁻ᵀ (upper triangular). False when H is not symmetric positive definite.
@@ -136,7 +154,7 @@ class GoldfarbIdnani {
         }
       }
     }
-    // Cholesky into work buffer R (lower triangle), column by column.
+    // Cholesky into the R buffer (lower triangle), column by column.
     for (int c = 0; c < n_; ++c) {
       double diagonal = p_.hessian(c, c);
       for (int k = 0; k < c; ++k) diagonal -= R(c, k) * R(c, k);
@@ -164,22 +182,11 @@ class GoldfarbIdnani {
     return true;
   }
 
-  // Row norms (0 marks a row that can never be active) and trivially infeasible data.
-  bool prepare_constraints() {
-    const double tol = settings_.feasibility_tolerance;
-    for (int i = 0; i < m_; ++i) {
-      const double b = p_.constraint_lower[i];
-      const double norm = p_.constraints.row(i).norm();
-      if (b == kInf) return false;
-      if (norm == 0.0 && b > tol) return false;  // 0 ≥ b > 0
-      row_norm_[i] = (norm == 0.0 || b == -kInf) ? 0.0 : norm;
-    }
-    if (has_bounds_) {
-      for (int k = 0; k < n_; ++k) {
-        if (p_.lower[k] > p_.upper[k] || p_.lower[k] == kInf || p_.upper[k] == -kInf) return false;
-      }
-    }
-    return true;
+  // Bounds that no point satisfies: crossed, or at the wrong infinity.
+  [[nodiscard]] bool bounds_infeasible() const {
+    if (!has_bounds_) return false;
+    return (p_.lower.array() > p_.upper.array()).any() || (p_.lower.array() == kInf).any() ||
+           (p_.upper.array() == -kInf).any();
   }
 
   // x = −H⁻¹ f = −J Jᵀ f with an empty active set.
@@ -201,8 +208,38 @@ class GoldfarbIdnani {
     }
   }
 
+  // One pass over the rows before the first scan: a column-major copy of A for the scans, per-row
+  // squared norms and tolerance terms, and
+  // the checks of A and b. A non-finite entry of A or a NaN in b is InvalidInput; b = +inf, or a
+  // zero row with b > 0, is Infeasible; Solved means the rows are usable.
+  [[nodiscard]] QpStatus prepare_rows() {
+    const double tol = settings_.feasibility_tolerance;
+    double poison = 0.0;  // becomes NaN if any entry of A is not finite
+    bool infeasible = false;
+    for (int row = 0; row < m_; ++row) {
+      double norm1 = 0.0;
+      double norm2 = 0.0;
+      for (int col = 0; col < n_; ++col) {
+        const double value = p_.constraints(row, col);
+        columns_[static_cast<std::ptrdiff_t>(col) * m_ + row] = value;
+        poison += value * 0.0;
+        norm1 += std::abs(value);
+        norm2 += value * value;
+      }
+      const double b = p_.constraint_lower[row];
+      poison += b == -kInf ? 0.0 : b * 0.0;
+      infeasible = infeasible || b == kInf || (norm2 == 0.0 && b > tol);
+      row_norm2_[row] = norm2;
+      row_tol_base_[row] = tol * (1.0 + std::abs(b));
+      row_tol_slope_[row] = tol * norm1;
+    }
+    if (std::isnan(poison) && !infeasible) return QpStatus::InvalidInput;
+    return infeasible ? QpStatus::Infeasible : QpStatus::Solved;
+  }
+
+  // A constraint that can be active: a row with a non-zero normal and b > −inf, or a finite bound.
   [[nodiscard]] bool exists(int id) const {
-    if (id < m_) return row_norm_[id] > 0.0;
+    if (id < m_) return p_.constraint_lower[id] > -kInf && row_norm2_[id] > 0.0;
     if (!has_bounds_) return false;
     if (id < m_ + n_) return p_.lower[id - m_] > -kInf;
     return p_.upper[id - m_ - n_] < kInf;
@@ -214,21 +251,17 @@ class GoldfarbIdnani {
     return -p_.upper[id - m_ - n_];
   }
 
-  [[nodiscard]] double normal_norm(int id) const { return id < m_ ? row_norm_[id] : 1.0; }
+  [[nodiscard]] double row_times_x(int row) const {
+    double value = 0.0;
+    for (int i = 0; i < n_; ++i) value += p_.constraints(row, i) * x_[i];
+    return value;
+  }
 
   // s = nᵀx − b: negative when violated.
   [[nodiscard]] double slack(int id) const {
-    if (id < m_) {
-      double value = 0.0;
-      for (int i = 0; i < n_; ++i) value += p_.constraints(id, i) * x_[i];
-      return value - p_.constraint_lower[id];
-    }
+    if (id < m_) return row_times_x(id) - p_.constraint_lower[id];
     if (id < m_ + n_) return x_[id - m_] - p_.lower[id - m_];
     return p_.upper[id - m_ - n_] - x_[id - m_ - n_];
-  }
-
-  [[nodiscard]] bool is_active(int id) const {
-    return std::find(active_, active_ + q_, id) != active_ + q_;
   }
 
   [[nodiscard]] double x_scale() const {
@@ -237,27 +270,61 @@ class GoldfarbIdnani {
     return scale;
   }
 
-  [[nodiscard]] double tolerance(int id, double scale) const {
-    return settings_.feasibility_tolerance * (1.0 + std::abs(rhs(id)) + normal_norm(id) * scale);
-  }
+  struct Scan {
+    QpStatus outcome = QpStatus::Solved;  // InvalidInput or Infeasible stop the solve
+    int most_violated = -1;               // inactive constraint farthest from feasibility, or −1
+    double max_violation = 0.0;           // worst b − nᵀx over all constraints
+  };
 
-  // The inactive constraint with the largest violation measured as a distance, or −1.
-  [[nodiscard]] int most_violated() const {
-    const double scale = x_scale();
-    int worst = -1;
-    double worst_distance = 0.0;
-    const int count = m_ + (has_bounds_ ? 2 * n_ : 0);
-    for (int id = 0; id < count; ++id) {
-      if (!exists(id)) continue;
-      const double s = slack(id);
-      if (s >= -tolerance(id, scale) || is_active(id)) continue;
-      const double distance = -s / normal_norm(id);
-      if (distance > worst_distance) {
-        worst_distance = distance;
-        worst = id;
+  // One pass over every constraint at the current x: the worst violation, and the inactive
+  // violated constraint farthest from its half-space, compared by violation² / ‖n‖².
+  [[nodiscard]] Scan scan_constraints() {
+    Scan scan;
+    double scale = 0.0;
+    for (int i = 0; i < n_; ++i) scale = std::max(scale, std::abs(x_[i]));
+    double best_violation2 = 0.0;
+    double best_norm2 = 1.0;
+    // b − A x, one column at a time over the column-major copy of A (vectorises over rows).
+    double* __restrict violations = violation_;
+    const double* __restrict b = p_.constraint_lower.data();
+    for (int row = 0; row < m_; ++row) violations[row] = b[row];
+    for (int col = 0; col < n_; ++col) {
+      const double x_col = x_[col];
+      const double* __restrict column = columns_ + static_cast<std::ptrdiff_t>(col) * m_;
+      for (int row = 0; row < m_; ++row) violations[row] -= column[row] * x_col;
+    }
+    for (int row = 0; row < m_; ++row) {
+      const double violation = violations[row];  // −inf for disabled rows
+      scan.max_violation = std::max(scan.max_violation, violation);
+      if (!(violation > row_tol_base_[row] + row_tol_slope_[row] * scale) ||
+          active_flag_[row] != 0) {
+        continue;
+      }
+      const double violation2 = violation * violation;
+      if (violation2 * best_norm2 > best_violation2 * row_norm2_[row]) {
+        best_violation2 = violation2;
+        best_norm2 = row_norm2_[row];
+        scan.most_violated = row;
       }
     }
-    return worst;
+    if (has_bounds_) {
+      const double tol = settings_.feasibility_tolerance;
+      const auto consider = [&](int id, double violation, double bound) {
+        scan.max_violation = std::max(scan.max_violation, violation);
+        if (!(violation > tol * (1.0 + std::abs(bound) + scale)) || active_flag_[id] != 0) return;
+        const double violation2 = violation * violation;
+        if (violation2 * best_norm2 > best_violation2) {
+          best_violation2 = violation2;
+          best_norm2 = 1.0;
+          scan.most_violated = id;
+        }
+      };
+      for (int k = 0; k < n_; ++k) {
+        if (x_[k] < p_.lower[k]) consider(m_ + k, p_.lower[k] - x_[k], p_.lower[k]);
+        if (x_[k] > p_.upper[k]) consider(m_ + n_ + k, x_[k] - p_.upper[k], p_.upper[k]);
+      }
+    }
+    return scan;
   }
 
   // d = Jᵀ n_p, z = J₂ d₂ (primal step direction), step = R⁻¹ d₁ (change of active multipliers).
@@ -313,12 +380,14 @@ class GoldfarbIdnani {
     }
     for (int i = 0; i <= q_; ++i) R(i, q_) = d_[i];
     active_[q_] = id;
+    active_flag_[id] = 1;
     u_[q_] = u;
     ++q_;
   }
 
   // Removes the active constraint at position l and restores R to upper-triangular form.
   void drop_active(int l) {
+    active_flag_[active_[l]] = 0;
     for (int k = l; k + 1 < q_; ++k) {
       active_[k] = active_[k + 1];
       u_[k] = u_[k + 1];
@@ -351,12 +420,9 @@ class GoldfarbIdnani {
       const int bound = c.kind == QpConstraint::Kind::Row ? m_ : n_;
       if (c.index < 0 || c.index >= bound) continue;
       const int id = code_.encode(c);
-      if (!exists(id) || is_active(id)) continue;
+      if (!exists(id) || active_flag_[id] != 0) continue;
       compute_directions(id);
-      const double d2 = squared_norm(d_, q_, n_);
-      const double dependence = settings_.dependence_tolerance;
-      if (d2 <= dependence * dependence * squared_norm(d_, 0, n_)) continue;
-      add_active(id, 0.0);
+      if (!is_dependent()) add_active(id, 0.0);
     }
     // With y = R⁻ᵀ b_W and c = Jᵀ f: u = R⁻¹ (y + c₁) and x = J₁ y − J₂ c₂.
     double* y = step_;
@@ -385,15 +451,9 @@ class GoldfarbIdnani {
     }
   }
 
-  [[nodiscard]] int iteration_limit() const {
-    if (settings_.max_iterations > 0) return settings_.max_iterations;
-    int bounds = 0;
-    for (int id = m_; id < m_ + (has_bounds_ ? 2 * n_ : 0); ++id) bounds += exists(id) ? 1 : 0;
-    return 5 * (n_ + m_ + bounds) + 20;
-  }
-
-  // Multipliers, active set, objective and the KKT residual of the solution.
-  void finish() {
+  // Multipliers, active set, objective and the KKT residual of the solution; the primal residual
+  // comes from the final constraint scan.
+  void finish(double max_violation) {
     std::fill(result_.row_multipliers.begin(), result_.row_multipliers.end(), 0.0);
     std::fill(result_.bound_multipliers.begin(), result_.bound_multipliers.end(), 0.0);
     result_.active_set.clear();
@@ -423,11 +483,7 @@ class GoldfarbIdnani {
       }
     }
     for (int i = 0; i < n_; ++i) residual = std::max(residual, std::abs(work_[i]));
-    const int count = m_ + (has_bounds_ ? 2 * n_ : 0);
-    for (int id = 0; id < count; ++id) {
-      if (exists(id)) residual = std::max(residual, -slack(id));
-    }
-    result_.kkt_residual = residual;
+    result_.kkt_residual = std::max(residual, max_violation);
   }
 
   const QpProblemView& p_;
@@ -445,7 +501,12 @@ class GoldfarbIdnani {
   double* u_;
   double* work_;
   int* active_;
-  double* row_norm_;
+  std::uint8_t* active_flag_;
+  double* row_norm2_;
+  double* columns_;
+  double* violation_;
+  double* row_tol_base_;
+  double* row_tol_slope_;
   double* x_;
   int q_ = 0;
 };
@@ -483,7 +544,9 @@ DenseQpSolver::DenseQpSolver(int max_variables, int max_rows, QpSettings setting
   r_.resize(n * n);
   for (auto* v : {&d_, &z_, &step_, &u_, &work_}) v->resize(n);
   active_.resize(n);
-  row_norm_.resize(m);
+  active_flag_.resize(m + 2 * n);
+  for (auto* v : {&row_norm2_, &row_tol_base_, &row_tol_slope_, &violation_}) v->resize(m);
+  columns_.resize(m * n);
   result_.x.reserve(n);
   result_.bound_multipliers.reserve(n);
   result_.row_multipliers.reserve(m);
@@ -528,7 +591,8 @@ QpStatus DenseQpSolver::run(const QpProblemView& problem,
   result_.objective = 0.0;
   result_.kkt_residual = std::numeric_limits<double>::infinity();
   GoldfarbIdnani method(problem, settings_, result_, j_, r_, d_, z_, step_, u_, work_, active_,
-                        row_norm_);
+                        active_flag_, row_norm2_, row_tol_base_, row_tol_slope_, columns_,
+                        violation_);
   result_.status = method.solve(warm_start);
   return result_.status;
 }

@@ -57,9 +57,9 @@ struct QpConstraint {
 
 /// Solver settings. Checked once, when the solver is built.
 struct QpSettings {
-  /// Limit on active-set changes per solve; 0 picks 5·(n + m + number of finite bounds) + 20.
+  /// Limit on active-set changes per solve; 0 picks 5·(n + m + 2n) + 20 (2n only with bounds).
   int max_iterations = 0;
-  /// A constraint counts as violated when b − aᵀx > tol·(1 + |b| + ‖a‖·‖x‖∞). > 0.
+  /// A constraint counts as violated when b − aᵀx > tol·(1 + |b| + ‖a‖₁·‖x‖∞). > 0.
   double feasibility_tolerance = 1e-12;
   /// A new constraint whose normal has a component, in the H⁻¹ metric, below this fraction of its
   /// length outside the span of the active normals is treated as linearly dependent. In (0, 1).
@@ -124,7 +124,12 @@ class DenseQpSolver {
   std::vector<double> r_;                        // upper-triangular R of the active normals, n×n
   std::vector<double> d_, z_, step_, u_, work_;  // length n each
   std::vector<int> active_;                      // encoded ids of active constraints, length n
-  std::vector<double> row_norm_;  // ‖a_i‖₂, 0 for rows that are skipped, length m
+  std::vector<std::uint8_t> active_flag_;        // 1 for active constraints, length m + 2n
+  std::vector<double> row_norm2_;                // ‖a_i‖₂², length m
+  std::vector<double> row_tol_base_;             // tol·(1 + |b_i|), length m
+  std::vector<double> row_tol_slope_;            // tol·‖a_i‖₁, length m
+  std::vector<double> columns_;                  // A copied column by column, m×n
+  std::vector<double> violation_;                // b − A x at the current iterate, length m
 };
 
 }  // namespace safeform::qp
