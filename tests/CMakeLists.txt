@@ -18,6 +18,7 @@ safeform_add_test(geometry_test geometry geometry/polygon_test.cpp geometry/sign
                   geometry/raycast_test.cpp geometry/convex_hull_test.cpp)
 target_link_libraries(geometry_test PRIVATE Boost::headers)
 safeform_add_test(qp_test qp qp/dense_qp_test.cpp qp/brute_force_test.cpp)
+safeform_add_test(qp_allocation_test qp qp/no_allocation_test.cpp)
 
 add_test(NAME layering COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layering)
 set_tests_properties(layering PROPERTIES LABELS meta)

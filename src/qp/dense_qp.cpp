@@ -264,12 +264,6 @@ class GoldfarbIdnani {
     return p_.upper[id - m_ - n_] - x_[id - m_ - n_];
   }
 
-  [[nodiscard]] double x_scale() const {
-    double scale = 0.0;
-    for (int i = 0; i < n_; ++i) scale = std::max(scale, std::abs(x_[i]));
-    return scale;
-  }
-
   struct Scan {
     QpStatus outcome = QpStatus::Solved;  // InvalidInput or Infeasible stop the solve
     int most_violated = -1;               // inactive constraint farthest from feasibility, or −1
