@@ -7,7 +7,9 @@
 #include "demo.hpp"
 #include "safeform/core/error.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int run_cli(int argc, char** argv) {
   CLI::App app{"safeform: safe multi-robot formation control"};
   app.set_version_flag("--version", "safeform 0.1.0");
   app.require_subcommand(1);
@@ -31,8 +33,15 @@ int main(int argc, char** argv) {
       ->capture_default_str();
 
   CLI11_PARSE(app, argc, argv);
+  if (demo_cmd->parsed()) return safeform::app::run_demo(demo);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
   try {
-    if (demo_cmd->parsed()) return safeform::app::run_demo(demo);
+    return run_cli(argc, argv);
   } catch (const safeform::Error& error) {
     fmt::print(stderr, "safeform: error: {}\n", error.what());
     return 2;
@@ -40,5 +49,4 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "safeform: internal error: {}\n", error.what());
     return 3;
   }
-  return 0;
 }

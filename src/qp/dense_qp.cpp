@@ -72,7 +72,7 @@ class GoldfarbIdnani {
     if (!factorize_hessian()) return QpStatus::InvalidInput;
     if (const QpStatus rows = prepare_rows(); rows != QpStatus::Solved) return rows;
     if (bounds_infeasible()) return QpStatus::Infeasible;
-    std::fill(active_flag_, active_flag_ + m_ + 2 * n_, std::uint8_t{0});
+    std::fill_n(active_flag_, m_ + 2 * n_, std::uint8_t{0});
     set_unconstrained_minimiser();
     if (!warm_start.empty()) apply_warm_start(warm_start);
     const int limit = settings_.max_iterations > 0
@@ -123,8 +123,8 @@ class GoldfarbIdnani {
   }
 
  private:
-  double& J(int row, int col) { return j_[row + col * n_]; }
-  double& R(int row, int col) { return r_[row + col * n_]; }
+  double& j_at(int row, int col) { return j_[row + static_cast<std::ptrdiff_t>(col) * n_]; }
+  double& r_at(int row, int col) { return r_[row + static_cast<std::ptrdiff_t>(col) * n_]; }
 
   static double squared_norm(const double* v, int begin, int end) {
     double sum = 0.0;
@@ -157,26 +157,26 @@ class GoldfarbIdnani {
     // Cholesky into the R buffer (lower triangle), column by column.
     for (int c = 0; c < n_; ++c) {
       double diagonal = p_.hessian(c, c);
-      for (int k = 0; k < c; ++k) diagonal -= R(c, k) * R(c, k);
+      for (int k = 0; k < c; ++k) diagonal -= r_at(c, k) * r_at(c, k);
       if (!(diagonal > 0.0)) return false;
       const double pivot = std::sqrt(diagonal);
-      R(c, c) = pivot;
+      r_at(c, c) = pivot;
       for (int r = c + 1; r < n_; ++r) {
         double value = p_.hessian(r, c);
-        for (int k = 0; k < c; ++k) value -= R(r, k) * R(c, k);
-        R(r, c) = value / pivot;
+        for (int k = 0; k < c; ++k) value -= r_at(r, k) * r_at(c, k);
+        r_at(r, c) = value / pivot;
       }
     }
     // Solve Lᵀ J = I column by column (J upper triangular).
     for (int c = 0; c < n_; ++c) {
       for (int r = n_ - 1; r >= 0; --r) {
         if (r > c) {
-          J(r, c) = 0.0;
+          j_at(r, c) = 0.0;
           continue;
         }
         double value = r == c ? 1.0 : 0.0;
-        for (int k = r + 1; k <= c; ++k) value -= R(k, r) * J(k, c);
-        J(r, c) = value / R(r, r);
+        for (int k = r + 1; k <= c; ++k) value -= r_at(k, r) * j_at(k, c);
+        j_at(r, c) = value / r_at(r, r);
       }
     }
     return true;
@@ -195,7 +195,7 @@ class GoldfarbIdnani {
     transpose_j_times_f(work_);
     for (int i = 0; i < n_; ++i) {
       double value = 0.0;
-      for (int k = i; k < n_; ++k) value += J(i, k) * work_[k];  // J is still triangular
+      for (int k = i; k < n_; ++k) value += j_at(i, k) * work_[k];  // J is still triangular
       x_[i] = -value;
     }
   }
@@ -203,7 +203,7 @@ class GoldfarbIdnani {
   void transpose_j_times_f(double* out) {
     for (int k = 0; k < n_; ++k) {
       double value = 0.0;
-      for (int i = 0; i < n_; ++i) value += J(i, k) * p_.linear[i];
+      for (int i = 0; i < n_; ++i) value += j_at(i, k) * p_.linear[i];
       out[k] = value;
     }
   }
@@ -326,17 +326,17 @@ class GoldfarbIdnani {
     if (id < m_) {
       for (int k = 0; k < n_; ++k) {
         double value = 0.0;
-        for (int i = 0; i < n_; ++i) value += J(i, k) * p_.constraints(id, i);
+        for (int i = 0; i < n_; ++i) value += j_at(i, k) * p_.constraints(id, i);
         d_[k] = value;
       }
     } else {
       const bool lower = id < m_ + n_;
       const int var = lower ? id - m_ : id - m_ - n_;
-      for (int k = 0; k < n_; ++k) d_[k] = lower ? J(var, k) : -J(var, k);
+      for (int k = 0; k < n_; ++k) d_[k] = lower ? j_at(var, k) : -j_at(var, k);
     }
     for (int i = 0; i < n_; ++i) {
       double value = 0.0;
-      for (int k = q_; k < n_; ++k) value += J(i, k) * d_[k];
+      for (int k = q_; k < n_; ++k) value += j_at(i, k) * d_[k];
       z_[i] = value;
     }
     back_substitute(d_, step_);
@@ -346,18 +346,18 @@ class GoldfarbIdnani {
   void back_substitute(const double* in, double* out) {
     for (int i = q_ - 1; i >= 0; --i) {
       double value = in[i];
-      for (int k = i + 1; k < q_; ++k) value -= R(i, k) * out[k];
-      out[i] = value / R(i, i);
+      for (int k = i + 1; k < q_; ++k) value -= r_at(i, k) * out[k];
+      out[i] = value / r_at(i, i);
     }
   }
 
   // Rotates columns a and b of J by the Givens rotation (c, s).
   void rotate_j_columns(int a, int b, double c, double s) {
     for (int i = 0; i < n_; ++i) {
-      const double ja = J(i, a);
-      const double jb = J(i, b);
-      J(i, a) = c * ja + s * jb;
-      J(i, b) = -s * ja + c * jb;
+      const double ja = j_at(i, a);
+      const double jb = j_at(i, b);
+      j_at(i, a) = c * ja + s * jb;
+      j_at(i, b) = -s * ja + c * jb;
     }
   }
 
@@ -372,7 +372,7 @@ class GoldfarbIdnani {
       d_[k] = 0.0;
       rotate_j_columns(k - 1, k, c, s);
     }
-    for (int i = 0; i <= q_; ++i) R(i, q_) = d_[i];
+    for (int i = 0; i <= q_; ++i) r_at(i, q_) = d_[i];
     active_[q_] = id;
     active_flag_[id] = 1;
     u_[q_] = u;
@@ -385,23 +385,23 @@ class GoldfarbIdnani {
     for (int k = l; k + 1 < q_; ++k) {
       active_[k] = active_[k + 1];
       u_[k] = u_[k + 1];
-      for (int i = 0; i <= k + 1; ++i) R(i, k) = R(i, k + 1);
+      for (int i = 0; i <= k + 1; ++i) r_at(i, k) = r_at(i, k + 1);
     }
     --q_;
     for (int k = l; k < q_; ++k) {
-      const double a = R(k, k);
-      const double b = R(k + 1, k);
+      const double a = r_at(k, k);
+      const double b = r_at(k + 1, k);
       if (b == 0.0) continue;
       const double h = std::hypot(a, b);
       const double c = a / h;
       const double s = b / h;
       for (int col = k; col < q_; ++col) {
-        const double top = R(k, col);
-        const double bottom = R(k + 1, col);
-        R(k, col) = c * top + s * bottom;
-        R(k + 1, col) = -s * top + c * bottom;
+        const double top = r_at(k, col);
+        const double bottom = r_at(k + 1, col);
+        r_at(k, col) = c * top + s * bottom;
+        r_at(k + 1, col) = -s * top + c * bottom;
       }
-      R(k + 1, k) = 0.0;
+      r_at(k + 1, k) = 0.0;
       rotate_j_columns(k, k + 1, c, s);
     }
   }
@@ -424,8 +424,8 @@ class GoldfarbIdnani {
     while (true) {
       for (int i = 0; i < q_; ++i) {
         double value = rhs(active_[i]);
-        for (int k = 0; k < i; ++k) value -= R(k, i) * y[k];
-        y[i] = value / R(i, i);
+        for (int k = 0; k < i; ++k) value -= r_at(k, i) * y[k];
+        y[i] = value / r_at(i, i);
       }
       transpose_j_times_f(c);
       for (int i = 0; i < q_; ++i) work_[i] = y[i] + c[i];
@@ -439,8 +439,8 @@ class GoldfarbIdnani {
     }
     for (int i = 0; i < n_; ++i) {
       double value = 0.0;
-      for (int k = 0; k < q_; ++k) value += J(i, k) * y[k];
-      for (int k = q_; k < n_; ++k) value -= J(i, k) * c[k];
+      for (int k = 0; k < q_; ++k) value += j_at(i, k) * y[k];
+      for (int k = q_; k < n_; ++k) value -= j_at(i, k) * c[k];
       x_[i] = value;
     }
   }
