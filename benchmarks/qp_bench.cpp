@@ -26,17 +26,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kMaxSpeed = 0.2;  // [m/s], the Robotarium's limit
 constexpr int kPoolSize = 256;
 
-struct Problem {
-  Eigen::MatrixXd hessian;
-  Eigen::VectorXd linear;
-  qp::RowMatrix constraints;
-  Eigen::VectorXd constraint_lower;
-  Eigen::VectorXd lower;
-  Eigen::VectorXd upper;
-  [[nodiscard]] qp::QpProblemView view() const {
-    return {hessian, linear, constraints, constraint_lower, lower, upper};
-  }
-};
+using Problem = qp::QpProblem;
 
 Eigen::Vector2d random_unit(Rng& rng) {
   const double angle = rng.uniform(0.0, 2.0 * std::numbers::pi);

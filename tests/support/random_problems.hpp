@@ -19,20 +19,9 @@ std::vector<Vec2> random_star_polygon(Rng& rng, int vertices, const Vec2& center
 /// library's signed distance.
 int winding_number(const std::vector<Vec2>& ring, const Vec2& point);
 
-/// An owned QP in the solver's form, with a feasible point it was built around.
-struct OwnedQp {
-  Eigen::MatrixXd hessian;
-  Eigen::VectorXd linear;
-  qp::RowMatrix constraints;
-  Eigen::VectorXd constraint_lower;
-  Eigen::VectorXd lower;
-  Eigen::VectorXd upper;
+/// A QP with a feasible point it was built around.
+struct OwnedQp : qp::QpProblem {
   Eigen::VectorXd feasible_point;
-
-  /// A view for DenseQpSolver::solve.
-  [[nodiscard]] qp::QpProblemView view() const {
-    return {hessian, linear, constraints, constraint_lower, lower, upper};
-  }
 };
 
 /// A random strictly convex QP with n variables and m rows that is feasible by construction:

@@ -46,6 +46,21 @@ struct QpProblemView {
   Eigen::Ref<const Eigen::VectorXd> upper;  ///< hi, length n, or empty for none; +inf: unbounded
 };
 
+/// A problem that owns its data, for callers that build one whole problem at a time.
+struct QpProblem {
+  Eigen::MatrixXd hessian;           ///< H, n×n, symmetric positive definite
+  Eigen::VectorXd linear;            ///< f, length n
+  RowMatrix constraints;             ///< A, m×n
+  Eigen::VectorXd constraint_lower;  ///< b, length m
+  Eigen::VectorXd lower;             ///< lo, length n or empty
+  Eigen::VectorXd upper;             ///< hi, length n or empty
+
+  /// A view of this problem for DenseQpSolver::solve.
+  [[nodiscard]] QpProblemView view() const {
+    return {hessian, linear, constraints, constraint_lower, lower, upper};
+  }
+};
+
 /// Which constraint: a general row, or a lower or upper bound on one variable.
 struct QpConstraint {
   /// Constraint family.
