@@ -110,6 +110,20 @@ TEST(DenseQp, KktResidualsOnTenThousandRandomFeasibleProblems) {
   RecordProperty("worst_kkt_residual", std::to_string(worst));
 }
 
+TEST(DenseQp, KktResidualsAtMpcSize) {
+  // The largest shape the controllers use: n = 60 unknowns, m = 300 rows, with bounds.
+  Rng rng(60300);
+  DenseQpSolver solver(60, 300);
+  for (int trial = 0; trial < 20; ++trial) {
+    const OwnedQp qp = test::random_feasible_qp(rng, 60, 300, true);
+    ASSERT_EQ(solve(solver, qp), QpStatus::Solved) << "trial " << trial;
+    const test::KktResiduals k = test::kkt_residuals(qp, solver.result());
+    EXPECT_LE(k.worst(), 1e-9) << "trial " << trial << ": stationarity " << k.stationarity
+                               << " primal " << k.primal << " dual " << k.dual
+                               << " complementarity " << k.complementarity;
+  }
+}
+
 TEST(DenseQp, InfeasibleProblemsAreReported) {
   DenseQpSolver solver(2, 4);
   {  // x ≥ 1 and x ≤ 0 as rows
