@@ -19,6 +19,10 @@ safeform_add_test(geometry_test geometry geometry/polygon_test.cpp geometry/sign
 target_link_libraries(geometry_test PRIVATE Boost::headers)
 safeform_add_test(qp_test qp qp/dense_qp_test.cpp qp/brute_force_test.cpp)
 safeform_add_test(qp_allocation_test qp qp/no_allocation_test.cpp)
+# The test replaces operator new/delete with malloc/free; once inlined, GCC 12 pairs them as a
+# mismatch (a false positive).
+set_source_files_properties(qp/no_allocation_test.cpp PROPERTIES COMPILE_OPTIONS
+                            -Wno-mismatched-new-delete)
 
 add_test(NAME layering COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layering)
 set_tests_properties(layering PROPERTIES LABELS meta)
