@@ -2,6 +2,7 @@
 // DENSE-IPM) on the same problems, drawn the way the controllers' QPs look.
 //
 //   build/release/bin/qp_bench                  # all shapes, summary table at the end
+//   build/release/bin/qp_bench --benchmark_repetitions=5   # table: lowest median of 5 runs
 //   build/release/bin/qp_bench --benchmark_filter=n2_m30
 #include <benchmark/benchmark.h>
 #include <fmt/format.h>
@@ -213,9 +214,16 @@ std::map<std::string, Summary>& summaries() {
   return table;
 }
 
+// Keeps, per benchmark, the lowest median over repetitions (--benchmark_repetitions) and the
+// highest worst case: the median least disturbed by other load on the machine, and every outlier.
 void record(const std::string& key, PerCallTimer& timer, benchmark::State& state) {
   timer.publish(state);
-  summaries()[key] = {timer.median_ns() * 1e-3, timer.max_ns() * 1e-3};
+  const Summary current{timer.median_ns() * 1e-3, timer.max_ns() * 1e-3};
+  auto [it, inserted] = summaries().try_emplace(key, current);
+  if (!inserted) {
+    it->second.median_us = std::min(it->second.median_us, current.median_us);
+    it->second.max_us = std::max(it->second.max_us, current.max_us);
+  }
 }
 
 void bm_safeform(benchmark::State& state, const Shape& shape) {
@@ -286,7 +294,8 @@ void bm_alglib(benchmark::State& state, const Shape& shape, AlglibMethod method)
 
 void print_ratio_table() {
   fmt::print(
-      "\nPer-solve time, median / worst [us] (ratio = fastest ALGLIB median / safeform median)\n");
+      "\nPer-solve time, median (lowest over repetitions) / worst [us]\n"
+      "(ratio = fastest ALGLIB median / safeform median)\n");
   fmt::print("{:<10} {:>22} {:>22} {:>22} {:>8}\n", "shape", "safeform", "ALGLIB BLEIC",
              "ALGLIB DENSE-IPM", "ratio");
   for (const Shape& shape : shapes()) {

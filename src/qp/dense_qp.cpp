@@ -32,6 +32,16 @@ struct Encoding {
   }
 };
 
+// Sum of a_ij·0 over rows of N entries: NaN exactly when an entry is NaN or ±inf.
+template <int N>
+double row_wise_poison(const double* __restrict a, Eigen::Index stride, int m) {
+  double poison = 0.0;
+  for (int row = 0; row < m; ++row) {
+    for (int col = 0; col < N; ++col) poison += a[row * stride + col] * 0.0;
+  }
+  return poison;
+}
+
 // One solve of the Goldfarb–Idnani method over the solver's buffers. J and R are column-major with
 // leading dimension n; the active set holds q ≤ n linearly independent constraints and satisfies
 // Jᵀ N = [R; 0] where N holds the active normals as columns.
@@ -41,9 +51,9 @@ class GoldfarbIdnani {
                  std::vector<double>& j, std::vector<double>& r, std::vector<double>& d,
                  std::vector<double>& z, std::vector<double>& step, std::vector<double>& u,
                  std::vector<double>& work, std::vector<int>& active,
-                 std::vector<std::uint8_t>& active_flag, std::vector<double>& row_norm2,
-                 std::vector<double>& row_tol_base, std::vector<double>& row_tol_slope,
-                 std::vector<double>& columns, std::vector<double>& violation)
+                 std::vector<std::uint8_t>& active_flag, std::vector<double>& row_norm1,
+                 std::vector<double>& row_norm2, std::vector<double>& columns,
+                 std::vector<double>& violation)
       : p_(p),
         settings_(settings),
         result_(result),
@@ -60,11 +70,10 @@ class GoldfarbIdnani {
         work_(work.data()),
         active_(active.data()),
         active_flag_(active_flag.data()),
+        row_norm1_(row_norm1.data()),
         row_norm2_(row_norm2.data()),
         columns_(columns.data()),
         violation_(violation.data()),
-        row_tol_base_(row_tol_base.data()),
-        row_tol_slope_(row_tol_slope.data()),
         x_(result.x.data()) {}
 
   QpStatus solve(std::span<const QpConstraint> warm_start) {
@@ -208,38 +217,61 @@ class GoldfarbIdnani {
     }
   }
 
-  // One pass over the rows before the first scan: a column-major copy of A for the scans, per-row
-  // squared norms and tolerance terms, and
-  // the checks of A and b. A non-finite entry of A or a NaN in b is InvalidInput; b = +inf, or a
-  // zero row with b > 0, is Infeasible; Solved means the rows are usable.
+  // Per-solve row data: for more than 4 unknowns a column-major copy of A for the scans (up to 4,
+  // scans read A row by row with the row length fixed at compile time), and row norms marked as
+  // not yet
+  // computed (the scans compute them for violated rows only). Also checks A and b: a non-finite
+  // entry of A or a NaN in b is InvalidInput, b = +inf is Infeasible; Solved means the rows are
+  // usable.
   [[nodiscard]] QpStatus prepare_rows() {
-    const double tol = settings_.feasibility_tolerance;
-    double poison = 0.0;  // becomes NaN if any entry of A is not finite
-    bool infeasible = false;
+    // poison becomes NaN if an entry of A or b is NaN or ±inf (b = −inf aside).
+    const double* a = p_.constraints.data();
+    const Eigen::Index stride = p_.constraints.outerStride();
+    double poison = 0.0;
+    switch (n_) {
+      case 1: poison = row_wise_poison<1>(a, stride, m_); break;
+      case 2: poison = row_wise_poison<2>(a, stride, m_); break;
+      case 3: poison = row_wise_poison<3>(a, stride, m_); break;
+      case 4: poison = row_wise_poison<4>(a, stride, m_); break;
+      default:
+        for (int row = 0; row < m_; ++row) {
+          for (int col = 0; col < n_; ++col) {
+            const double value = p_.constraints(row, col);
+            columns_[static_cast<std::ptrdiff_t>(col) * m_ + row] = value;
+            poison += value * 0.0;
+          }
+        }
+    }
+    const double* __restrict b = p_.constraint_lower.data();
+    double infinite_rhs = 0.0;  // rows with b = +inf
     for (int row = 0; row < m_; ++row) {
+      poison += b[row] == -kInf ? 0.0 : b[row] * 0.0;
+      infinite_rhs += b[row] == kInf ? 1.0 : 0.0;
+      row_norm2_[row] = -1.0;
+    }
+    if (infinite_rhs > 0.0) return QpStatus::Infeasible;
+    return std::isnan(poison) ? QpStatus::InvalidInput : QpStatus::Solved;
+  }
+
+  // ‖a_i‖₂², computed on first use in a solve together with ‖a_i‖₁.
+  double row_norm2(int row) {
+    if (row_norm2_[row] < 0.0) {
       double norm1 = 0.0;
       double norm2 = 0.0;
       for (int col = 0; col < n_; ++col) {
         const double value = p_.constraints(row, col);
-        columns_[static_cast<std::ptrdiff_t>(col) * m_ + row] = value;
-        poison += value * 0.0;
         norm1 += std::abs(value);
         norm2 += value * value;
       }
-      const double b = p_.constraint_lower[row];
-      poison += b == -kInf ? 0.0 : b * 0.0;
-      infeasible = infeasible || b == kInf || (norm2 == 0.0 && b > tol);
+      row_norm1_[row] = norm1;
       row_norm2_[row] = norm2;
-      row_tol_base_[row] = tol * (1.0 + std::abs(b));
-      row_tol_slope_[row] = tol * norm1;
     }
-    if (std::isnan(poison) && !infeasible) return QpStatus::InvalidInput;
-    return infeasible ? QpStatus::Infeasible : QpStatus::Solved;
+    return row_norm2_[row];
   }
 
   // A constraint that can be active: a row with a non-zero normal and b > −inf, or a finite bound.
-  [[nodiscard]] bool exists(int id) const {
-    if (id < m_) return p_.constraint_lower[id] > -kInf && row_norm2_[id] > 0.0;
+  [[nodiscard]] bool exists(int id) {
+    if (id < m_) return p_.constraint_lower[id] > -kInf && row_norm2(id) > 0.0;
     if (!has_bounds_) return false;
     if (id < m_ + n_) return p_.lower[id - m_] > -kInf;
     return p_.upper[id - m_ - n_] < kInf;
@@ -270,55 +302,88 @@ class GoldfarbIdnani {
     double max_violation = 0.0;           // worst b − nᵀx over all constraints
   };
 
+  // The constraint a scan selects: largest violation² / ‖n‖², compared by cross-multiplying.
+  struct Best {
+    double violation2 = 0.0;
+    double norm2 = 1.0;
+    void offer(int id, double violation2_new, double norm2_new, Scan& scan) {
+      if (violation2_new * norm2 > violation2 * norm2_new) {
+        violation2 = violation2_new;
+        norm2 = norm2_new;
+        scan.most_violated = id;
+      }
+    }
+  };
+
   // One pass over every constraint at the current x: the worst violation, and the inactive
-  // violated constraint farthest from its half-space, compared by violation² / ‖n‖².
+  // violated constraint farthest from its half-space.
   [[nodiscard]] Scan scan_constraints() {
     Scan scan;
-    double scale = 0.0;
+    Best best;
+    double scale = 0.0;  // ‖x‖∞
     for (int i = 0; i < n_; ++i) scale = std::max(scale, std::abs(x_[i]));
-    double best_violation2 = 0.0;
-    double best_norm2 = 1.0;
-    // b − A x, one column at a time over the column-major copy of A (vectorises over rows).
-    double* __restrict violations = violation_;
-    const double* __restrict b = p_.constraint_lower.data();
-    for (int row = 0; row < m_; ++row) violations[row] = b[row];
-    for (int col = 0; col < n_; ++col) {
-      const double x_col = x_[col];
-      const double* __restrict column = columns_ + static_cast<std::ptrdiff_t>(col) * m_;
-      for (int row = 0; row < m_; ++row) violations[row] -= column[row] * x_col;
+    switch (n_) {
+      case 1: scan_rows<1>(scale, best, scan); break;
+      case 2: scan_rows<2>(scale, best, scan); break;
+      case 3: scan_rows<3>(scale, best, scan); break;
+      case 4: scan_rows<4>(scale, best, scan); break;
+      default: scan_rows<0>(scale, best, scan);
     }
-    for (int row = 0; row < m_; ++row) {
-      const double violation = violations[row];  // −inf for disabled rows
+    if (scan.outcome != QpStatus::Solved || !has_bounds_) return scan;
+    const double tol = settings_.feasibility_tolerance;
+    const auto consider = [&](int id, double violation, double bound) {
       scan.max_violation = std::max(scan.max_violation, violation);
-      if (!(violation > row_tol_base_[row] + row_tol_slope_[row] * scale) ||
-          active_flag_[row] != 0) {
-        continue;
+      if (violation > tol * (1.0 + std::abs(bound) + scale) && active_flag_[id] == 0) {
+        best.offer(id, violation * violation, 1.0, scan);
       }
-      const double violation2 = violation * violation;
-      if (violation2 * best_norm2 > best_violation2 * row_norm2_[row]) {
-        best_violation2 = violation2;
-        best_norm2 = row_norm2_[row];
-        scan.most_violated = row;
-      }
-    }
-    if (has_bounds_) {
-      const double tol = settings_.feasibility_tolerance;
-      const auto consider = [&](int id, double violation, double bound) {
-        scan.max_violation = std::max(scan.max_violation, violation);
-        if (!(violation > tol * (1.0 + std::abs(bound) + scale)) || active_flag_[id] != 0) return;
-        const double violation2 = violation * violation;
-        if (violation2 * best_norm2 > best_violation2) {
-          best_violation2 = violation2;
-          best_norm2 = 1.0;
-          scan.most_violated = id;
-        }
-      };
-      for (int k = 0; k < n_; ++k) {
-        if (x_[k] < p_.lower[k]) consider(m_ + k, p_.lower[k] - x_[k], p_.lower[k]);
-        if (x_[k] > p_.upper[k]) consider(m_ + n_ + k, x_[k] - p_.upper[k], p_.upper[k]);
-      }
+    };
+    for (int k = 0; k < n_; ++k) {
+      if (x_[k] < p_.lower[k]) consider(m_ + k, p_.lower[k] - x_[k], p_.lower[k]);
+      if (x_[k] > p_.upper[k]) consider(m_ + n_ + k, x_[k] - p_.upper[k], p_.upper[k]);
     }
     return scan;
+  }
+
+  // The rows' part of a scan. N > 0: rows of N entries, evaluated straight from A; N = 0: any n,
+  // b − A x first computed over the column-major copy of A (vectorises over rows).
+  template <int N>
+  void scan_rows(double scale, Best& best, Scan& scan) {
+    const double* __restrict b = p_.constraint_lower.data();
+    const double* __restrict a = p_.constraints.data();
+    const Eigen::Index stride = p_.constraints.outerStride();
+    double* __restrict violations = violation_;
+    if constexpr (N == 0) {
+      for (int row = 0; row < m_; ++row) violations[row] = b[row];
+      for (int col = 0; col < n_; ++col) {
+        const double x_col = x_[col];
+        const double* __restrict column = columns_ + static_cast<std::ptrdiff_t>(col) * m_;
+        for (int row = 0; row < m_; ++row) violations[row] -= column[row] * x_col;
+      }
+    }
+    const double tol = settings_.feasibility_tolerance;
+    for (int row = 0; row < m_; ++row) {
+      double violation = 0.0;
+      if constexpr (N == 0) {
+        violation = violations[row];
+      } else {
+        violation = b[row];
+        for (int col = 0; col < N; ++col) violation -= a[row * stride + col] * x_[col];
+      }
+      if (!(violation > 0.0)) continue;  // satisfied, or disabled by b = −inf
+      const double norm2 = row_norm2(row);
+      if (norm2 == 0.0) {  // 0 ≥ b with b > 0
+        if (b[row] > tol) {
+          scan.outcome = QpStatus::Infeasible;
+          return;
+        }
+        continue;
+      }
+      scan.max_violation = std::max(scan.max_violation, violation);
+      if (violation > tol * (1.0 + std::abs(b[row]) + row_norm1_[row] * scale) &&
+          active_flag_[row] == 0) {
+        best.offer(row, violation * violation, norm2, scan);
+      }
+    }
   }
 
   // d = Jᵀ n_p, z = J₂ d₂ (primal step direction), step = R⁻¹ d₁ (change of active multipliers).
@@ -448,9 +513,7 @@ class GoldfarbIdnani {
   // Multipliers, active set, objective and the KKT residual of the solution; the primal residual
   // comes from the final constraint scan.
   void finish(double max_violation) {
-    std::fill(result_.row_multipliers.begin(), result_.row_multipliers.end(), 0.0);
-    std::fill(result_.bound_multipliers.begin(), result_.bound_multipliers.end(), 0.0);
-    result_.active_set.clear();
+    // run() has zeroed the multipliers and cleared the active set.
     // Stationarity residual g = Hx + f − Σ u_k n_k, built in work_.
     for (int i = 0; i < n_; ++i) {
       double value = p_.linear[i];
@@ -496,11 +559,10 @@ class GoldfarbIdnani {
   double* work_;
   int* active_;
   std::uint8_t* active_flag_;
+  double* row_norm1_;
   double* row_norm2_;
   double* columns_;
   double* violation_;
-  double* row_tol_base_;
-  double* row_tol_slope_;
   double* x_;
   int q_ = 0;
 };
@@ -539,7 +601,7 @@ DenseQpSolver::DenseQpSolver(int max_variables, int max_rows, QpSettings setting
   for (auto* v : {&d_, &z_, &step_, &u_, &work_}) v->resize(n);
   active_.resize(n);
   active_flag_.resize(m + 2 * n);
-  for (auto* v : {&row_norm2_, &row_tol_base_, &row_tol_slope_, &violation_}) v->resize(m);
+  for (auto* v : {&row_norm1_, &row_norm2_, &violation_}) v->resize(m);
   columns_.resize(m * n);
   result_.x.reserve(n);
   result_.bound_multipliers.reserve(n);
@@ -585,8 +647,7 @@ QpStatus DenseQpSolver::run(const QpProblemView& problem,
   result_.objective = 0.0;
   result_.kkt_residual = std::numeric_limits<double>::infinity();
   GoldfarbIdnani method(problem, settings_, result_, j_, r_, d_, z_, step_, u_, work_, active_,
-                        active_flag_, row_norm2_, row_tol_base_, row_tol_slope_, columns_,
-                        violation_);
+                        active_flag_, row_norm1_, row_norm2_, columns_, violation_);
   result_.status = method.solve(warm_start);
   return result_.status;
 }

@@ -140,11 +140,10 @@ class DenseQpSolver {
   std::vector<double> d_, z_, step_, u_, work_;  // length n each
   std::vector<int> active_;                      // encoded ids of active constraints, length n
   std::vector<std::uint8_t> active_flag_;        // 1 for active constraints, length m + 2n
-  std::vector<double> row_norm2_;                // ‖a_i‖₂², length m
-  std::vector<double> row_tol_base_;             // tol·(1 + |b_i|), length m
-  std::vector<double> row_tol_slope_;            // tol·‖a_i‖₁, length m
-  std::vector<double> columns_;                  // A copied column by column, m×n
-  std::vector<double> violation_;                // b − A x at the current iterate, length m
+  std::vector<double> row_norm1_;  // ‖a_i‖₁ (valid where row_norm2_ ≥ 0), length m
+  std::vector<double> row_norm2_;  // ‖a_i‖₂², −1 until computed in a solve, length m
+  std::vector<double> columns_;    // A copied column by column, m×n
+  std::vector<double> violation_;  // b − A x at the current iterate, length m
 };
 
 }  // namespace safeform::qp
