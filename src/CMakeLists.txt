@@ -13,3 +13,8 @@ safeform_add_module(qp
   SOURCES qp/dense_qp.cpp
   PUBLIC_DEPS safeform::core
   PRIVATE_DEPS fmt::fmt)
+
+safeform_add_module(control
+  SOURCES control/agent_io.cpp control/registry.cpp control/distributed_cbf.cpp
+  PUBLIC_DEPS safeform::geometry safeform::qp
+  PRIVATE_DEPS fmt::fmt)

@@ -24,6 +24,8 @@ safeform_add_test(qp_allocation_test qp qp/no_allocation_test.cpp)
 set_source_files_properties(qp/no_allocation_test.cpp PROPERTIES COMPILE_OPTIONS
                             -Wno-mismatched-new-delete)
 
+safeform_add_test(control_test control control/distributed_cbf_test.cpp)
+
 add_test(NAME layering COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layering)
 set_tests_properties(layering PROPERTIES LABELS meta)
 if(SAFEFORM_BUILD_APPS)

@@ -1,0 +1,89 @@
+#pragma once
+/// @file
+/// The decentralisation contract: what one robot's controller may read (AgentInput) and what it
+/// writes (AgentOutput) each control step. Nothing else reaches a controller; control/ never
+/// includes sim/.
+
+#include <cstdint>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "safeform/core/types.hpp"
+#include "safeform/geometry/polygon.hpp"
+#include "safeform/qp/dense_qp.hpp"
+
+namespace safeform::control {
+
+/// One obstacle as the robot perceives it (world frame).
+struct ObstacleEstimate {
+  geometry::Polygon polygon;         ///< estimated outline, counter-clockwise [m]
+  Vec2 velocity_mps = Vec2::Zero();  ///< estimated translational velocity [m/s]
+  double margin_m = 0.0;             ///< uncertainty inflation to add to clearances [m], ≥ 0
+  double confidence = 1.0;           ///< in [0, 1]
+};
+
+/// A message a robot broadcasts to its graph neighbours each step.
+struct NeighborMessage {
+  int sender = -1;                   ///< robot index of the sender
+  double stamp_s = 0.0;              ///< sender's time when it was sent [s]
+  Vec2 position_m = Vec2::Zero();    ///< sender's position [m]
+  Vec2 velocity_mps = Vec2::Zero();  ///< sender's last command [m/s]
+  std::vector<double> payload;       ///< controller-specific fields
+};
+
+/// The robot's own state.
+struct RobotState {
+  Vec2 position_m = Vec2::Zero();    ///< position of the controlled point [m]
+  double heading_rad = 0.0;          ///< heading (meaningful for unicycles) [rad]
+  Vec2 velocity_mps = Vec2::Zero();  ///< velocity applied over the last step [m/s]
+};
+
+/// Static knowledge every robot of the team has: its slot in the formation and the goal.
+struct TeamSpec {
+  std::vector<Vec2>
+      formation_offsets_m;  ///< offset of each robot's slot from the formation centre [m]
+  std::vector<std::pair<int, int>> formation_edges;  ///< undirected formation / communication graph
+  Vec2 goal_m = Vec2::Zero();                        ///< goal of the formation centre [m]
+  double robot_radius_m = 0.05;                      ///< footprint radius of every robot [m], > 0
+  double max_speed_mps = 0.2;                        ///< speed limit ‖u‖ ≤ v_max [m/s], > 0
+  double communication_range_m = 1.0;                ///< R_c [m], > 0
+
+  /// The goal of robot i: the goal plus its formation offset.
+  [[nodiscard]] Vec2 slot_goal(int robot) const {
+    return goal_m + formation_offsets_m.at(static_cast<std::size_t>(robot));
+  }
+  /// Number of robots.
+  [[nodiscard]] int size() const { return static_cast<int>(formation_offsets_m.size()); }
+};
+
+/// Everything one controller step may read.
+struct AgentInput {
+  int robot = 0;                                ///< this robot's index
+  double time_s = 0.0;                          ///< current time [s]
+  RobotState self;                              ///< own state
+  std::span<const ObstacleEstimate> obstacles;  ///< perceived obstacles within sensing range
+  std::span<const NeighborMessage> inbox;       ///< messages received this step
+};
+
+/// What a controller step returns besides its status.
+struct AgentOutput {
+  Vec2 command_mps = Vec2::Zero();  ///< velocity command u_i [m/s]
+  NeighborMessage outbox;  ///< message to broadcast (sender/stamp/position filled by caller)
+  std::string_view mode = "nominal";              ///< active behaviour, for logs
+  qp::QpStatus qp_status = qp::QpStatus::NotRun;  ///< outcome of this step's QP
+  int qp_iterations = 0;                          ///< active-set changes of this step's QP
+  int qp_rows = 0;                                ///< rows in this step's QP
+};
+
+/// Outcome of one controller step.
+enum class StepStatus : std::uint8_t {
+  Ok,            ///< the QP solved; command_mps is its answer
+  SafeFallback,  ///< the QP could not be solved; command_mps is the documented fallback
+  InvalidInput,  ///< the input was unusable (non-finite state); command_mps is zero
+};
+
+/// Stable lower-case name, e.g. "safe_fallback".
+[[nodiscard]] std::string_view to_string(StepStatus status);
+
+}  // namespace safeform::control

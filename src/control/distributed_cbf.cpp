@@ -1,0 +1,114 @@
+#include "safeform/control/distributed_cbf.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "safeform/core/error.hpp"
+#include "safeform/geometry/signed_distance.hpp"
+
+namespace safeform::control {
+namespace {
+
+constexpr int kSpeedRows = 8;  // octagon inscribed in ‖u‖ ≤ v_max
+
+void require(bool ok, std::string_view field, std::string_view rule) {
+  if (!ok) throw Error(fmt::format("distributed_cbf parameter {} must be {}", field, rule));
+}
+
+}  // namespace
+
+void DistributedCbfParams::validate() const {
+  require(pair_gain > 0.0, "pair_gain", "> 0");
+  require(pair_distance_m > 0.0, "pair_distance_m", "> 0");
+  require(obstacle_gain > 0.0, "obstacle_gain", "> 0");
+  require(obstacle_margin_m >= 0.0, "obstacle_margin_m", ">= 0");
+  require(nominal_gain > 0.0, "nominal_gain", "> 0");
+  require(nominal_speed_mps > 0.0, "nominal_speed_mps", "> 0");
+  require(reserved_rows >= 0, "reserved_rows", ">= 0");
+}
+
+DistributedCbf::DistributedCbf(int robot, TeamSpec team, DistributedCbfParams params)
+    : robot_(robot),
+      team_(std::move(team)),
+      params_(params),
+      solver_(2, params.reserved_rows + kSpeedRows),
+      rows_(params.reserved_rows + kSpeedRows, 2),
+      rhs_(params.reserved_rows + kSpeedRows),
+      hessian_(2.0 * Eigen::MatrixXd::Identity(2, 2)),
+      linear_(2) {
+  params_.validate();
+  if (robot < 0 || robot >= team_.size()) {
+    throw Error(
+        fmt::format("distributed_cbf: robot {} is not in a team of {}", robot, team_.size()));
+  }
+  if (!(team_.max_speed_mps > 0.0)) throw Error("distributed_cbf: team max_speed_mps must be > 0");
+}
+
+void DistributedCbf::ensure_rows(int rows) {
+  if (rows <= rows_.rows()) return;
+  rows_.resize(rows, 2);
+  rhs_.resize(rows);
+  solver_ = qp::DenseQpSolver(2, rows);
+}
+
+StepStatus DistributedCbf::step(const AgentInput& in, AgentOutput& out) {
+  out.mode = "distributed_cbf";
+  out.outbox.payload.clear();
+  const Vec2& p = in.self.position_m;
+  if (!p.allFinite()) {
+    out.command_mps.setZero();
+    out.qp_status = qp::QpStatus::InvalidInput;
+    return StepStatus::InvalidInput;
+  }
+  // Nominal: proportional to the slot goal, saturated, and never above the speed limit.
+  nominal_ = params_.nominal_gain * (team_.slot_goal(robot_) - p);
+  const double nominal_cap = std::min(params_.nominal_speed_mps, team_.max_speed_mps);
+  if (const double speed = nominal_.norm(); speed > nominal_cap) nominal_ *= nominal_cap / speed;
+
+  ensure_rows(static_cast<int>(in.inbox.size() + in.obstacles.size()) + kSpeedRows);
+  int m = 0;
+  const double d2 = params_.pair_distance_m * params_.pair_distance_m;
+  for (const NeighborMessage& message : in.inbox) {
+    if (message.sender == robot_ || !message.position_m.allFinite()) continue;
+    const Vec2 p_ij = p - message.position_m;
+    const double h = p_ij.squaredNorm() - d2;
+    rows_(m, 0) = 2.0 * p_ij.x();
+    rows_(m, 1) = 2.0 * p_ij.y();
+    rhs_[m] = -0.5 * params_.pair_gain * h * h * h;
+    ++m;
+  }
+  for (const ObstacleEstimate& obstacle : in.obstacles) {
+    const geometry::SignedDistance sd = geometry::signed_distance(obstacle.polygon, p);
+    const double h =
+        sd.distance_m - team_.robot_radius_m - params_.obstacle_margin_m - obstacle.margin_m;
+    rows_(m, 0) = sd.gradient.x();
+    rows_(m, 1) = sd.gradient.y();
+    rhs_[m] = -params_.obstacle_gain * h;
+    ++m;
+  }
+  const double face = team_.max_speed_mps * std::cos(std::numbers::pi / kSpeedRows);
+  for (int k = 0; k < kSpeedRows; ++k) {  // −a_kᵀu ≥ −v_max cos(π/8)
+    const double angle = 2.0 * std::numbers::pi * k / kSpeedRows;
+    rows_(m, 0) = -std::cos(angle);
+    rows_(m, 1) = -std::sin(angle);
+    rhs_[m] = -face;
+    ++m;
+  }
+  linear_ = -2.0 * Eigen::Vector2d(nominal_);
+  const Eigen::VectorXd no_bounds;
+  const qp::QpStatus status =
+      solver_.solve({hessian_, linear_, rows_.topRows(m), rhs_.head(m), no_bounds, no_bounds});
+  out.qp_status = status;
+  out.qp_iterations = solver_.result().iterations;
+  out.qp_rows = m;
+  if (status != qp::QpStatus::Solved) {
+    out.command_mps.setZero();  // documented fallback: stop
+    return StepStatus::SafeFallback;
+  }
+  out.command_mps = Vec2(solver_.result().x[0], solver_.result().x[1]);
+  return StepStatus::Ok;
+}
+
+}  // namespace safeform::control
