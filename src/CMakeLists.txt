@@ -18,3 +18,13 @@ safeform_add_module(control
   SOURCES control/agent_io.cpp control/registry.cpp control/distributed_cbf.cpp
   PUBLIC_DEPS safeform::geometry safeform::qp
   PRIVATE_DEPS fmt::fmt)
+
+safeform_add_module(comm
+  SOURCES comm/network.cpp
+  PUBLIC_DEPS safeform::control
+  PRIVATE_DEPS fmt::fmt)
+
+safeform_add_module(sim
+  SOURCES sim/world.cpp
+  PUBLIC_DEPS safeform::geometry
+  PRIVATE_DEPS fmt::fmt)

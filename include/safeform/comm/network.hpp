@@ -1,0 +1,63 @@
+#pragma once
+/// @file
+/// The simulated network between robots: messages travel only along graph edges, within range,
+/// after a fixed delay, and may be dropped with a seeded probability.
+
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <utility>
+#include <vector>
+
+#include "safeform/control/agent_io.hpp"
+#include "safeform/core/random.hpp"
+
+namespace safeform::comm {
+
+/// Network model parameters.
+struct NetworkParams {
+  double range_m =
+      std::numeric_limits<double>::infinity();  ///< max sender–receiver distance [m], > 0
+  int delay_steps = 0;          ///< steps between sending and delivery, ≥ 0 (0: same step)
+  double drop_probability = 0;  ///< chance that one message on one edge is lost, in [0, 1]
+
+  /// @throws safeform::Error naming the first field out of range.
+  void validate() const;
+};
+
+/// Delivers robots' broadcasts to their graph neighbours.
+class SimulatedNetwork {
+ public:
+  /// @throws safeform::Error for invalid parameters or an edge naming a robot outside [0, robots).
+  SimulatedNetwork(int robots, const std::vector<std::pair<int, int>>& edges, NetworkParams params,
+                   std::uint64_t seed);
+
+  /// Sends every robot's message of step `step` (messages[i] from robot i, at positions[i]) and
+  /// fills each robot's inbox with what arrives at this step.
+  void exchange(int step, std::span<const control::NeighborMessage> messages,
+                std::span<const Vec2> positions_m);
+
+  /// Messages robot i received in the last exchange.
+  [[nodiscard]] std::span<const control::NeighborMessage> inbox(int robot) const;
+
+  /// Messages delivered so far.
+  [[nodiscard]] long delivered() const { return delivered_; }
+  /// Messages lost so far (dropped, or out of range when sent).
+  [[nodiscard]] long lost() const { return lost_; }
+
+ private:
+  struct InFlight {
+    int deliver_step;
+    int receiver;
+    control::NeighborMessage message;
+  };
+  NetworkParams params_;
+  std::vector<std::vector<int>> neighbors_;
+  std::vector<std::vector<control::NeighborMessage>> inboxes_;
+  std::vector<InFlight> in_flight_;
+  Rng rng_;
+  long delivered_ = 0;
+  long lost_ = 0;
+};
+
+}  // namespace safeform::comm
