@@ -25,6 +25,12 @@ safeform_add_module(comm
   PRIVATE_DEPS fmt::fmt)
 
 safeform_add_module(sim
-  SOURCES sim/world.cpp
-  PUBLIC_DEPS safeform::geometry
+  SOURCES sim/world.cpp sim/simulation.cpp
+  PUBLIC_DEPS safeform::geometry safeform::control safeform::comm
   PRIVATE_DEPS fmt::fmt)
+
+find_package(nlohmann_json 3 REQUIRED)
+safeform_add_module(metrics
+  SOURCES metrics/metrics.cpp
+  PUBLIC_DEPS safeform::sim
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)

@@ -26,7 +26,8 @@ set_source_files_properties(qp/no_allocation_test.cpp PROPERTIES COMPILE_OPTIONS
 
 safeform_add_test(control_test control control/distributed_cbf_test.cpp)
 safeform_add_test(comm_test comm comm/network_test.cpp)
-safeform_add_test(sim_test sim sim/world_test.cpp)
+safeform_add_test(sim_test sim sim/world_test.cpp sim/simulation_test.cpp)
+safeform_add_test(metrics_test metrics metrics/metrics_test.cpp)
 
 add_test(NAME layering COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layering)
 set_tests_properties(layering PROPERTIES LABELS meta)

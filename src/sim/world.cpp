@@ -42,8 +42,9 @@ MovingObstacle::MovingObstacle(geometry::Polygon shape_at_start, Motion motion)
   if (auto* loop = std::get_if<WaypointLoop>(&motion_)) {
     if (loop->waypoints_m.size() < 2) throw Error("waypoint motion needs at least 2 waypoints");
     for (std::size_t i = 0; i < loop->waypoints_m.size(); ++i) {
-      if (!loop->waypoints_m[i].allFinite())
+      if (!loop->waypoints_m[i].allFinite()) {
         throw Error("waypoint motion: waypoints must be finite");
+      }
       if (loop->waypoints_m[i] == loop->waypoints_m[(i + 1) % loop->waypoints_m.size()]) {
         throw Error("waypoint motion: consecutive waypoints must differ");
       }
@@ -58,8 +59,9 @@ MovingObstacle::MovingObstacle(geometry::Polygon shape_at_start, Motion motion)
     if (!(wave->amplitude_m >= 0.0)) throw Error("oscillation motion: amplitude_m must be >= 0");
     if (!(wave->period_s > 0.0)) throw Error("oscillation motion: period_s must be > 0");
   } else if (auto* line = std::get_if<ConstantVelocity>(&motion_)) {
-    if (!line->velocity_mps.allFinite())
+    if (!line->velocity_mps.allFinite()) {
       throw Error("constant-velocity motion: velocity must be finite");
+    }
   }
 }
 

@@ -47,8 +47,8 @@ class SimulatedNetwork {
 
  private:
   struct InFlight {
-    int deliver_step;
-    int receiver;
+    int deliver_step = 0;
+    int receiver = 0;
     control::NeighborMessage message;
   };
   NetworkParams params_;

@@ -1,0 +1,51 @@
+#pragma once
+/// @file
+/// The paper's Table I figures, computed from a recorded run against ground truth
+/// (definitions in docs/metrics.md).
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "safeform/sim/simulation.hpp"
+
+namespace safeform::metrics {
+
+/// Table I figures of one run; the fields are the keys of metrics.json.
+struct RunMetrics {
+  std::string scenario;                        ///< scenario name
+  std::string controller;                      ///< controller name
+  std::string perception = "oracle";           ///< how robots saw obstacles
+  int robots = 0;                              ///< team size
+  int obstacles = 0;                           ///< obstacles in the world
+  int steps = 0;                               ///< control steps executed
+  double dt_s = 0.0;                           ///< control period [s]
+  bool reached_goal = false;                   ///< formation centre came within the goal tolerance
+  bool deadlock = false;                       ///< the run stopped on a detected deadlock
+  std::optional<double> time_to_goal_s;        ///< first time the goal was reached [s]
+  double final_formation_error_m = 0.0;        ///< formation error at the last instant [m]
+  double avg_formation_error_m = 0.0;          ///< mean formation error over all instants [m]
+  double min_robot_obstacle_distance_m = 0.0;  ///< min sd(p_i, P) − r over time [m]; < 0: collision
+  double min_robot_robot_distance_m = 0.0;  ///< min ‖p_i − p_j‖ − 2r over time [m]; < 0: collision
+  int collisions = 0;              ///< (instant, pair) contacts, robot–robot and robot–obstacle
+  double avg_solve_time_ms = 0.0;  ///< mean controller step wall time per robot per step [ms]
+  double max_solve_time_ms = 0.0;  ///< largest controller step wall time [ms]
+  double avg_step_solve_time_ms = 0.0;  ///< mean over steps of the robots' summed step times [ms]
+  int qp_fallbacks = 0;                 ///< controller steps that returned SafeFallback
+};
+
+/// Formation error at one instant: mean over formation edges (i, j) of
+/// | ‖p_i − p_j‖ − ‖o_i − o_j‖ | with o the formation offsets [m]; 0 without edges.
+[[nodiscard]] double formation_error(const control::TeamSpec& team,
+                                     const std::vector<sim::RobotSample>& robots);
+
+/// All figures of a run. Robot positions are body positions (pose.position_m); obstacles are at
+/// their true pose at each instant.
+[[nodiscard]] RunMetrics compute_metrics(const sim::SimulationSpec& spec,
+                                         const sim::RunRecord& record, std::string_view controller);
+
+/// metrics.json text (2-space indent); time_to_goal_s is null when the goal was not reached.
+[[nodiscard]] std::string to_json(const RunMetrics& metrics);
+
+}  // namespace safeform::metrics

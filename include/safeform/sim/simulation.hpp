@@ -1,0 +1,84 @@
+#pragma once
+/// @file
+/// The closed loop: each step, every robot broadcasts, the network delivers, every controller
+/// steps on its own AgentInput, and the world advances. Ground truth is recorded for the metrics.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "safeform/comm/network.hpp"
+#include "safeform/control/controller.hpp"
+#include "safeform/sim/world.hpp"
+
+namespace safeform::sim {
+
+/// Everything one run needs.
+struct SimulationSpec {
+  std::string name;                                ///< scenario name, for reports
+  double dt_s = 0.1;                               ///< control period [s], > 0
+  int steps = 1000;                                ///< step limit, > 0
+  std::uint64_t seed = 0;                          ///< seed of every random draw in the run
+  Dynamics dynamics = Dynamics::SingleIntegrator;  ///< robot model
+  UnicycleParams unicycle;                         ///< used when dynamics is Unicycle
+  std::vector<Pose2> starts;                       ///< start pose of each robot (world frame)
+  control::TeamSpec team;                          ///< formation, goal, radius, speed limit, R_c
+  std::vector<MovingObstacle> obstacles;           ///< ground-truth obstacles
+  double sensing_range_m = 1.5;      ///< R_s: obstacles closer than this are perceived [m], > 0
+  comm::NetworkParams network;       ///< network model (range defaults to team R_c if infinite)
+  bool stop_at_goal = false;         ///< end the run when the goal is reached
+  double goal_tolerance_m = 0.05;    ///< goal reached: formation centre this close [m], > 0
+  double deadlock_speed_mps = 1e-3;  ///< deadlock: every robot slower than this ...
+  double deadlock_duration_s = 5.0;  ///< ... for this long, goal not reached [s], > 0
+
+  /// @throws safeform::Error naming the first inconsistent field.
+  void validate() const;
+};
+
+/// Why a run ended.
+enum class StopReason : std::uint8_t { StepLimit, GoalReached, Deadlock };
+
+/// Stable lower-case name, e.g. "goal_reached".
+[[nodiscard]] std::string_view to_string(StopReason reason);
+
+/// One robot at one recorded instant.
+struct RobotSample {
+  Pose2 pose;                        ///< body pose [m, rad]
+  Vec2 point_m = Vec2::Zero();       ///< the point the controller steers [m]
+  Vec2 command_mps = Vec2::Zero();   ///< command issued at this instant [m/s]
+  Vec2 velocity_mps = Vec2::Zero();  ///< velocity the point then moved with [m/s]
+  control::StepStatus status = control::StepStatus::Ok;  ///< controller outcome
+  std::string_view mode;                                 ///< controller mode (static string)
+  double solve_time_s = 0.0;                             ///< wall time of the controller step [s]
+};
+
+/// The recorded run: samples[k][i] is robot i at time_s[k]. The last instant is the final state,
+/// with no command.
+struct RunRecord {
+  std::vector<double> time_s;
+  std::vector<std::vector<RobotSample>> samples;
+  StopReason stop = StopReason::StepLimit;
+  long messages_delivered = 0;  ///< by the network
+  long messages_lost = 0;       ///< dropped or out of range
+};
+
+/// Builds one robot's controller: (robot index, team) → controller.
+using ControllerFactory =
+    std::function<std::unique_ptr<control::Controller>(int robot, const control::TeamSpec& team)>;
+
+/// Called after each step with (steps done, step limit).
+using ProgressCallback = std::function<void(int, int)>;
+
+/// Runs the loop with perception `oracle`: each robot receives the true polygons within
+/// sensing range, with their true velocities.
+/// @throws safeform::Error if the spec is invalid.
+[[nodiscard]] RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& make,
+                                       const ProgressCallback& progress = {});
+
+/// Centre of the robots' controlled points at one instant [m].
+[[nodiscard]] Vec2 formation_centre(const std::vector<RobotSample>& robots);
+
+}  // namespace safeform::sim

@@ -1,0 +1,115 @@
+#include "safeform/metrics/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "safeform/geometry/signed_distance.hpp"
+
+namespace safeform::metrics {
+
+double formation_error(const control::TeamSpec& team, const std::vector<sim::RobotSample>& robots) {
+  if (team.formation_edges.empty()) return 0.0;
+  double sum = 0.0;
+  for (const auto& [i, j] : team.formation_edges) {
+    const auto a = static_cast<std::size_t>(i);
+    const auto b = static_cast<std::size_t>(j);
+    const double actual = (robots[a].pose.position_m - robots[b].pose.position_m).norm();
+    const double desired = (team.formation_offsets_m[a] - team.formation_offsets_m[b]).norm();
+    sum += std::abs(actual - desired);
+  }
+  return sum / static_cast<double>(team.formation_edges.size());
+}
+
+RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord& record,
+                           std::string_view controller) {
+  RunMetrics m;
+  m.scenario = spec.name;
+  m.controller = std::string(controller);
+  m.robots = spec.team.size();
+  m.obstacles = static_cast<int>(spec.obstacles.size());
+  m.steps = static_cast<int>(record.samples.size()) - 1;  // the last instant has no step
+  m.dt_s = spec.dt_s;
+  m.deadlock = record.stop == sim::StopReason::Deadlock;
+  const double radius = spec.team.robot_radius_m;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  m.min_robot_obstacle_distance_m = kInf;
+  m.min_robot_robot_distance_m = kInf;
+  double formation_sum = 0.0;
+  double solve_sum_s = 0.0;
+  double solve_max_s = 0.0;
+  long solve_count = 0;
+  for (std::size_t k = 0; k < record.samples.size(); ++k) {
+    const std::vector<sim::RobotSample>& robots = record.samples[k];
+    const double t = record.time_s[k];
+    const double error = formation_error(spec.team, robots);
+    formation_sum += error;
+    if (k + 1 == record.samples.size()) m.final_formation_error_m = error;
+    if (!m.reached_goal &&
+        (sim::formation_centre(robots) - spec.team.goal_m).norm() <= spec.goal_tolerance_m) {
+      m.reached_goal = true;
+      m.time_to_goal_s = t;
+    }
+    for (const sim::MovingObstacle& obstacle : spec.obstacles) {
+      const geometry::Polygon shape = obstacle.shape_at(t);
+      for (const sim::RobotSample& r : robots) {
+        const double d = geometry::signed_distance(shape, r.pose.position_m).distance_m - radius;
+        m.min_robot_obstacle_distance_m = std::min(m.min_robot_obstacle_distance_m, d);
+        m.collisions += d < 0.0 ? 1 : 0;
+      }
+    }
+    for (std::size_t i = 0; i < robots.size(); ++i) {
+      for (std::size_t j = i + 1; j < robots.size(); ++j) {
+        const double d =
+            (robots[i].pose.position_m - robots[j].pose.position_m).norm() - 2 * radius;
+        m.min_robot_robot_distance_m = std::min(m.min_robot_robot_distance_m, d);
+        m.collisions += d < 0.0 ? 1 : 0;
+      }
+    }
+    if (k + 1 == record.samples.size()) continue;  // the final instant has no controller step
+    for (const sim::RobotSample& r : robots) {
+      solve_sum_s += r.solve_time_s;
+      solve_max_s = std::max(solve_max_s, r.solve_time_s);
+      ++solve_count;
+      m.qp_fallbacks += r.status == control::StepStatus::SafeFallback ? 1 : 0;
+    }
+  }
+  m.avg_formation_error_m = formation_sum / static_cast<double>(record.samples.size());
+  if (solve_count > 0) {
+    m.avg_solve_time_ms = 1e3 * solve_sum_s / static_cast<double>(solve_count);
+    m.avg_step_solve_time_ms = 1e3 * solve_sum_s / static_cast<double>(m.steps);
+  }
+  m.max_solve_time_ms = 1e3 * solve_max_s;
+  return m;
+}
+
+std::string to_json(const RunMetrics& m) {
+  nlohmann::ordered_json j;
+  j["scenario"] = m.scenario;
+  j["controller"] = m.controller;
+  j["robots"] = m.robots;
+  j["obstacles"] = m.obstacles;
+  j["steps"] = m.steps;
+  j["dt_s"] = m.dt_s;
+  j["perception"] = m.perception;
+  j["reached_goal"] = m.reached_goal;
+  j["deadlock"] = m.deadlock;
+  j["time_to_goal_s"] = m.time_to_goal_s ? nlohmann::ordered_json(*m.time_to_goal_s) : nullptr;
+  j["final_formation_error_m"] = m.final_formation_error_m;
+  j["avg_formation_error_m"] = m.avg_formation_error_m;
+  // Without obstacles or without a second robot the minimum is over nothing: null, not infinity.
+  const auto finite_or_null = [](double v) {
+    return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+  };
+  j["min_robot_obstacle_distance_m"] = finite_or_null(m.min_robot_obstacle_distance_m);
+  j["min_robot_robot_distance_m"] = finite_or_null(m.min_robot_robot_distance_m);
+  j["collisions"] = m.collisions;
+  j["avg_solve_time_ms"] = m.avg_solve_time_ms;
+  j["max_solve_time_ms"] = m.max_solve_time_ms;
+  j["avg_step_solve_time_ms"] = m.avg_step_solve_time_ms;
+  j["qp_fallbacks"] = m.qp_fallbacks;
+  return j.dump(2) + "\n";
+}
+
+}  // namespace safeform::metrics

@@ -1,0 +1,153 @@
+#include "safeform/sim/simulation.hpp"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include "safeform/control/controller.hpp"
+#include "safeform/core/error.hpp"
+#include "safeform/geometry/signed_distance.hpp"
+
+namespace safeform::sim {
+
+void SimulationSpec::validate() const {
+  const auto fail = [&](std::string_view what) {
+    throw Error(fmt::format("simulation '{}': {}", name, what));
+  };
+  if (!(dt_s > 0.0)) fail("dt_s must be > 0");
+  if (steps <= 0) fail("steps must be > 0");
+  if (starts.empty()) fail("there must be at least one robot");
+  if (static_cast<int>(starts.size()) != team.size()) {
+    fail(fmt::format("{} start poses but {} formation offsets", starts.size(), team.size()));
+  }
+  if (!(team.robot_radius_m > 0.0)) fail("robot radius must be > 0");
+  if (!(team.max_speed_mps > 0.0)) fail("max speed must be > 0");
+  if (!(sensing_range_m > 0.0)) fail("sensing_range_m must be > 0");
+  if (!(goal_tolerance_m > 0.0)) fail("goal_tolerance_m must be > 0");
+  if (!(deadlock_duration_s > 0.0)) fail("deadlock_duration_s must be > 0");
+  network.validate();
+}
+
+std::string_view to_string(StopReason reason) {
+  switch (reason) {
+    case StopReason::StepLimit: return "step_limit";
+    case StopReason::GoalReached: return "goal_reached";
+    case StopReason::Deadlock: return "deadlock";
+  }
+  return "unknown";
+}
+
+Vec2 formation_centre(const std::vector<RobotSample>& robots) {
+  Vec2 sum = Vec2::Zero();
+  for (const RobotSample& r : robots) sum += r.point_m;
+  return sum / static_cast<double>(robots.size());
+}
+
+RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& make,
+                         const ProgressCallback& progress) {
+  spec.validate();
+  const int n = spec.team.size();
+  const auto count = static_cast<std::size_t>(n);
+  std::vector<std::unique_ptr<control::Controller>> controllers;
+  for (int i = 0; i < n; ++i) controllers.push_back(make(i, spec.team));
+  comm::NetworkParams network = spec.network;
+  if (std::isinf(network.range_m)) network.range_m = spec.team.communication_range_m;
+  comm::SimulatedNetwork net(n, spec.team.formation_edges, network, spec.seed);
+
+  std::vector<Pose2> poses = spec.starts;
+  std::vector<control::NeighborMessage> messages(count);
+  std::vector<control::AgentOutput> outputs(count);
+  std::vector<Vec2> points(count);
+  std::vector<Vec2> velocities(count, Vec2::Zero());
+  std::vector<std::vector<control::ObstacleEstimate>> perceived(count);
+  std::vector<geometry::Polygon> shapes;
+  std::vector<Vec2> obstacle_velocities;
+
+  RunRecord record;
+  const int expected_samples = spec.steps + 1;
+  record.time_s.reserve(static_cast<std::size_t>(expected_samples));
+  record.samples.reserve(static_cast<std::size_t>(expected_samples));
+  double slow_since_s = -1.0;  // start of the current all-robots-slow stretch
+  for (int k = 0; k < spec.steps; ++k) {
+    const double t = k * spec.dt_s;
+    for (std::size_t i = 0; i < count; ++i) {
+      points[i] = controlled_point(spec.dynamics, spec.unicycle, poses[i]);
+      messages[i].sender = static_cast<int>(i);
+      messages[i].stamp_s = t;
+      messages[i].position_m = points[i];
+      messages[i].velocity_mps = velocities[i];
+      messages[i].payload = outputs[i].outbox.payload;
+    }
+    net.exchange(k, messages, points);
+    shapes.clear();
+    obstacle_velocities.clear();
+    for (const MovingObstacle& o : spec.obstacles) {
+      shapes.push_back(o.shape_at(t));
+      obstacle_velocities.push_back(o.velocity_mps(t));
+    }
+    std::vector<RobotSample> samples(count);
+    for (std::size_t i = 0; i < count; ++i) {
+      perceived[i].clear();
+      for (std::size_t o = 0; o < shapes.size(); ++o) {
+        if (geometry::signed_distance(shapes[o], points[i]).distance_m <= spec.sensing_range_m) {
+          perceived[i].push_back({shapes[o], obstacle_velocities[o], 0.0, 1.0});
+        }
+      }
+      control::AgentInput in;
+      in.robot = static_cast<int>(i);
+      in.time_s = t;
+      in.self = {points[i], poses[i].heading_rad, velocities[i]};
+      in.obstacles = perceived[i];
+      in.inbox = net.inbox(static_cast<int>(i));
+      const auto start = std::chrono::steady_clock::now();
+      const control::StepStatus status = controllers[i]->step(in, outputs[i]);
+      const auto stop = std::chrono::steady_clock::now();
+      samples[i] = {poses[i],
+                    points[i],
+                    outputs[i].command_mps,
+                    Vec2::Zero(),
+                    status,
+                    outputs[i].mode,
+                    std::chrono::duration<double>(stop - start).count()};
+    }
+    bool all_slow = true;
+    for (std::size_t i = 0; i < count; ++i) {
+      velocities[i] =
+          advance(spec.dynamics, spec.unicycle, spec.dt_s, outputs[i].command_mps, poses[i]);
+      samples[i].velocity_mps = velocities[i];
+      all_slow = all_slow && velocities[i].norm() < spec.deadlock_speed_mps;
+    }
+    record.time_s.push_back(t);
+    record.samples.push_back(std::move(samples));
+    if (progress) progress(k + 1, spec.steps);
+
+    // Stops are judged on the state just reached.
+    std::vector<RobotSample> now(count);
+    for (std::size_t i = 0; i < count; ++i) {
+      now[i].pose = poses[i];
+      now[i].point_m = controlled_point(spec.dynamics, spec.unicycle, poses[i]);
+    }
+    const bool at_goal = (formation_centre(now) - spec.team.goal_m).norm() <= spec.goal_tolerance_m;
+    const double t_next = (k + 1) * spec.dt_s;
+    if (all_slow && !at_goal) {
+      if (slow_since_s < 0.0) slow_since_s = t;
+      if (t_next - slow_since_s >= spec.deadlock_duration_s - 1e-9)
+        record.stop = StopReason::Deadlock;
+    } else {
+      slow_since_s = -1.0;
+    }
+    if (spec.stop_at_goal && at_goal) record.stop = StopReason::GoalReached;
+    if (record.stop != StopReason::StepLimit || k + 1 == spec.steps) {
+      record.time_s.push_back(t_next);
+      record.samples.push_back(std::move(now));
+      break;
+    }
+  }
+  record.messages_delivered = net.delivered();
+  record.messages_lost = net.lost();
+  return record;
+}
+
+}  // namespace safeform::sim

@@ -1,0 +1,110 @@
+#include "safeform/metrics/metrics.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+namespace safeform::metrics {
+namespace {
+
+sim::SimulationSpec two_robot_spec() {
+  sim::SimulationSpec spec;
+  spec.name = "hand";
+  spec.dt_s = 0.1;
+  spec.starts = {Pose2{}, Pose2{}};
+  spec.team.formation_offsets_m = {Vec2(-0.2, 0.0), Vec2(0.2, 0.0)};
+  spec.team.formation_edges = {{0, 1}};
+  spec.team.goal_m = Vec2(1.0, 0.0);
+  spec.team.robot_radius_m = 0.05;
+  spec.obstacles.emplace_back(geometry::Polygon({{2, -0.5}, {3, -0.5}, {3, 0.5}, {2, 0.5}}),
+                              sim::Fixed{});
+  return spec;
+}
+
+sim::RobotSample at(double x, double solve_ms,
+                    control::StepStatus status = control::StepStatus::Ok) {
+  sim::RobotSample s;
+  s.pose.position_m = Vec2(x, 0.0);
+  s.point_m = s.pose.position_m;
+  s.solve_time_s = solve_ms * 1e-3;
+  s.status = status;
+  return s;
+}
+
+// Three instants worked out by hand (see the comments for each figure).
+sim::RunRecord hand_record() {
+  sim::RunRecord r;
+  r.time_s = {0.0, 0.1, 0.2};
+  r.samples = {{at(0.0, 1.0), at(0.4, 3.0)},                                     // error 0
+               {at(0.5, 2.0, control::StepStatus::SafeFallback), at(1.0, 2.0)},  // error 0.1
+               {at(0.78, 0.0), at(1.2, 0.0)}};  // error 0.02, centre (0.99, 0): goal
+  return r;
+}
+
+TEST(Metrics, HandComputedRun) {
+  const RunMetrics m = compute_metrics(two_robot_spec(), hand_record(), "test");
+  EXPECT_EQ(m.steps, 2);
+  EXPECT_EQ(m.robots, 2);
+  EXPECT_EQ(m.obstacles, 1);
+  EXPECT_NEAR(m.final_formation_error_m, 0.02, 1e-12);
+  EXPECT_NEAR(m.avg_formation_error_m, (0.0 + 0.1 + 0.02) / 3.0, 1e-12);
+  EXPECT_TRUE(m.reached_goal);
+  ASSERT_TRUE(m.time_to_goal_s);
+  EXPECT_DOUBLE_EQ(*m.time_to_goal_s, 0.2);
+  EXPECT_NEAR(m.min_robot_obstacle_distance_m, 0.8 - 0.05, 1e-12);  // robot 1 at x = 1.2
+  EXPECT_NEAR(m.min_robot_robot_distance_m, 0.4 - 0.1, 1e-12);      // first instant
+  EXPECT_EQ(m.collisions, 0);
+  EXPECT_NEAR(m.avg_solve_time_ms, 2.0, 1e-12);  // (1 + 3 + 2 + 2) / 4
+  EXPECT_NEAR(m.max_solve_time_ms, 3.0, 1e-12);
+  EXPECT_NEAR(m.avg_step_solve_time_ms, 4.0, 1e-12);  // (4 + 4) / 2 steps
+  EXPECT_EQ(m.qp_fallbacks, 1);
+  EXPECT_FALSE(m.deadlock);
+}
+
+TEST(Metrics, CountsContactsPerInstantAndPair) {
+  sim::RunRecord r = hand_record();
+  r.samples[1] = {at(0.5, 0.0), at(0.58, 0.0)};  // 0.08 apart: −0.02
+  r.samples[2] = {at(1.98, 0.0), at(2.5, 0.0)};  // robot 0 grazes, robot 1 inside the obstacle
+  const RunMetrics m = compute_metrics(two_robot_spec(), r, "test");
+  EXPECT_NEAR(m.min_robot_robot_distance_m, -0.02, 1e-12);
+  EXPECT_NEAR(m.min_robot_obstacle_distance_m, -0.5 - 0.05, 1e-12);
+  EXPECT_EQ(m.collisions, 3);  // the pair at 0.1 s, both robots with the obstacle at 0.2 s
+  EXPECT_FALSE(m.reached_goal);
+  EXPECT_FALSE(m.time_to_goal_s);
+}
+
+TEST(Metrics, JsonHasExactlyTheDocumentedKeys) {
+  sim::RunRecord r = hand_record();
+  r.samples[2] = {at(0.0, 0.0), at(0.4, 0.0)};
+  const std::string json = to_json(compute_metrics(two_robot_spec(), r, "distributed_cbf"));
+  const std::vector<std::string> keys{"scenario",
+                                      "controller",
+                                      "robots",
+                                      "obstacles",
+                                      "steps",
+                                      "dt_s",
+                                      "perception",
+                                      "reached_goal",
+                                      "deadlock",
+                                      "time_to_goal_s",
+                                      "final_formation_error_m",
+                                      "avg_formation_error_m",
+                                      "min_robot_obstacle_distance_m",
+                                      "min_robot_robot_distance_m",
+                                      "collisions",
+                                      "avg_solve_time_ms",
+                                      "max_solve_time_ms",
+                                      "avg_step_solve_time_ms",
+                                      "qp_fallbacks"};
+  std::size_t position = 0;
+  for (const std::string& key : keys) {
+    const std::size_t found = json.find("\"" + key + "\"", position);
+    ASSERT_NE(found, std::string::npos) << key;
+    position = found;
+  }
+  EXPECT_EQ(static_cast<std::size_t>(std::count(json.begin(), json.end(), ':')), keys.size());
+  EXPECT_THAT(json, ::testing::HasSubstr("\"time_to_goal_s\": null"));
+  EXPECT_THAT(json, ::testing::HasSubstr("\"controller\": \"distributed_cbf\""));
+}
+
+}  // namespace
+}  // namespace safeform::metrics
