@@ -12,3 +12,7 @@ target_link_libraries(qp_bench PRIVATE safeform::safeform safeform_bench_support
 add_executable(geometry_bench geometry_bench.cpp)
 target_link_libraries(geometry_bench PRIVATE safeform::safeform safeform_bench_support Boost::headers
                       benchmark::benchmark safeform_warnings)
+
+add_executable(controller_bench controller_bench.cpp)
+target_link_libraries(controller_bench PRIVATE safeform::safeform safeform_bench_support
+                      benchmark::benchmark safeform_warnings)
