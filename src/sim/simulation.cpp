@@ -51,6 +51,7 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
   const int n = spec.team.size();
   const auto count = static_cast<std::size_t>(n);
   std::vector<std::unique_ptr<control::Controller>> controllers;
+  controllers.reserve(count);
   for (int i = 0; i < n; ++i) controllers.push_back(make(i, spec.team));
   comm::NetworkParams network = spec.network;
   if (std::isinf(network.range_m)) network.range_m = spec.team.communication_range_m;
@@ -133,8 +134,9 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
     const double t_next = (k + 1) * spec.dt_s;
     if (all_slow && !at_goal) {
       if (slow_since_s < 0.0) slow_since_s = t;
-      if (t_next - slow_since_s >= spec.deadlock_duration_s - 1e-9)
+      if (t_next - slow_since_s >= spec.deadlock_duration_s - 1e-9) {
         record.stop = StopReason::Deadlock;
+      }
     } else {
       slow_since_s = -1.0;
     }
