@@ -24,7 +24,8 @@ struct LoopPosition {
   std::size_t leg = 0;
   double along_m = 0.0;
 };
-LoopPosition locate(const std::vector<Vec2>& w, double lap_length_m, double s) {
+LoopPosition locate(const std::vector<Vec2>& w, double s) {
+  const double lap_length_m = polyline_length(w);
   s = std::fmod(s, lap_length_m);
   if (s < 0.0) s += lap_length_m;
   for (std::size_t i = 0; i < w.size(); ++i) {
@@ -50,7 +51,6 @@ MovingObstacle::MovingObstacle(geometry::Polygon shape_at_start, Motion motion)
       }
     }
     if (!(loop->speed_mps > 0.0)) throw Error("waypoint motion: speed_mps must be > 0");
-    loop_length_m_ = polyline_length(loop->waypoints_m);
   } else if (auto* wave = std::get_if<Oscillation>(&motion_)) {
     if (!(wave->axis.norm() > 0.0) || !wave->axis.allFinite()) {
       throw Error("oscillation motion: axis must be a finite non-zero vector");
@@ -65,45 +65,34 @@ MovingObstacle::MovingObstacle(geometry::Polygon shape_at_start, Motion motion)
   }
 }
 
+Vec2 WaypointLoop::offset_m(double t_s) const {
+  const LoopPosition at = locate(waypoints_m, speed_mps * t_s);
+  const Vec2 leg = waypoints_m[(at.leg + 1) % waypoints_m.size()] - waypoints_m[at.leg];
+  return waypoints_m[at.leg] + leg * (at.along_m / leg.norm()) - waypoints_m.front();
+}
+
+Vec2 WaypointLoop::velocity_at(double t_s) const {
+  const LoopPosition at = locate(waypoints_m, speed_mps * t_s);
+  return speed_mps *
+         (waypoints_m[(at.leg + 1) % waypoints_m.size()] - waypoints_m[at.leg]).normalized();
+}
+
+Vec2 Oscillation::offset_m(double t_s) const {
+  const double angle = 2.0 * std::numbers::pi * t_s / period_s + phase_rad;
+  return amplitude_m * std::sin(angle) * axis;
+}
+
+Vec2 Oscillation::velocity_at(double t_s) const {
+  const double omega = 2.0 * std::numbers::pi / period_s;
+  return amplitude_m * omega * std::cos(omega * t_s + phase_rad) * axis;
+}
+
 Vec2 MovingObstacle::offset_m(double t_s) const {
-  return std::visit(
-      [&](const auto& m) -> Vec2 {
-        using M = std::decay_t<decltype(m)>;
-        if constexpr (std::is_same_v<M, Fixed>) {
-          return Vec2::Zero();
-        } else if constexpr (std::is_same_v<M, ConstantVelocity>) {
-          return t_s * m.velocity_mps;
-        } else if constexpr (std::is_same_v<M, WaypointLoop>) {
-          const std::vector<Vec2>& w = m.waypoints_m;
-          const LoopPosition at = locate(w, loop_length_m_, m.speed_mps * t_s);
-          const Vec2 leg = w[(at.leg + 1) % w.size()] - w[at.leg];
-          return w[at.leg] + leg * (at.along_m / leg.norm()) - w.front();
-        } else {
-          const double angle = 2.0 * std::numbers::pi * t_s / m.period_s + m.phase_rad;
-          return m.amplitude_m * std::sin(angle) * m.axis;
-        }
-      },
-      motion_);
+  return std::visit([&](const auto& m) { return m.offset_m(t_s); }, motion_);
 }
 
 Vec2 MovingObstacle::velocity_mps(double t_s) const {
-  return std::visit(
-      [&](const auto& m) -> Vec2 {
-        using M = std::decay_t<decltype(m)>;
-        if constexpr (std::is_same_v<M, Fixed>) {
-          return Vec2::Zero();
-        } else if constexpr (std::is_same_v<M, ConstantVelocity>) {
-          return m.velocity_mps;
-        } else if constexpr (std::is_same_v<M, WaypointLoop>) {
-          const std::vector<Vec2>& w = m.waypoints_m;
-          const LoopPosition at = locate(w, loop_length_m_, m.speed_mps * t_s);
-          return m.speed_mps * (w[(at.leg + 1) % w.size()] - w[at.leg]).normalized();
-        } else {
-          const double omega = 2.0 * std::numbers::pi / m.period_s;
-          return m.amplitude_m * omega * std::cos(omega * t_s + m.phase_rad) * m.axis;
-        }
-      },
-      motion_);
+  return std::visit([&](const auto& m) { return m.velocity_at(t_s); }, motion_);
 }
 
 geometry::Polygon MovingObstacle::shape_at(double t_s) const {

@@ -10,12 +10,23 @@
 
 namespace safeform::sim {
 
+// Each motion gives the translation from the start pose at time t and its derivative.
+
 /// An obstacle that never moves.
-struct Fixed {};
+struct Fixed {
+  /// Translation at t [m]: none.
+  [[nodiscard]] Vec2 offset_m(double /*t_s*/) const { return Vec2::Zero(); }
+  /// Velocity at t [m/s]: none.
+  [[nodiscard]] Vec2 velocity_at(double /*t_s*/) const { return Vec2::Zero(); }
+};
 
 /// Translation at constant velocity.
 struct ConstantVelocity {
   Vec2 velocity_mps = Vec2::Zero();  ///< [m/s]
+  /// Translation at t [m].
+  [[nodiscard]] Vec2 offset_m(double t_s) const { return t_s * velocity_mps; }
+  /// Velocity at t [m/s].
+  [[nodiscard]] Vec2 velocity_at(double /*t_s*/) const { return velocity_mps; }
 };
 
 /// Translation along a closed polyline of waypoints at constant speed, starting at the first
@@ -23,6 +34,10 @@ struct ConstantVelocity {
 struct WaypointLoop {
   std::vector<Vec2> waypoints_m;  ///< ≥ 2 points, consecutive ones distinct [m]
   double speed_mps = 0.1;         ///< [m/s], > 0
+  /// Translation at t [m].
+  [[nodiscard]] Vec2 offset_m(double t_s) const;
+  /// Velocity at t [m/s].
+  [[nodiscard]] Vec2 velocity_at(double t_s) const;
 };
 
 /// Sinusoidal translation offset(t) = amplitude·sin(2πt/period + phase)·axis.
@@ -31,6 +46,10 @@ struct Oscillation {
   double amplitude_m = 0.1;   ///< [m], ≥ 0
   double period_s = 10.0;     ///< [s], > 0
   double phase_rad = 0.0;     ///< [rad]
+  /// Translation at t [m].
+  [[nodiscard]] Vec2 offset_m(double t_s) const;
+  /// Velocity at t [m/s].
+  [[nodiscard]] Vec2 velocity_at(double t_s) const;
 };
 
 /// How an obstacle moves.
@@ -57,7 +76,6 @@ class MovingObstacle {
  private:
   geometry::Polygon shape_;
   Motion motion_;
-  double loop_length_m_ = 0.0;  // WaypointLoop only
 };
 
 /// The Robotarium's differential-drive limits and the near-identity mapping's look-ahead.
