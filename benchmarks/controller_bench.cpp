@@ -7,7 +7,7 @@
 #include <numbers>
 
 #include "per_call_timer.hpp"
-#include "safeform/control/controller.hpp"
+#include "safeform/control/registry.hpp"
 #include "safeform/sim/simulation.hpp"
 
 namespace safeform::bench {

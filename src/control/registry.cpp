@@ -1,9 +1,6 @@
 #include <fmt/format.h>
 
-#include <algorithm>
-
-#include "safeform/control/controller.hpp"
-#include "safeform/control/distributed_cbf.hpp"
+#include "safeform/control/registry.hpp"
 #include "safeform/core/error.hpp"
 
 namespace safeform::control {
@@ -12,9 +9,11 @@ std::vector<std::string> controller_names() {
   return {"distributed_cbf"};
 }
 
-std::unique_ptr<Controller> make_controller(std::string_view name, int robot,
-                                            const TeamSpec& team) {
-  if (name == "distributed_cbf") return std::make_unique<DistributedCbf>(robot, team);
+std::unique_ptr<Controller> make_controller(std::string_view name, int robot, const TeamSpec& team,
+                                            const ControllerConfig& config) {
+  if (name == "distributed_cbf") {
+    return std::make_unique<DistributedCbf>(robot, team, config.distributed_cbf);
+  }
   const std::vector<std::string> names = controller_names();
   throw Error(
       fmt::format("unknown controller '{}'; valid controllers: {}", name, fmt::join(names, ", ")));

@@ -1,4 +1,5 @@
 #include "safeform/control/distributed_cbf.hpp"
+#include "safeform/control/registry.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

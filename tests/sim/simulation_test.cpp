@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "safeform/control/controller.hpp"
+#include "safeform/control/registry.hpp"
 #include "safeform/core/error.hpp"
 #include "safeform/metrics/metrics.hpp"
 

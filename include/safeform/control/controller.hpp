@@ -1,11 +1,8 @@
 #pragma once
 /// @file
-/// The interface every controller implements, and the registry that builds them by name.
+/// The interface every controller implements (the registry is in registry.hpp).
 
-#include <memory>
-#include <string>
 #include <string_view>
-#include <vector>
 
 #include "safeform/control/agent_io.hpp"
 
@@ -23,14 +20,5 @@ class Controller {
   /// The registry name of this controller.
   [[nodiscard]] virtual std::string_view name() const = 0;
 };
-
-/// Names accepted by make_controller, sorted.
-[[nodiscard]] std::vector<std::string> controller_names();
-
-/// Builds the named controller for `robot` of `team`, with default parameters.
-/// @throws safeform::Error for an unknown name (the message lists the valid ones), or a robot
-///         index outside the team.
-[[nodiscard]] std::unique_ptr<Controller> make_controller(std::string_view name, int robot,
-                                                          const TeamSpec& team);
 
 }  // namespace safeform::control

@@ -32,6 +32,18 @@ struct DistributedCbfParams {
   double nominal_speed_mps = 0.15;  ///< saturation of u_nom [m/s], > 0
   int reserved_rows = 64;  ///< QP rows sized up front; more neighbours or obstacles grow it, ≥ 0
 
+  /// Calls v(name, field) for every field, in declaration order (scenario files, the CLI).
+  template <class Visitor>
+  void visit(Visitor&& v) {
+    v("pair_gain", pair_gain);
+    v("pair_distance_m", pair_distance_m);
+    v("obstacle_gain", obstacle_gain);
+    v("obstacle_margin_m", obstacle_margin_m);
+    v("nominal_gain", nominal_gain);
+    v("nominal_speed_mps", nominal_speed_mps);
+    v("reserved_rows", reserved_rows);
+  }
+
   /// @throws safeform::Error naming the first field out of range.
   void validate() const;
 };

@@ -1,0 +1,30 @@
+#pragma once
+/// @file
+/// Builds controllers by name, with their parameter blocks.
+
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "safeform/control/controller.hpp"
+#include "safeform/control/distributed_cbf.hpp"
+
+namespace safeform::control {
+
+/// One parameter block per controller; a scenario file sets any of them.
+struct ControllerConfig {
+  DistributedCbfParams distributed_cbf;  ///< parameters of "distributed_cbf"
+};
+
+/// Names accepted by make_controller, sorted.
+[[nodiscard]] std::vector<std::string> controller_names();
+
+/// Builds the named controller for `robot` of `team` with its block of `config`.
+/// @throws safeform::Error for an unknown name (the message lists the valid ones), invalid
+///         parameters, or a robot index outside the team.
+[[nodiscard]] std::unique_ptr<Controller> make_controller(std::string_view name, int robot,
+                                                          const TeamSpec& team,
+                                                          const ControllerConfig& config = {});
+
+}  // namespace safeform::control
