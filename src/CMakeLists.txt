@@ -34,3 +34,9 @@ safeform_add_module(metrics
   SOURCES metrics/metrics.cpp
   PUBLIC_DEPS safeform::sim
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
+
+find_package(yaml-cpp REQUIRED)
+safeform_add_module(scenario
+  SOURCES scenario/scenario.cpp
+  PUBLIC_DEPS safeform::sim safeform::control
+  PRIVATE_DEPS fmt::fmt yaml-cpp)

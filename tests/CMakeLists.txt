@@ -28,10 +28,25 @@ safeform_add_test(control_test control control/distributed_cbf_test.cpp)
 safeform_add_test(comm_test comm comm/network_test.cpp)
 safeform_add_test(sim_test sim sim/world_test.cpp sim/simulation_test.cpp)
 safeform_add_test(metrics_test metrics metrics/metrics_test.cpp)
+safeform_add_test(scenario_test scenario scenario/scenario_test.cpp)
+target_compile_definitions(scenario_test PRIVATE
+                           SAFEFORM_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 
 add_test(NAME layering COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layering)
 set_tests_properties(layering PROPERTIES LABELS meta)
 if(SAFEFORM_BUILD_APPS)
   add_test(NAME cli_demo COMMAND safeform_cli demo)
   set_tests_properties(cli_demo PROPERTIES LABELS cli PASS_REGULAR_EXPRESSION "status solved")
+  add_test(NAME cli_run_narrow_passage
+           COMMAND safeform_cli run ${PROJECT_SOURCE_DIR}/scenarios/narrow_passage.yaml
+                   --controller distributed_cbf --out ${CMAKE_CURRENT_BINARY_DIR}/cli_run)
+  set_tests_properties(cli_run_narrow_passage PROPERTIES LABELS cli
+                       PASS_REGULAR_EXPRESSION "collisions 0, qp_fallbacks")
+  add_test(NAME cli_validate COMMAND safeform_cli validate
+                                     ${PROJECT_SOURCE_DIR}/scenarios/narrow_passage.yaml)
+  set_tests_properties(cli_validate PROPERTIES LABELS cli PASS_REGULAR_EXPRESSION ": valid: ")
+  add_test(NAME cli_unknown_controller
+           COMMAND safeform_cli run ${PROJECT_SOURCE_DIR}/scenarios/narrow_passage.yaml
+                   --controller nope --out ${CMAKE_CURRENT_BINARY_DIR}/cli_unknown)
+  set_tests_properties(cli_unknown_controller PROPERTIES LABELS cli WILL_FAIL TRUE)
 endif()

@@ -5,6 +5,7 @@
 #include <exception>
 
 #include "demo.hpp"
+#include "run.hpp"
 #include "safeform/core/error.hpp"
 
 namespace {
@@ -32,8 +33,23 @@ int run_cli(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
 
+  safeform::app::RunOptions run;
+  CLI::App* run_cmd = app.add_subcommand("run", "Run a scenario and write its metrics");
+  run_cmd->add_option("scenario", run.scenario_path, "Scenario file (YAML)")->required();
+  run_cmd->add_option("--controller", run.controller, "Controller name (overrides the file)");
+  run_cmd->add_option("--out", run.out_dir, "Output folder (default out/<scenario name>)");
+  run_cmd->add_option("--steps", run.steps, "Step limit (overrides the file)");
+  run_cmd->add_option("--seed", run.seed, "Seed (overrides the file)");
+
+  std::string validate_path;
+  CLI::App* validate_cmd =
+      app.add_subcommand("validate", "Check a scenario file without running it");
+  validate_cmd->add_option("scenario", validate_path, "Scenario file (YAML)")->required();
+
   CLI11_PARSE(app, argc, argv);
   if (demo_cmd->parsed()) return safeform::app::run_demo(demo);
+  if (run_cmd->parsed()) return safeform::app::run_scenario(run);
+  if (validate_cmd->parsed()) return safeform::app::validate_scenario(validate_path);
   return 0;
 }
 

@@ -1,6 +1,7 @@
+#include "safeform/control/registry.hpp"
+
 #include <fmt/format.h>
 
-#include "safeform/control/registry.hpp"
 #include "safeform/core/error.hpp"
 
 namespace safeform::control {

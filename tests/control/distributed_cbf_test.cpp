@@ -1,5 +1,4 @@
 #include "safeform/control/distributed_cbf.hpp"
-#include "safeform/control/registry.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -7,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "safeform/control/registry.hpp"
 #include "safeform/core/error.hpp"
 
 namespace safeform::control {

@@ -1,0 +1,110 @@
+#include "run.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "safeform/core/error.hpp"
+#include "safeform/metrics/metrics.hpp"
+#include "safeform/scenario/scenario.hpp"
+
+namespace safeform::app {
+namespace {
+
+void write_file(const std::filesystem::path& path, const std::string& text) {
+  std::ofstream out(path);
+  out << text;
+  if (!out) throw Error(fmt::format("{}: cannot write", path.string()));
+}
+
+std::string trajectory_csv(const sim::RunRecord& record) {
+  std::string csv = "t_s,robot,x_m,y_m,theta_rad,ux_mps,uy_mps,mode\n";
+  for (std::size_t k = 0; k < record.samples.size(); ++k) {
+    for (std::size_t i = 0; i < record.samples[k].size(); ++i) {
+      const sim::RobotSample& r = record.samples[k][i];
+      csv += fmt::format("{:.3f},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{}\n", record.time_s[k], i,
+                         r.pose.position_m.x(), r.pose.position_m.y(), r.pose.heading_rad,
+                         r.command_mps.x(), r.command_mps.y(), r.mode.empty() ? "final" : r.mode);
+    }
+  }
+  return csv;
+}
+
+void print_summary(const metrics::RunMetrics& m) {
+  const std::string time_to_goal =
+      m.deadlock ? "Fail" : (m.time_to_goal_s ? fmt::format("{:.1f}", *m.time_to_goal_s) : "NR");
+  const auto distance = [](double d) {
+    return std::isfinite(d) ? fmt::format("{:.3f}", d) : std::string("-");
+  };
+  fmt::print("{} / {}: {} robots, {} obstacles, {} steps of {} s ({} perception)\n", m.scenario,
+             m.controller, m.robots, m.obstacles, m.steps, m.dt_s, m.perception);
+  fmt::print("{:>18} {:>16} {:>14} {:>11} {:>11} {:>15} {:>15}\n", "Time-to-goal (s)",
+             "Final form. (m)", "Avg form. (m)", "Min d_ro", "Min d_rr", "Avg solve (ms)",
+             "Max solve (ms)");
+  fmt::print("{:>18} {:>16.3f} {:>14.3f} {:>11} {:>11} {:>15.4f} {:>15.4f}\n", time_to_goal,
+             m.final_formation_error_m, m.avg_formation_error_m,
+             distance(m.min_robot_obstacle_distance_m), distance(m.min_robot_robot_distance_m),
+             m.avg_solve_time_ms, m.max_solve_time_ms);
+  fmt::print("collisions {}, qp_fallbacks {}, deadlock {}\n", m.collisions, m.qp_fallbacks,
+             m.deadlock ? "yes" : "no");
+}
+
+}  // namespace
+
+int run_scenario(const RunOptions& options) {
+  scenario::Scenario s = scenario::load_scenario(options.scenario_path);
+  if (options.controller) s.controller = *options.controller;
+  if (options.steps) {
+    if (*options.steps <= 0) throw Error("--steps must be a positive integer");
+    s.simulation.steps = *options.steps;
+  }
+  if (options.seed) {
+    if (*options.seed < 0) throw Error("--seed must be >= 0");
+    s.simulation.seed = static_cast<std::uint64_t>(*options.seed);
+  }
+  // Build one controller first so an unknown name fails before the run starts.
+  (void)control::make_controller(s.controller, 0, s.simulation.team, s.controllers);
+  const auto make = [&](int robot, const control::TeamSpec& team) {
+    return control::make_controller(s.controller, robot, team, s.controllers);
+  };
+  const bool terminal = isatty(fileno(stderr)) != 0;
+  const auto start = std::chrono::steady_clock::now();
+  const auto progress = [&](int done, int total) {
+    if (!terminal || done % 50 != 0) return;
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (elapsed > 1.0) fmt::print(stderr, "\rstep {}/{} ({:.1f} s)", done, total, elapsed);
+  };
+  const sim::RunRecord record = sim::run_simulation(s.simulation, make, progress);
+  if (terminal) fmt::print(stderr, "\r\033[K");
+  const metrics::RunMetrics m = metrics::compute_metrics(s.simulation, record, s.controller);
+
+  const std::filesystem::path out = options.out_dir.empty()
+                                        ? std::filesystem::path("out") / s.simulation.name
+                                        : std::filesystem::path(options.out_dir);
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) {
+    throw Error(fmt::format("{}: cannot create the output folder: {}", out.string(), ec.message()));
+  }
+  write_file(out / "metrics.json", metrics::to_json(m));
+  write_file(out / "trajectory.csv", trajectory_csv(record));
+  print_summary(m);
+  fmt::print("wrote {} and {}\n", (out / "metrics.json").string(),
+             (out / "trajectory.csv").string());
+  return 0;
+}
+
+int validate_scenario(const std::string& path) {
+  const scenario::Scenario s = scenario::load_scenario(path);
+  fmt::print("{}: valid: scenario '{}', {} robots, {} obstacles, {} steps of {} s, controller {}\n",
+             path, s.simulation.name, s.simulation.team.size(), s.simulation.obstacles.size(),
+             s.simulation.steps, s.simulation.dt_s, s.controller);
+  return 0;
+}
+
+}  // namespace safeform::app

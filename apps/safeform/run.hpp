@@ -1,0 +1,28 @@
+#pragma once
+/// @file
+/// `safeform run` and `safeform validate`.
+
+#include <optional>
+#include <string>
+
+namespace safeform::app {
+
+/// Options of `safeform run`.
+struct RunOptions {
+  std::string scenario_path;              ///< scenario file
+  std::optional<std::string> controller;  ///< overrides the scenario's controller
+  std::string out_dir;                    ///< output folder; empty: out/<scenario name>
+  std::optional<int> steps;               ///< overrides the scenario's step limit
+  std::optional<long long> seed;          ///< overrides the scenario's seed
+};
+
+/// Runs a scenario, prints the Table I summary and writes metrics.json and trajectory.csv.
+/// @returns the process exit code (0).
+/// @throws safeform::Error for invalid input (unreadable or invalid scenario, unknown controller).
+int run_scenario(const RunOptions& options);
+
+/// Checks a scenario file without running it; prints what it holds. @returns 0.
+/// @throws safeform::Error naming the file, line and field of the first problem.
+int validate_scenario(const std::string& path);
+
+}  // namespace safeform::app

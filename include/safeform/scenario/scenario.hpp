@@ -1,0 +1,30 @@
+#pragma once
+/// @file
+/// Scenario files (YAML, docs/scenario-format.md): one file describes a whole run. Every problem
+/// is reported as `FILE:LINE: FIELD: message`.
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "safeform/control/registry.hpp"
+#include "safeform/sim/simulation.hpp"
+
+namespace safeform::scenario {
+
+/// A loaded, validated scenario.
+struct Scenario {
+  sim::SimulationSpec simulation;              ///< the run
+  control::ControllerConfig controllers;       ///< parameter block of every controller
+  std::string controller = "distributed_cbf";  ///< controller used unless the caller picks one
+};
+
+/// Parses and validates scenario text; `source` names it in messages (a file path).
+/// @throws safeform::Error "SOURCE:LINE: FIELD: message" for the first problem found.
+[[nodiscard]] Scenario parse_scenario(std::string_view yaml_text, std::string_view source);
+
+/// Reads, parses and validates a scenario file.
+/// @throws safeform::Error if the file cannot be read, or as parse_scenario.
+[[nodiscard]] Scenario load_scenario(const std::filesystem::path& file);
+
+}  // namespace safeform::scenario

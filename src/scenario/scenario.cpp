@@ -1,0 +1,369 @@
+#include "safeform/scenario/scenario.hpp"
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <fstream>
+#include <initializer_list>
+#include <limits>
+#include <optional>
+#include <span>
+#include <sstream>
+
+#include "safeform/core/error.hpp"
+#include "safeform/geometry/signed_distance.hpp"
+
+namespace safeform::scenario {
+namespace {
+
+// A YAML node with its dotted path, for messages that name the file, the line and the field.
+class Field {
+ public:
+  Field(const YAML::Node& node, std::string path, std::string_view source, int line)
+      : node_(node), path_(std::move(path)), source_(source), line_(line) {}
+
+  [[noreturn]] void fail(std::string_view message) const {
+    throw Error(fmt::format("{}:{}: {}: {}", source_, line_, path_.empty() ? "(top level)" : path_,
+                            message));
+  }
+
+  // A mapping whose keys must all be in `allowed`.
+  void expect_map(std::initializer_list<std::string_view> allowed) const {
+    expect_map(std::span<const std::string_view>(allowed.begin(), allowed.size()));
+  }
+  void expect_map(std::span<const std::string_view> allowed) const {
+    if (!node_.IsMap()) fail("expected a mapping");
+    for (const auto& entry : node_) {
+      const std::string key = entry.first.as<std::string>();
+      bool known = false;
+      for (std::string_view a : allowed) known = known || key == a;
+      if (!known) {
+        Field(entry.first, join(key), source_, entry.first.Mark().line + 1)
+            .fail(fmt::format("unknown key (allowed: {})", fmt::join(allowed, ", ")));
+      }
+    }
+  }
+
+  [[nodiscard]] std::optional<Field> find(std::string_view key) const {
+    const YAML::Node child = node_[std::string(key)];
+    if (!child.IsDefined() || child.IsNull()) return std::nullopt;
+    return Field(child, join(key), source_, child.Mark().line + 1);
+  }
+
+  [[nodiscard]] Field get(std::string_view key) const {
+    std::optional<Field> child = find(key);
+    if (!child) fail(fmt::format("missing required key '{}'", key));
+    return *child;
+  }
+
+  [[nodiscard]] std::vector<Field> items() const {
+    if (!node_.IsSequence()) fail("expected a list");
+    std::vector<Field> out;
+    for (std::size_t i = 0; i < node_.size(); ++i) {
+      out.emplace_back(node_[i], fmt::format("{}[{}]", path_, i), source_,
+                       node_[i].Mark().line + 1);
+    }
+    return out;
+  }
+
+  [[nodiscard]] double number() const {
+    double value = 0.0;
+    if (!node_.IsScalar() || !YAML::convert<double>::decode(node_, value)) {
+      fail("expected a number");
+    }
+    if (!std::isfinite(value)) fail("must be finite");
+    return value;
+  }
+
+  [[nodiscard]] double positive() const {
+    const double value = number();
+    if (!(value > 0.0)) fail(fmt::format("must be > 0 (got {})", value));
+    return value;
+  }
+
+  [[nodiscard]] double non_negative() const {
+    const double value = number();
+    if (!(value >= 0.0)) fail(fmt::format("must be >= 0 (got {})", value));
+    return value;
+  }
+
+  [[nodiscard]] long long integer() const {
+    long long value = 0;
+    if (!node_.IsScalar() || !YAML::convert<long long>::decode(node_, value)) {
+      fail("expected an integer");
+    }
+    return value;
+  }
+
+  [[nodiscard]] bool boolean() const {
+    bool value = false;
+    if (!node_.IsScalar() || !YAML::convert<bool>::decode(node_, value)) {
+      fail("expected true or false");
+    }
+    return value;
+  }
+
+  [[nodiscard]] std::string text() const {
+    if (!node_.IsScalar()) fail("expected a string");
+    return node_.as<std::string>();
+  }
+
+  [[nodiscard]] Vec2 vec2() const {
+    const std::vector<Field> xy = items();
+    if (xy.size() != 2) fail("expected [x, y]");
+    return {xy[0].number(), xy[1].number()};
+  }
+
+  [[nodiscard]] std::vector<Vec2> points() const {
+    std::vector<Vec2> out;
+    for (const Field& item : items()) out.push_back(item.vec2());
+    return out;
+  }
+
+ private:
+  [[nodiscard]] std::string join(std::string_view key) const {
+    return path_.empty() ? std::string(key) : fmt::format("{}.{}", path_, key);
+  }
+
+  YAML::Node node_;
+  std::string path_;
+  std::string_view source_;
+  int line_;
+};
+
+void read_unicycle(const Field& f, sim::UnicycleParams& u) {
+  f.expect_map(
+      {"projection_distance_m", "wheel_radius_m", "axle_length_m", "max_wheel_speed_radps"});
+  if (auto v = f.find("projection_distance_m")) u.projection_distance_m = v->positive();
+  if (auto v = f.find("wheel_radius_m")) u.wheel_radius_m = v->positive();
+  if (auto v = f.find("axle_length_m")) u.axle_length_m = v->positive();
+  if (auto v = f.find("max_wheel_speed_radps")) u.max_wheel_speed_radps = v->positive();
+}
+
+// Polygon validation messages carry no location: add it.
+geometry::Polygon read_polygon(const Field& f) {
+  std::vector<Vec2> vertices = f.points();
+  try {
+    return geometry::Polygon(std::move(vertices));
+  } catch (const Error& e) {
+    f.fail(e.what());
+  }
+}
+
+sim::Motion read_motion(const Field& f) {
+  const std::string type = f.get("type").text();
+  if (type == "fixed") {
+    f.expect_map({"type"});
+    return sim::Fixed{};
+  }
+  if (type == "constant_velocity") {
+    f.expect_map({"type", "velocity_mps"});
+    return sim::ConstantVelocity{f.get("velocity_mps").vec2()};
+  }
+  if (type == "waypoints") {
+    f.expect_map({"type", "waypoints_m", "speed_mps"});
+    return sim::WaypointLoop{f.get("waypoints_m").points(), f.get("speed_mps").positive()};
+  }
+  if (type == "oscillation") {
+    f.expect_map({"type", "axis", "amplitude_m", "period_s", "phase_rad"});
+    sim::Oscillation o;
+    o.axis = f.get("axis").vec2();
+    o.amplitude_m = f.get("amplitude_m").non_negative();
+    o.period_s = f.get("period_s").positive();
+    if (auto v = f.find("phase_rad")) o.phase_rad = v->number();
+    return o;
+  }
+  f.get("type").fail(fmt::format(
+      "unknown motion type '{}' (allowed: fixed, constant_velocity, waypoints, oscillation)",
+      type));
+}
+
+// A controller's parameter block: the keys are the fields its visit() lists; validate() checks
+// the values.
+template <class Params>
+void read_params(const Field& f, Params& params) {
+  std::vector<std::string_view> names;
+  params.visit([&](std::string_view name, auto& /*field*/) { names.push_back(name); });
+  f.expect_map(names);
+  params.visit([&](std::string_view name, auto& field) {
+    if (auto v = f.find(name)) {
+      if constexpr (std::is_same_v<std::decay_t<decltype(field)>, int>) {
+        const long long value = v->integer();
+        if (value < std::numeric_limits<int>::min() || value > std::numeric_limits<int>::max()) {
+          v->fail("out of range");
+        }
+        field = static_cast<int>(value);
+      } else {
+        field = v->number();
+      }
+    }
+  });
+  try {
+    params.validate();
+  } catch (const Error& e) {
+    f.fail(e.what());
+  }
+}
+
+}  // namespace
+
+Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(std::string(yaml_text));
+  } catch (const YAML::Exception& e) {
+    throw Error(fmt::format("{}:{}: YAML syntax error: {}", source, e.mark.line + 1, e.msg));
+  }
+  const Field top(root, "", source, 1);
+  top.expect_map({"name", "dt_s", "steps", "seed", "stop_at_goal", "goal_tolerance_m", "goal_m",
+                  "robots", "formation", "obstacles", "sensing_range_m", "communication",
+                  "controller", "controllers"});
+  Scenario s;
+  sim::SimulationSpec& sim = s.simulation;
+  sim.name = top.get("name").text();
+  sim.dt_s = top.get("dt_s").positive();
+  const Field steps = top.get("steps");
+  if (steps.integer() <= 0) steps.fail("must be a positive integer");
+  sim.steps = static_cast<int>(steps.integer());
+  if (auto v = top.find("seed")) {
+    if (v->integer() < 0) v->fail("must be >= 0");
+    sim.seed = static_cast<std::uint64_t>(v->integer());
+  }
+  if (auto v = top.find("stop_at_goal")) sim.stop_at_goal = v->boolean();
+  if (auto v = top.find("goal_tolerance_m")) sim.goal_tolerance_m = v->positive();
+  sim.team.goal_m = top.get("goal_m").vec2();
+  if (auto v = top.find("sensing_range_m")) sim.sensing_range_m = v->positive();
+
+  const Field robots = top.get("robots");
+  robots.expect_map({"radius_m", "max_speed_mps", "dynamics", "unicycle", "starts"});
+  sim.team.robot_radius_m = robots.get("radius_m").positive();
+  sim.team.max_speed_mps = robots.get("max_speed_mps").positive();
+  if (auto v = robots.find("dynamics")) {
+    const std::string d = v->text();
+    if (d == "single_integrator") {
+      sim.dynamics = sim::Dynamics::SingleIntegrator;
+    } else if (d == "unicycle") {
+      sim.dynamics = sim::Dynamics::Unicycle;
+    } else {
+      v->fail(fmt::format("unknown dynamics '{}' (allowed: single_integrator, unicycle)", d));
+    }
+  }
+  if (auto v = robots.find("unicycle")) read_unicycle(*v, sim.unicycle);
+  const std::vector<Field> starts = robots.get("starts").items();
+  for (const Field& start : starts) {
+    const std::vector<Field> pose = start.items();
+    if (pose.size() != 2 && pose.size() != 3) start.fail("expected [x, y] or [x, y, heading_rad]");
+    sim.starts.push_back(Pose2{.position_m = Vec2(pose[0].number(), pose[1].number()),
+                               .heading_rad = pose.size() == 3 ? pose[2].number() : 0.0});
+  }
+  if (sim.starts.empty()) robots.get("starts").fail("at least one robot is needed");
+
+  const Field formation = top.get("formation");
+  formation.expect_map({"offsets_m", "edges"});
+  const Field offsets = formation.get("offsets_m");
+  sim.team.formation_offsets_m = offsets.points();
+  if (sim.team.formation_offsets_m.size() != sim.starts.size()) {
+    offsets.fail(fmt::format("{} offsets for {} robots", sim.team.formation_offsets_m.size(),
+                             sim.starts.size()));
+  }
+  if (auto edges = formation.find("edges")) {
+    for (const Field& edge : edges->items()) {
+      const std::vector<Field> ends = edge.items();
+      if (ends.size() != 2) edge.fail("expected [i, j]");
+      const long long a = ends[0].integer();
+      const long long b = ends[1].integer();
+      const auto n = static_cast<long long>(sim.starts.size());
+      if (a < 0 || a >= n || b < 0 || b >= n) {
+        edge.fail(fmt::format("edge [{}, {}] names a robot outside 0..{}", a, b, n - 1));
+      }
+      if (a == b) edge.fail("an edge must join two different robots");
+      sim.team.formation_edges.emplace_back(static_cast<int>(a), static_cast<int>(b));
+    }
+  }
+
+  if (auto comm = top.find("communication")) {
+    comm->expect_map({"range_m", "delay_steps", "drop_probability"});
+    if (auto v = comm->find("range_m")) {
+      sim.team.communication_range_m = v->positive();
+    }
+    if (auto v = comm->find("delay_steps")) {
+      if (v->integer() < 0) v->fail("must be >= 0");
+      sim.network.delay_steps = static_cast<int>(v->integer());
+    }
+    if (auto v = comm->find("drop_probability")) {
+      const double p = v->number();
+      if (p < 0.0 || p > 1.0) v->fail("must be in [0, 1]");
+      sim.network.drop_probability = p;
+    }
+  }
+
+  if (auto obstacles = top.find("obstacles")) {
+    for (const Field& o : obstacles->items()) {
+      o.expect_map({"name", "vertices_m", "motion"});
+      geometry::Polygon shape = read_polygon(o.get("vertices_m"));
+      sim::Motion motion = sim::Fixed{};
+      if (auto m = o.find("motion")) motion = read_motion(*m);
+      try {
+        sim.obstacles.emplace_back(std::move(shape), std::move(motion));
+      } catch (const Error& e) {
+        o.get("motion").fail(e.what());
+      }
+    }
+  }
+
+  if (auto v = top.find("controller")) {
+    s.controller = v->text();
+    const std::vector<std::string> names = control::controller_names();
+    if (std::find(names.begin(), names.end(), s.controller) == names.end()) {
+      v->fail(
+          fmt::format("unknown controller '{}' (valid: {})", s.controller, fmt::join(names, ", ")));
+    }
+  }
+  if (auto blocks = top.find("controllers")) {
+    blocks->expect_map({"distributed_cbf"});
+    if (auto b = blocks->find("distributed_cbf")) read_params(*b, s.controllers.distributed_cbf);
+  }
+
+  // Starting states: no robot inside an obstacle or overlapping another.
+  const double r = sim.team.robot_radius_m;
+  const Field start_list = robots.get("starts");
+  const std::vector<Field> start_items = start_list.items();
+  for (std::size_t i = 0; i < sim.starts.size(); ++i) {
+    const Vec2& p = sim.starts[i].position_m;
+    for (std::size_t o = 0; o < sim.obstacles.size(); ++o) {
+      const double d = geometry::signed_distance(sim.obstacles[o].shape_at_start(), p).distance_m;
+      if (d < r) {
+        start_items[i].fail(
+            fmt::format("robot {} starts {:.3f} m from obstacle {}, closer than its "
+                        "radius {} m (inside or touching it)",
+                        i, d, o, r));
+      }
+    }
+    for (std::size_t j = 0; j < i; ++j) {
+      const double d = (p - sim.starts[j].position_m).norm();
+      if (d < 2 * r) {
+        start_items[i].fail(
+            fmt::format("robot {} starts {:.3f} m from robot {}: the footprints "
+                        "(radius {} m) overlap",
+                        i, d, j, r));
+      }
+    }
+  }
+  try {
+    sim.validate();
+  } catch (const Error& e) {
+    top.fail(e.what());
+  }
+  return s;
+}
+
+Scenario load_scenario(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw Error(fmt::format("{}: cannot open the scenario file", file.string()));
+  std::stringstream text;
+  text << in.rdbuf();
+  return parse_scenario(text.str(), file.string());
+}
+
+}  // namespace safeform::scenario

@@ -1,0 +1,108 @@
+#include "safeform/scenario/scenario.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "safeform/core/error.hpp"
+
+namespace safeform::scenario {
+namespace {
+
+using ::testing::HasSubstr;
+
+const std::string kValid = R"(name: tiny
+dt_s: 0.1
+steps: 50
+goal_m: [1.0, 0.0]
+robots:
+  radius_m: 0.05
+  max_speed_mps: 0.2
+  starts: [[0, 0], [0.3, 0, 1.57]]
+formation:
+  offsets_m: [[-0.15, 0], [0.15, 0]]
+  edges: [[0, 1]]
+obstacles:
+  - vertices_m: [[0.5, 0.5], [0.7, 0.5], [0.7, 0.7]]
+    motion: {type: waypoints, waypoints_m: [[0, 0], [0.2, 0]], speed_mps: 0.1}
+controllers:
+  distributed_cbf: {pair_gain: 50, reserved_rows: 8}
+)";
+
+std::string error_of(const std::string& text) {
+  try {
+    (void)parse_scenario(text, "test.yaml");
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string replace(std::string text, const std::string& from, const std::string& to) {
+  const std::size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return text.replace(at, from.size(), to);
+}
+
+TEST(Scenario, ParsesAValidFile) {
+  const Scenario s = parse_scenario(kValid, "test.yaml");
+  EXPECT_EQ(s.simulation.name, "tiny");
+  EXPECT_EQ(s.simulation.steps, 50);
+  ASSERT_EQ(s.simulation.starts.size(), 2U);
+  EXPECT_DOUBLE_EQ(s.simulation.starts[1].heading_rad, 1.57);
+  EXPECT_EQ(s.simulation.team.formation_edges.size(), 1U);
+  ASSERT_EQ(s.simulation.obstacles.size(), 1U);
+  EXPECT_FALSE(s.simulation.obstacles[0].is_static());
+  EXPECT_DOUBLE_EQ(s.controllers.distributed_cbf.pair_gain, 50.0);
+  EXPECT_EQ(s.controllers.distributed_cbf.reserved_rows, 8);
+  EXPECT_EQ(s.controller, "distributed_cbf");
+}
+
+TEST(Scenario, EachProblemNamesFileLineAndField) {
+  EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\nspeed: 3")),
+              HasSubstr("test.yaml:4: speed: unknown key"));
+  EXPECT_THAT(error_of(replace(kValid, "dt_s: 0.1", "dt_s: fast")),
+              HasSubstr("test.yaml:2: dt_s: expected a number"));
+  EXPECT_THAT(error_of(replace(kValid, "dt_s: 0.1", "dt_s: -0.1")),
+              HasSubstr("test.yaml:2: dt_s: must be > 0"));
+  EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 0")),
+              HasSubstr("test.yaml:3: steps: must be a positive integer"));
+  EXPECT_THAT(
+      error_of(replace(kValid, "edges: [[0, 1]]", "edges: [[0, 2]]")),
+      HasSubstr("test.yaml:11: formation.edges[0]: edge [0, 2] names a robot outside 0..1"));
+  EXPECT_THAT(error_of(replace(kValid, "[[0.5, 0.5], [0.7, 0.5], [0.7, 0.7]]",
+                               "[[0, 0], [1, 1], [1, 0], [0, 1]]")),
+              HasSubstr("test.yaml:13: obstacles[0].vertices_m: polygon is self-intersecting"));
+  EXPECT_THAT(error_of(replace(kValid, "[0.3, 0, 1.57]", "[0.05, 0, 1.57]")),
+              HasSubstr("test.yaml:8: robots.starts[1]: robot 1 starts 0.050 m from robot 0"));
+  EXPECT_THAT(error_of(replace(kValid, "[[0, 0], [0.3, 0, 1.57]]", "[[0, 0], [0.6, 0.55]]")),
+              HasSubstr("robots.starts[1]: robot 1 starts"));
+  EXPECT_THAT(
+      error_of(replace(kValid, "{pair_gain: 50, reserved_rows: 8}", "{pair_gain: -1}")),
+      HasSubstr("controllers.distributed_cbf: distributed_cbf parameter pair_gain must be > 0"));
+  EXPECT_THAT(error_of(replace(kValid, "{pair_gain: 50, reserved_rows: 8}", "{gain: 1}")),
+              HasSubstr("controllers.distributed_cbf.gain: unknown key"));
+  EXPECT_THAT(error_of(replace(kValid, "type: waypoints", "type: teleport")),
+              HasSubstr("obstacles[0].motion.type: unknown motion type 'teleport'"));
+  EXPECT_THAT(error_of(replace(kValid, "  radius_m: 0.05\n", "")),
+              HasSubstr("test.yaml:6: robots: missing required key 'radius_m'"));
+  EXPECT_THAT(
+      error_of(replace(kValid, "offsets_m: [[-0.15, 0], [0.15, 0]]", "offsets_m: [[0, 0]]")),
+      HasSubstr("formation.offsets_m: 1 offsets for 2 robots"));
+  EXPECT_THAT(error_of("name: [unclosed"), HasSubstr("test.yaml:1: YAML syntax error"));
+  EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\ncontroller: magic")),
+              HasSubstr("controller: unknown controller 'magic' (valid: distributed_cbf)"));
+}
+
+TEST(Scenario, ShippedScenariosLoad) {
+  for (const char* name : {"narrow_passage"}) {
+    const std::string path = std::string(SAFEFORM_SCENARIO_DIR) + "/" + name + ".yaml";
+    EXPECT_NO_THROW((void)load_scenario(path)) << path;
+  }
+  EXPECT_THAT([] { (void)load_scenario("/nonexistent.yaml"); },
+              ::testing::ThrowsMessage<Error>(HasSubstr("/nonexistent.yaml: cannot open")));
+}
+
+}  // namespace
+}  // namespace safeform::scenario
