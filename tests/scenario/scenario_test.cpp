@@ -3,9 +3,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <string>
 
 #include "safeform/core/error.hpp"
+#include "safeform/metrics/metrics.hpp"
 
 namespace safeform::scenario {
 namespace {
@@ -95,11 +97,33 @@ TEST(Scenario, EachProblemNamesFileLineAndField) {
               HasSubstr("controller: unknown controller 'magic' (valid: distributed_cbf)"));
 }
 
-TEST(Scenario, ShippedScenariosLoad) {
-  for (const char* name : {"narrow_passage"}) {
-    const std::string path = std::string(SAFEFORM_SCENARIO_DIR) + "/" + name + ".yaml";
-    EXPECT_NO_THROW((void)load_scenario(path)) << path;
+TEST(Scenario, EveryShippedScenarioLoadsAndRunsToCompletion) {
+  int count = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(SAFEFORM_SCENARIO_DIR)) {
+    if (entry.path().extension() != ".yaml") continue;
+    ++count;
+    const Scenario s = load_scenario(entry.path());
+    const sim::RunRecord record =
+        sim::run_simulation(s.simulation, [&](int robot, const control::TeamSpec& team) {
+          return control::make_controller(s.controller, robot, team, s.controllers);
+        });
+    EXPECT_EQ(record.samples.size(), static_cast<std::size_t>(s.simulation.steps) + 1)
+        << entry.path() << " stopped early: " << sim::to_string(record.stop);
   }
+  EXPECT_GE(count, 6);
+}
+
+TEST(Scenario, NarrowPassageHasNoRobotRobotCollision) {
+  const Scenario s = load_scenario(std::string(SAFEFORM_SCENARIO_DIR) + "/narrow_passage.yaml");
+  const sim::RunRecord record =
+      sim::run_simulation(s.simulation, [&](int robot, const control::TeamSpec& team) {
+        return control::make_controller("distributed_cbf", robot, team, s.controllers);
+      });
+  const metrics::RunMetrics m = metrics::compute_metrics(s.simulation, record, "distributed_cbf");
+  EXPECT_GT(m.min_robot_robot_distance_m, 0.0);
+}
+
+TEST(Scenario, MissingFileIsAnError) {
   EXPECT_THAT([] { (void)load_scenario("/nonexistent.yaml"); },
               ::testing::ThrowsMessage<Error>(HasSubstr("/nonexistent.yaml: cannot open")));
 }

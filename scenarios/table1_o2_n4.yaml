@@ -1,0 +1,37 @@
+# Table I scenario: O = 2 moving obstacles, N = 4 robots (square, offsets ±0.2 m).
+# Parameters the paper states are kept (d_safe = 0.1 m, d_obs,safe = 0.08 m, goal [1.5, 0],
+# 1000 steps); dt = 0.1 s makes the horizon 100 s. Moving obstacles are 0.2 m squares
+# oscillating across the team's path; two fixed blocks sit beside it.
+name: table1_o2_n4
+dt_s: 0.1
+steps: 1000
+seed: 1
+goal_m: [1.5, 0.0]
+goal_tolerance_m: 0.05
+sensing_range_m: 1.5
+robots:
+  radius_m: 0.045  # keeps robots at d_safe = 0.1 m (centres) 1 cm apart
+  max_speed_mps: 0.2
+  dynamics: single_integrator
+  starts: [[-1.5, -0.2], [-1.1, -0.2], [-1.1, 0.2], [-1.5, 0.2]]
+formation:
+  offsets_m: [[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]]
+  edges: [[0, 1], [1, 2], [2, 3], [3, 0]]
+communication:
+  range_m: 1.2
+obstacles:
+  - name: block_north
+    vertices_m: [[-0.4, 0.75], [-0.1, 0.7], [-0.05, 0.95], [-0.35, 1.0]]
+  - name: block_south
+    vertices_m: [[0.3, -0.95], [0.6, -1.0], [0.65, -0.75], [0.35, -0.7]]
+  - name: mover_0
+    vertices_m: [[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]]
+    motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 16, phase_rad: 0}
+  - name: mover_1
+    vertices_m: [[0.5, -0.1], [0.7, -0.1], [0.7, 0.1], [0.5, 0.1]]
+    motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 18, phase_rad: 1.1}
+controller: distributed_cbf
+controllers:
+  distributed_cbf:
+    pair_distance_m: 0.1     # the paper's d_safe between robot centres
+    obstacle_margin_m: 0.08  # the paper's d_obs,safe
