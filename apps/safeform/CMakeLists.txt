@@ -1,5 +1,5 @@
 find_package(CLI11 REQUIRED)
-add_executable(safeform_cli main.cpp demo.cpp run.cpp)
+add_executable(safeform_cli main.cpp demo.cpp run.cpp svg.cpp)
 set_target_properties(safeform_cli PROPERTIES OUTPUT_NAME safeform)
 target_link_libraries(safeform_cli PRIVATE safeform::safeform CLI11::CLI11 fmt::fmt safeform_warnings)
 install(TARGETS safeform_cli)

@@ -11,6 +11,7 @@
 #include "safeform/core/error.hpp"
 #include "safeform/metrics/metrics.hpp"
 #include "safeform/scenario/scenario.hpp"
+#include "svg.hpp"
 
 namespace safeform::app {
 namespace {
@@ -93,9 +94,10 @@ int run_scenario(const RunOptions& options) {
   }
   write_file(out / "metrics.json", metrics::to_json(m));
   write_file(out / "trajectory.csv", trajectory_csv(record));
+  write_file(out / "trajectory.svg",
+             trajectory_svg(s.simulation, record, fmt::format("{} / {}", m.scenario, m.controller)));
   print_summary(m);
-  fmt::print("wrote {} and {}\n", (out / "metrics.json").string(),
-             (out / "trajectory.csv").string());
+  fmt::print("wrote metrics.json, trajectory.csv and trajectory.svg to {}\n", out.string());
   return 0;
 }
 

@@ -16,7 +16,8 @@ struct RunOptions {
   std::optional<long long> seed;          ///< overrides the scenario's seed
 };
 
-/// Runs a scenario, prints the Table I summary and writes metrics.json and trajectory.csv.
+/// Runs a scenario, prints the Table I summary and writes metrics.json, trajectory.csv and
+/// trajectory.svg.
 /// @returns the process exit code (0).
 /// @throws safeform::Error for invalid input (unreadable or invalid scenario, unknown controller).
 int run_scenario(const RunOptions& options);
