@@ -94,8 +94,9 @@ int run_scenario(const RunOptions& options) {
   }
   write_file(out / "metrics.json", metrics::to_json(m));
   write_file(out / "trajectory.csv", trajectory_csv(record));
-  write_file(out / "trajectory.svg",
-             trajectory_svg(s.simulation, record, fmt::format("{} / {}", m.scenario, m.controller)));
+  write_file(
+      out / "trajectory.svg",
+      trajectory_svg(s.simulation, record, fmt::format("{} / {}", m.scenario, m.controller)));
   print_summary(m);
   fmt::print("wrote metrics.json, trajectory.csv and trajectory.svg to {}\n", out.string());
   return 0;
