@@ -37,8 +37,9 @@ struct Frame {
 
 std::string polygon_points(const Frame& f, const geometry::Polygon& p) {
   std::string points;
-  for (const Vec2& v : p.vertices())
+  for (const Vec2& v : p.vertices()) {
     points += fmt::format("{:.1f},{:.1f} ", f.x(v.x()), f.y(v.y()));
+  }
   return points;
 }
 
@@ -48,6 +49,7 @@ std::string trajectory_svg(const sim::SimulationSpec& spec, const sim::RunRecord
                            const std::string& title) {
   const std::size_t instants = record.samples.size();
   std::vector<std::size_t> snapshots;
+  snapshots.reserve(kSnapshots);
   for (int s = 0; s < kSnapshots; ++s) {
     snapshots.push_back(
         instants <= 1 ? 0 : (instants - 1) * static_cast<std::size_t>(s) / (kSnapshots - 1));
