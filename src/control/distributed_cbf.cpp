@@ -67,12 +67,13 @@ StepStatus DistributedCbf::step(const AgentInput& in, AgentOutput& out) {
   const double nominal_cap = std::min(params_.nominal_speed_mps, team_.max_speed_mps);
   if (const double speed = nominal_.norm(); speed > nominal_cap) nominal_ *= nominal_cap / speed;
 
-  ensure_rows(static_cast<int>(in.inbox.size() + in.obstacles.size()) + kSpeedRows);
+  ensure_rows(static_cast<int>(in.sensed_robots_m.size() + in.obstacles.size()) + kSpeedRows);
   int m = 0;
   const double d2 = params_.pair_distance_m * params_.pair_distance_m;
-  for (const NeighborMessage& message : in.inbox) {
-    if (message.sender == robot_ || !message.position_m.allFinite()) continue;
-    const Vec2 p_ij = p - message.position_m;
+  const double range2 = team_.communication_range_m * team_.communication_range_m;
+  for (const Vec2& other : in.sensed_robots_m) {
+    const Vec2 p_ij = p - other;
+    if (!p_ij.allFinite() || p_ij.squaredNorm() > range2) continue;
     const double h = p_ij.squaredNorm() - d2;
     rows_(m, 0) = 2.0 * p_ij.x();
     rows_(m, 1) = 2.0 * p_ij.y();

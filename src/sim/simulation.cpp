@@ -63,6 +63,7 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
   std::vector<Vec2> points(count);
   std::vector<Vec2> velocities(count, Vec2::Zero());
   std::vector<std::vector<control::ObstacleEstimate>> perceived(count);
+  std::vector<std::vector<Vec2>> sensed_robots(count);
   std::vector<geometry::Polygon> shapes;
   std::vector<Vec2> obstacle_velocities;
 
@@ -96,12 +97,19 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
           perceived[i].push_back({shapes[o], obstacle_velocities[o], 0.0, 1.0});
         }
       }
+      sensed_robots[i].clear();
+      for (std::size_t j = 0; j < count; ++j) {
+        if (j != i && (points[j] - points[i]).norm() <= spec.sensing_range_m) {
+          sensed_robots[i].push_back(points[j]);
+        }
+      }
       control::AgentInput in;
       in.robot = static_cast<int>(i);
       in.time_s = t;
       in.self = {points[i], poses[i].heading_rad, velocities[i]};
       in.obstacles = perceived[i];
       in.inbox = net.inbox(static_cast<int>(i));
+      in.sensed_robots_m = sensed_robots[i];
       const auto start = std::chrono::steady_clock::now();
       const control::StepStatus status = controllers[i]->step(in, outputs[i]);
       const auto stop = std::chrono::steady_clock::now();

@@ -22,23 +22,16 @@ TeamSpec two_robots() {
   return team;
 }
 
-NeighborMessage at(int sender, const Vec2& p) {
-  NeighborMessage m;
-  m.sender = sender;
-  m.position_m = p;
-  return m;
-}
-
 TEST(DistributedCbf, RowsMatchHandComputedBarriers) {
   DistributedCbf controller(0, two_robots());
-  const std::vector<NeighborMessage> inbox{at(1, {0.3, 0.0})};
+  const std::vector<Vec2> sensed{{0.3, 0.0}, {5.0, 0.0}};  // the second is beyond R_c = 1 m
   const std::vector<ObstacleEstimate> obstacles{
       {geometry::Polygon({{0.0, 0.5}, {1.0, 0.5}, {1.0, 1.0}, {0.0, 1.0}}), Vec2::Zero(), 0.01,
        1.0}};
   AgentInput in;
   in.robot = 0;
   in.self.position_m = Vec2(0.0, 0.0);
-  in.inbox = inbox;
+  in.sensed_robots_m = sensed;
   in.obstacles = obstacles;
   AgentOutput out;
   ASSERT_EQ(controller.step(in, out), StepStatus::Ok);
@@ -94,11 +87,12 @@ TEST(DistributedCbf, ManyNeighboursGrowTheWorkspace) {
   for (int i = 0; i < 100; ++i) team.formation_offsets_m.emplace_back(0.0, 0.3 * i);
   DistributedCbfParams params;
   params.reserved_rows = 4;
+  team.communication_range_m = 100.0;
   DistributedCbf controller(0, team, params);
-  std::vector<NeighborMessage> inbox;
-  for (int i = 1; i < 100; ++i) inbox.push_back(at(i, Vec2(0.0, 0.3 * i)));
+  std::vector<Vec2> sensed;
+  for (int i = 1; i < 100; ++i) sensed.emplace_back(0.0, 0.3 * i);
   AgentInput in;
-  in.inbox = inbox;
+  in.sensed_robots_m = sensed;
   AgentOutput out;
   ASSERT_EQ(controller.step(in, out), StepStatus::Ok);
   EXPECT_EQ(out.qp_rows, 99 + 8);

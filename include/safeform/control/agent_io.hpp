@@ -64,6 +64,10 @@ struct AgentInput {
   RobotState self;                              ///< own state
   std::span<const ObstacleEstimate> obstacles;  ///< perceived obstacles within sensing range
   std::span<const NeighborMessage> inbox;       ///< messages received this step
+  /// Centres of the other robots the robot senses within sensing range [m] (true positions until
+  /// the perception issue lands). Collision avoidance reads these, not the inbox: a teammate that
+  /// is not a graph neighbour must still be avoided.
+  std::span<const Vec2> sensed_robots_m;
 };
 
 /// What a controller step returns besides its status.

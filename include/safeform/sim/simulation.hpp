@@ -73,7 +73,8 @@ using ControllerFactory =
 using ProgressCallback = std::function<void(int, int)>;
 
 /// Runs the loop with perception `oracle`: each robot receives the true polygons within
-/// sensing range, with their true velocities.
+/// sensing range, with their true velocities, and the true controlled points of the other robots
+/// within sensing range.
 /// @throws safeform::Error if the spec is invalid.
 [[nodiscard]] RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& make,
                                        const ProgressCallback& progress = {});
