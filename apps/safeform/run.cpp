@@ -67,11 +67,7 @@ int run_scenario(const RunOptions& options) {
     if (*options.seed < 0) throw Error("--seed must be >= 0");
     s.simulation.seed = static_cast<std::uint64_t>(*options.seed);
   }
-  // Build one controller first so an unknown name fails before the run starts.
-  (void)control::make_controller(s.controller, 0, s.simulation.team, s.controllers);
-  const auto make = [&](int robot, const control::TeamSpec& team) {
-    return control::make_controller(s.controller, robot, team, s.controllers);
-  };
+  const sim::ControllerFactory make = scenario::controller_factory(s);
   const bool terminal = isatty(fileno(stderr)) != 0;
   const auto start = std::chrono::steady_clock::now();
   const auto progress = [&](int done, int total) {

@@ -358,6 +358,17 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
   return s;
 }
 
+sim::ControllerFactory controller_factory(const Scenario& scenario,
+                                          std::string_view override_name) {
+  const std::string name(override_name.empty() ? scenario.controller : override_name);
+  const control::ControllerConfig config = scenario.controllers;
+  // Build one controller now so that an unknown name fails before the run starts.
+  (void)control::make_controller(name, 0, scenario.simulation.team, config);
+  return [name, config](int robot, const control::TeamSpec& team) {
+    return control::make_controller(name, robot, team, config);
+  };
+}
+
 Scenario load_scenario(const std::filesystem::path& file) {
   std::ifstream in(file);
   if (!in) throw Error(fmt::format("{}: cannot open the scenario file", file.string()));

@@ -103,10 +103,7 @@ TEST(Scenario, EveryShippedScenarioLoadsAndRunsToCompletion) {
     if (entry.path().extension() != ".yaml") continue;
     ++count;
     const Scenario s = load_scenario(entry.path());
-    const sim::RunRecord record =
-        sim::run_simulation(s.simulation, [&](int robot, const control::TeamSpec& team) {
-          return control::make_controller(s.controller, robot, team, s.controllers);
-        });
+    const sim::RunRecord record = sim::run_simulation(s.simulation, controller_factory(s));
     EXPECT_EQ(record.samples.size(), static_cast<std::size_t>(s.simulation.steps) + 1)
         << entry.path() << " stopped early: " << sim::to_string(record.stop);
   }
@@ -116,9 +113,7 @@ TEST(Scenario, EveryShippedScenarioLoadsAndRunsToCompletion) {
 TEST(Scenario, NarrowPassageHasNoRobotRobotCollision) {
   const Scenario s = load_scenario(std::string(SAFEFORM_SCENARIO_DIR) + "/narrow_passage.yaml");
   const sim::RunRecord record =
-      sim::run_simulation(s.simulation, [&](int robot, const control::TeamSpec& team) {
-        return control::make_controller("distributed_cbf", robot, team, s.controllers);
-      });
+      sim::run_simulation(s.simulation, controller_factory(s, "distributed_cbf"));
   const metrics::RunMetrics m = metrics::compute_metrics(s.simulation, record, "distributed_cbf");
   EXPECT_GT(m.min_robot_robot_distance_m, 0.0);
 }

@@ -19,6 +19,12 @@ struct Scenario {
   std::string controller = "distributed_cbf";  ///< controller used unless the caller picks one
 };
 
+/// Builds the scenario's controller (its `controller`, or `override_name` when not empty) for
+/// each robot, with the scenario's parameter blocks.
+/// @throws safeform::Error for an unknown controller name, before any run starts.
+[[nodiscard]] sim::ControllerFactory controller_factory(const Scenario& scenario,
+                                                        std::string_view override_name = {});
+
 /// Parses and validates scenario text; `source` names it in messages (a file path).
 /// @throws safeform::Error "SOURCE:LINE: FIELD: message" for the first problem found.
 [[nodiscard]] Scenario parse_scenario(std::string_view yaml_text, std::string_view source);
