@@ -60,7 +60,10 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
   std::vector<Pose2> poses = spec.starts;
   std::vector<control::NeighborMessage> messages(count);
   std::vector<control::AgentOutput> outputs(count);
-  std::vector<Vec2> points(count);
+  std::vector<Vec2> points(count);  // controlled points of the current state
+  for (std::size_t i = 0; i < count; ++i) {
+    points[i] = controlled_point(spec.dynamics, spec.unicycle, poses[i]);
+  }
   std::vector<Vec2> velocities(count, Vec2::Zero());
   std::vector<std::vector<control::ObstacleEstimate>> perceived(count);
   std::vector<std::vector<Vec2>> sensed_robots(count);
@@ -75,7 +78,6 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
   for (int k = 0; k < spec.steps; ++k) {
     const double t = k * spec.dt_s;
     for (std::size_t i = 0; i < count; ++i) {
-      points[i] = controlled_point(spec.dynamics, spec.unicycle, poses[i]);
       messages[i].sender = static_cast<int>(i);
       messages[i].stamp_s = t;
       messages[i].position_m = points[i];
@@ -133,12 +135,12 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
     if (progress) progress(k + 1, spec.steps);
 
     // Stops are judged on the state just reached.
-    std::vector<RobotSample> now(count);
+    Vec2 centre = Vec2::Zero();
     for (std::size_t i = 0; i < count; ++i) {
-      now[i].pose = poses[i];
-      now[i].point_m = controlled_point(spec.dynamics, spec.unicycle, poses[i]);
+      points[i] = controlled_point(spec.dynamics, spec.unicycle, poses[i]);
+      centre += points[i] / static_cast<double>(count);
     }
-    const bool at_goal = (formation_centre(now) - spec.team.goal_m).norm() <= spec.goal_tolerance_m;
+    const bool at_goal = (centre - spec.team.goal_m).norm() <= spec.goal_tolerance_m;
     const double t_next = (k + 1) * spec.dt_s;
     if (all_slow && !at_goal) {
       if (slow_since_s < 0.0) slow_since_s = t;
@@ -150,8 +152,13 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
     }
     if (spec.stop_at_goal && at_goal) record.stop = StopReason::GoalReached;
     if (record.stop != StopReason::StepLimit || k + 1 == spec.steps) {
+      std::vector<RobotSample> final_state(count);
+      for (std::size_t i = 0; i < count; ++i) {
+        final_state[i].pose = poses[i];
+        final_state[i].point_m = points[i];
+      }
       record.time_s.push_back(t_next);
-      record.samples.push_back(std::move(now));
+      record.samples.push_back(std::move(final_state));
       break;
     }
   }
