@@ -14,6 +14,10 @@ safeform_add_module(qp
   PUBLIC_DEPS safeform::core
   PRIVATE_DEPS fmt::fmt)
 
+safeform_add_module(barrier
+  SOURCES barrier/barrier.cpp
+  PUBLIC_DEPS safeform::geometry)
+
 safeform_add_module(control
   SOURCES control/agent_io.cpp control/registry.cpp control/distributed_cbf.cpp
   PUBLIC_DEPS safeform::geometry safeform::qp

@@ -24,6 +24,7 @@ safeform_add_test(qp_allocation_test qp qp/no_allocation_test.cpp)
 set_source_files_properties(qp/no_allocation_test.cpp PROPERTIES COMPILE_OPTIONS
                             -Wno-mismatched-new-delete)
 
+safeform_add_test(barrier_test barrier barrier/barrier_test.cpp)
 safeform_add_test(control_test control control/distributed_cbf_test.cpp)
 safeform_add_test(comm_test comm comm/network_test.cpp)
 safeform_add_test(sim_test sim sim/world_test.cpp sim/simulation_test.cpp)
