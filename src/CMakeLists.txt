@@ -18,6 +18,13 @@ safeform_add_module(barrier
   SOURCES barrier/barrier.cpp
   PUBLIC_DEPS safeform::geometry)
 
+find_package(tinyxml2 REQUIRED)
+safeform_add_module(behavior
+  SOURCES behavior/blackboard.cpp behavior/tree_node.cpp behavior/builtin_nodes.cpp
+          behavior/factory.cpp
+  PUBLIC_DEPS safeform::core
+  PRIVATE_DEPS fmt::fmt tinyxml2::tinyxml2)
+
 safeform_add_module(control
   SOURCES control/agent_io.cpp control/registry.cpp control/distributed_cbf.cpp
   PUBLIC_DEPS safeform::geometry safeform::qp

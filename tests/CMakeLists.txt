@@ -25,6 +25,12 @@ set_source_files_properties(qp/no_allocation_test.cpp PROPERTIES COMPILE_OPTIONS
                             -Wno-mismatched-new-delete)
 
 safeform_add_test(barrier_test barrier barrier/barrier_test.cpp)
+safeform_add_test(behavior_test behavior behavior/sequence_test.cpp behavior/fallback_test.cpp
+                  behavior/reactive_sequence_test.cpp behavior/reactive_fallback_test.cpp
+                  behavior/sequence_with_memory_test.cpp behavior/inverter_test.cpp
+                  behavior/force_success_test.cpp behavior/force_failure_test.cpp
+                  behavior/leaves_test.cpp behavior/xml_loader_test.cpp)
+target_link_libraries(behavior_test PRIVATE GTest::gmock)
 safeform_add_test(control_test control control/distributed_cbf_test.cpp)
 safeform_add_test(comm_test comm comm/network_test.cpp)
 safeform_add_test(sim_test sim sim/world_test.cpp sim/simulation_test.cpp)

@@ -1,0 +1,305 @@
+// The BehaviorTree.CPP v4 XML loader: valid documents, ports and blackboard references, SubTree
+// remapping, the TreeNodesModel writer, and malformed files with their messages and lines.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "fake_nodes.hpp"
+
+namespace safeform::behavior::test {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string fmt_line(int line) {
+  return "test.xml:" + std::to_string(line) + ":";
+}
+
+/// A condition with one port of each type; it succeeds when d_min > limit and records its inputs.
+struct Seen {
+  double d_min = 0.0;
+  int count = 0;
+  bool flag = false;
+  std::string label;
+  int ticks = 0;
+};
+
+class Threshold final : public ConditionNode {
+ public:
+  Threshold(const std::string& name, NodeConfig config, Seen* seen)
+      : ConditionNode(name, std::move(config)), seen_(seen) {}
+  static PortList provided_ports() {
+    return {input_port<double>("d_min", "0.4", "minimum distance [m]"),
+            input_port<int>("count", "number of things"),
+            input_port<bool>("flag", "false", "a flag"),
+            input_port<std::string>("label", "none", "a label"),
+            output_port<double>("out", "twice d_min")};
+  }
+
+ private:
+  NodeStatus tick() override {
+    seen_->d_min = require_input<double>("d_min");
+    seen_->count = require_input<int>("count");
+    seen_->flag = require_input<bool>("flag");
+    seen_->label = require_input<std::string>("label");
+    ++seen_->ticks;
+    set_output("out", 2.0 * seen_->d_min);
+    return seen_->d_min > 0.5 ? NodeStatus::Success : NodeStatus::Failure;
+  }
+  Seen* seen_;
+};
+
+struct Loader {
+  Seen seen;
+  Scripts scripts;
+  Factory factory;
+  Loader() {
+    factory.register_node_type<Threshold>("Threshold", &seen);
+    factory.register_node_type<ScriptedAction>("Act", &scripts);
+  }
+  Tree load(const std::string& xml, std::string_view tree = {}) {
+    factory.register_trees_from_text(xml, "test.xml");
+    return factory.create_tree(tree);
+  }
+};
+
+TEST(XmlLoader, CompactAndExplicitFormsWithLiteralsAndDefaults) {
+  Loader l;
+  Tree tree = l.load(R"(<root BTCPP_format="4" main_tree_to_execute="Main">
+  <BehaviorTree ID="Main">
+    <Sequence name="both">
+      <Threshold name="Compact?" count="3"/>
+      <Condition ID="Threshold" name="Explicit?" d_min="0.7" count="-2" flag="TRUE" label="hi"/>
+    </Sequence>
+  </BehaviorTree>
+  <TreeNodesModel><Condition ID="Whatever"/></TreeNodesModel>
+</root>)");
+  EXPECT_EQ(tree.tick_once(), NodeStatus::Failure);  // compact: default d_min 0.4 fails
+  EXPECT_EQ(l.seen.d_min, 0.4);
+  EXPECT_EQ(l.seen.count, 3);
+  EXPECT_FALSE(l.seen.flag);
+  EXPECT_EQ(l.seen.label, "none");
+  EXPECT_EQ(tree.nodes()[1]->name(), "Compact?");
+  EXPECT_EQ(tree.nodes()[2]->name(), "Explicit?");
+  EXPECT_EQ(tree.nodes()[0]->name(), "both");
+}
+
+TEST(XmlLoader, BlackboardReferencesReadAndWrite) {
+  Loader l;
+  Tree tree = l.load(R"(<root BTCPP_format="4">
+  <BehaviorTree ID="Main">
+    <Threshold d_min="{ distance }" count="{count}" flag="{=}" out="{doubled}"/>
+  </BehaviorTree>
+</root>)");
+  tree.root_blackboard()->set("distance", 0.9);
+  tree.root_blackboard()->set("count", 5);
+  tree.root_blackboard()->set("flag", true);
+  EXPECT_EQ(tree.tick_once(), NodeStatus::Success);
+  EXPECT_EQ(l.seen.d_min, 0.9);
+  EXPECT_EQ(l.seen.count, 5);
+  EXPECT_TRUE(l.seen.flag);
+  EXPECT_EQ(tree.root_blackboard()->get<double>("doubled"), 1.8);
+  // A string entry converts to the port's type; a missing entry is a clear error at tick time.
+  tree.root_blackboard()->set("distance", std::string("0.2"));
+  EXPECT_EQ(tree.tick_once(), NodeStatus::Failure);
+  Tree missing = l.factory.create_tree("Main");
+  try {
+    (void)missing.tick_once();
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("test.xml:3:"));
+    EXPECT_THAT(e.what(), HasSubstr("[d_min]"));
+  }
+}
+
+TEST(XmlLoader, SubTreeRemappingLiteralsAndAutoremap) {
+  Loader l;
+  Tree tree = l.load(R"(<root BTCPP_format="4" main_tree_to_execute="Main">
+  <BehaviorTree ID="Main">
+    <Sequence>
+      <SubTree ID="Check" name="first" limit="{parent_distance}" count="7"/>
+      <SubTree ID="Auto" _autoremap="true"/>
+    </Sequence>
+  </BehaviorTree>
+  <BehaviorTree ID="Check">
+    <Threshold d_min="{limit}" count="{count}" out="{result}"/>
+  </BehaviorTree>
+  <BehaviorTree ID="Auto">
+    <Threshold d_min="{shared}" count="1" out="{auto_out}"/>
+  </BehaviorTree>
+</root>)");
+  tree.root_blackboard()->set("parent_distance", 0.6);
+  tree.root_blackboard()->set("shared", 0.8);
+  EXPECT_EQ(tree.tick_once(), NodeStatus::Success);
+  EXPECT_EQ(l.seen.d_min, 0.8);  // the autoremapped subtree ran last
+  EXPECT_EQ(tree.root_blackboard()->get<double>("auto_out"), 1.6);
+  // "result" was written into the Check instance's own blackboard, not the parent's.
+  EXPECT_EQ(tree.root_blackboard()->find("result"), nullptr);
+  EXPECT_THAT(tree.structure(), HasSubstr("Check \"first\""));
+  EXPECT_THAT(tree.structure(), HasSubstr("    Threshold count={count} d_min={limit}"));
+}
+
+TEST(XmlLoader, MainTreeSelectionAndIncludes) {
+  const auto dir = std::filesystem::temp_directory_path() / "safeform_xml_include_test";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "sub.xml") << R"(<root BTCPP_format="4">
+  <BehaviorTree ID="Leaf"><AlwaysFailure/></BehaviorTree>
+</root>)";
+  std::ofstream(dir / "main.xml") << R"(<root BTCPP_format="4" main_tree_to_execute="Top">
+  <include path="sub.xml"/>
+  <BehaviorTree ID="Top"><Inverter><SubTree ID="Leaf"/></Inverter></BehaviorTree>
+</root>)";
+  Factory factory;
+  factory.register_trees_from_file(dir / "main.xml");
+  EXPECT_EQ(factory.tree_ids(), (std::vector<std::string>{"Leaf", "Top"}));
+  Tree tree = factory.create_tree();  // main_tree_to_execute
+  EXPECT_EQ(tree.tick_once(), NodeStatus::Success);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(XmlLoader, MissingFormatOnlyWarns) {
+  Factory factory;
+  factory.register_trees_from_text("<root><BehaviorTree><AlwaysSuccess/></BehaviorTree></root>",
+                                   "old.xml");
+  ASSERT_EQ(factory.warnings().size(), 1U);
+  EXPECT_THAT(factory.warnings()[0], HasSubstr("old.xml:1:"));
+  EXPECT_EQ(factory.create_tree().tick_once(), NodeStatus::Success);
+}
+
+TEST(XmlLoader, TreeNodesModelListsCustomNodesOnly) {
+  Loader l;
+  const std::string xml = l.factory.tree_nodes_model_xml();
+  EXPECT_THAT(xml, HasSubstr("<root BTCPP_format=\"4\">"));
+  EXPECT_THAT(xml, HasSubstr("<Condition ID=\"Threshold\">"));
+  EXPECT_THAT(
+      xml, HasSubstr("<input_port name=\"d_min\" type=\"double\" default=\"0.4\">minimum distance "
+                     "[m]</input_port>"));
+  EXPECT_THAT(xml, HasSubstr("<output_port name=\"out\" type=\"double\">"));
+  EXPECT_THAT(xml, HasSubstr("<Action ID=\"Act\"/>"));
+  EXPECT_EQ(xml.find("Sequence"), std::string::npos);
+  // The model is itself a loadable document (no trees in it).
+  Factory other;
+  EXPECT_NO_THROW(other.register_trees_from_text(xml, "model.xml"));
+}
+
+/// A malformed document, the message it must produce and the line it must name.
+struct Malformed {
+  const char* label;
+  const char* xml;
+  const char* message;
+  int line;
+};
+
+class XmlLoaderRejects : public ::testing::TestWithParam<Malformed> {};
+
+TEST_P(XmlLoaderRejects, WithMessageAndLine) {
+  const Malformed& c = GetParam();
+  Loader l;
+  try {
+    (void)l.load(c.xml, "Main");
+    FAIL() << c.label << ": loaded";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr(fmt_line(c.line))) << c.label << ": " << e.what();
+    EXPECT_THAT(e.what(), HasSubstr(c.message)) << c.label;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, XmlLoaderRejects,
+    ::testing::Values(
+        Malformed{"unclosed element",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n<Sequence>\n</root>",
+                  "malformed XML", 3},  // tinyxml2 names the unclosed element's line
+        Malformed{"wrong root", "<tree BTCPP_format=\"4\">\n</tree>",
+                  "must have a root node called <root>", 1},
+        Malformed{"format 3", "<root BTCPP_format=\"3\">\n</root>",
+                  "BTCPP_format=\"3\" is not supported", 1},
+        Malformed{"unknown node",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n<Sequence>\n<Foo/>\n"
+                  "</Sequence>\n</BehaviorTree>\n</root>",
+                  "node not recognized: Foo", 4},
+        Malformed{"question mark in ID",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n"
+                  "<Condition ID=\"ObstacleTooClose?\"/>\n</BehaviorTree>\n</root>",
+                  "node not recognized: ObstacleTooClose?", 3},
+        Malformed{"undeclared port",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n"
+                  "<Threshold count=\"1\" dmin=\"0.4\"/>\n</BehaviorTree>\n</root>",
+                  "a port with name [dmin] is found in the XML", 3},
+        Malformed{"control without children",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n<Fallback/>\n"
+                  "</BehaviorTree>\n</root>",
+                  "control node Fallback needs at least one child", 3},
+        Malformed{"condition with a child",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n<Threshold count=\"1\">\n"
+                  "<AlwaysSuccess/>\n</Threshold>\n</BehaviorTree>\n</root>",
+                  "Condition Threshold must have no children, has 1", 3},
+        Malformed{"two roots in a tree",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n<AlwaysSuccess/>\n"
+                  "<AlwaysFailure/>\n</BehaviorTree>\n</root>",
+                  "must have exactly one child, has 2", 2},
+        Malformed{"literal that does not parse",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n\n"
+                  "<Threshold count=\"1\" d_min=\"0.4m\"/>\n</BehaviorTree>\n</root>",
+                  "port [d_min] of Threshold: '0.4m' is not a valid double", 4},
+        Malformed{"int literal",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n"
+                  "<Threshold count=\"2.5\"/>\n</BehaviorTree>\n</root>",
+                  "'2.5' is not a valid int", 3},
+        Malformed{"bool literal",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n"
+                  "<Threshold count=\"2\" flag=\"yes\"/>\n</BehaviorTree>\n</root>",
+                  "'yes' is not a valid bool", 3},
+        Malformed{"missing required port",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n"
+                  "<Threshold/>\n</BehaviorTree>\n</root>",
+                  "Threshold needs input port [count], which has no default", 3},
+        Malformed{"output port literal",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n"
+                  "<Threshold count=\"1\" out=\"3\"/>\n</BehaviorTree>\n</root>",
+                  "output port [out] of Threshold must name a blackboard key", 3},
+        Malformed{"script attribute",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n"
+                  "<AlwaysSuccess _skipIf=\"x == 1\"/>\n</BehaviorTree>\n</root>",
+                  "attribute [_skipIf] holds a script", 3},
+        Malformed{"ID in the compact form",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n"
+                  "<AlwaysSuccess ID=\"AlwaysSuccess\"/>\n</BehaviorTree>\n</root>",
+                  "attribute [ID] is not allowed", 3},
+        Malformed{"explicit form without ID",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n"
+                  "<Action name=\"x\"/>\n</BehaviorTree>\n</root>",
+                  "<Action> needs an ID", 3},
+        Malformed{"subtree cycle",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n<SubTree ID=\"A\"/>\n"
+                  "</BehaviorTree>\n<BehaviorTree ID=\"A\">\n<Sequence>\n<SubTree ID=\"B\"/>\n"
+                  "</Sequence>\n</BehaviorTree>\n<BehaviorTree ID=\"B\">\n<SubTree ID=\"A\"/>\n"
+                  "</BehaviorTree>\n</root>",
+                  "makes a cycle: Main -> A -> B -> A", 11},
+        Malformed{"unknown subtree",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n"
+                  "<SubTree ID=\"Nope\"/>\n</BehaviorTree>\n</root>",
+                  "no tree with that ID is loaded", 3},
+        Malformed{
+            "duplicate tree",
+            "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n"
+            "<AlwaysSuccess/>\n</BehaviorTree>\n<BehaviorTree ID=\"Main\">\n<AlwaysSuccess/>\n"
+            "</BehaviorTree>\n</root>",
+            "tree 'Main' is defined twice", 5},
+        Malformed{"key bound with two types",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n"
+                  "<Sequence>\n<Threshold count=\"{x}\"/>\n<Threshold count=\"1\" d_min=\"{x}\"/>\n"
+                  "</Sequence>\n</BehaviorTree>\n</root>",
+                  "binds blackboard key 'x' as double, but another port binds it as int", 5}),
+    [](const ::testing::TestParamInfo<Malformed>& param_info) {
+      std::string name = param_info.param.label;
+      for (char& c : name) {
+        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+      }
+      return name;
+    });
+
+}  // namespace
+}  // namespace safeform::behavior::test
