@@ -35,6 +35,9 @@ obstacles:
     motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.15, period_s: 20.0, phase_rad: 3.14159}
 controller: distributed_cbf
 controllers:
+  composed:
+    robot_distance_m: 0.1    # the paper's d_safe between robot centres
+    obstacle_margin_m: 0.08  # the paper's d_obs,safe
   distributed_cbf:
     pair_distance_m: 0.1     # the paper's d_safe between robot centres
     obstacle_margin_m: 0.08  # the paper's d_obs,safe

@@ -32,6 +32,9 @@ obstacles:
     motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 18, phase_rad: 1.1}
 controller: distributed_cbf
 controllers:
+  composed:
+    robot_distance_m: 0.1    # the paper's d_safe between robot centres
+    obstacle_margin_m: 0.08  # the paper's d_obs,safe
   distributed_cbf:
     pair_distance_m: 0.1     # the paper's d_safe between robot centres
     obstacle_margin_m: 0.08  # the paper's d_obs,safe

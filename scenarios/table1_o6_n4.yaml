@@ -44,6 +44,9 @@ obstacles:
     motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 26, phase_rad: 5.5}
 controller: distributed_cbf
 controllers:
+  composed:
+    robot_distance_m: 0.1    # the paper's d_safe between robot centres
+    obstacle_margin_m: 0.08  # the paper's d_obs,safe
   distributed_cbf:
     pair_distance_m: 0.1     # the paper's d_safe between robot centres
     obstacle_margin_m: 0.08  # the paper's d_obs,safe

@@ -25,9 +25,15 @@ safeform_add_module(behavior
   PUBLIC_DEPS safeform::core
   PRIVATE_DEPS fmt::fmt tinyxml2::tinyxml2)
 
+# The default behavior tree is compiled in, so the controller works wherever it is installed.
+file(READ ${PROJECT_SOURCE_DIR}/trees/formation.xml SAFEFORM_FORMATION_TREE_XML)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+             ${PROJECT_SOURCE_DIR}/trees/formation.xml)
+configure_file(control/default_tree.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_tree.cpp @ONLY)
 safeform_add_module(control
   SOURCES control/agent_io.cpp control/registry.cpp control/distributed_cbf.cpp
-  PUBLIC_DEPS safeform::geometry safeform::qp
+          control/composed.cpp control/composed_nodes.cpp ${CMAKE_CURRENT_BINARY_DIR}/default_tree.cpp
+  PUBLIC_DEPS safeform::geometry safeform::qp safeform::barrier safeform::behavior
   PRIVATE_DEPS fmt::fmt)
 
 safeform_add_module(comm

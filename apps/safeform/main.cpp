@@ -7,6 +7,7 @@
 #include "demo.hpp"
 #include "run.hpp"
 #include "safeform/core/error.hpp"
+#include "tree.hpp"
 
 namespace {
 
@@ -40,16 +41,29 @@ int run_cli(int argc, char** argv) {
   run_cmd->add_option("--out", run.out_dir, "Output folder (default out/<scenario name>)");
   run_cmd->add_option("--steps", run.steps, "Step limit (overrides the file)");
   run_cmd->add_option("--seed", run.seed, "Seed (overrides the file)");
+  run_cmd->add_option("--trace", run.trace_robot,
+                      "Write this robot's per-step controller internals to trace_robot<N>.jsonl");
 
   std::string validate_path;
   CLI::App* validate_cmd =
       app.add_subcommand("validate", "Check a scenario file without running it");
   validate_cmd->add_option("scenario", validate_path, "Scenario file (YAML)")->required();
 
+  std::string tree_path;
+  bool tree_models = false;
+  CLI::App* tree_cmd = app.add_subcommand(
+      "tree", "Check a behavior-tree file (default: the built-in trees/formation.xml)");
+  tree_cmd->add_option("file", tree_path, "Behavior-tree XML (BehaviorTree.CPP v4 format)");
+  tree_cmd->add_flag("--models", tree_models,
+                     "Print the TreeNodesModel of every composed-controller node (for Groot2)");
+
   CLI11_PARSE(app, argc, argv);
   if (demo_cmd->parsed()) return safeform::app::run_demo(demo);
   if (run_cmd->parsed()) return safeform::app::run_scenario(run);
   if (validate_cmd->parsed()) return safeform::app::validate_scenario(validate_path);
+  if (tree_cmd->parsed()) {
+    return tree_models ? safeform::app::print_tree_models() : safeform::app::check_tree(tree_path);
+  }
   return 0;
 }
 

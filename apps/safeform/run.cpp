@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "safeform/core/error.hpp"
 #include "safeform/metrics/metrics.hpp"
@@ -33,6 +34,38 @@ std::string trajectory_csv(const sim::RunRecord& record) {
     }
   }
   return csv;
+}
+
+// One JSON object per step: time, mode, status, the controller's named values and its QP rows.
+// Non-finite values (an empty level's +∞) are written as null.
+std::string trace_jsonl(const sim::RunRecord& record, int robot) {
+  const auto number = [](double v) {
+    return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+  };
+  std::string out;
+  for (std::size_t k = 0; k < record.trace.size(); ++k) {
+    const sim::RobotSample& sample = record.samples[k][static_cast<std::size_t>(robot)];
+    nlohmann::ordered_json line;
+    line["t_s"] = record.time_s[k];
+    line["mode"] = sample.mode;
+    line["status"] = control::to_string(sample.status);
+    line["u_mps"] = {sample.command_mps.x(), sample.command_mps.y()};
+    nlohmann::ordered_json values = nlohmann::ordered_json::object();
+    for (const auto& [name, value] : record.trace[k].values) values[name] = number(value);
+    line["values"] = values;
+    nlohmann::ordered_json rows = nlohmann::ordered_json::array();
+    for (const control::TracedRow& row : record.trace[k].rows) {
+      rows.push_back({{"row", row.label},
+                      {"h", number(row.h)},
+                      {"gate", row.gate},
+                      {"multiplier", row.multiplier},
+                      {"active", row.multiplier > 0.0}});
+    }
+    line["rows"] = rows;
+    out += line.dump();
+    out += '\n';
+  }
+  return out;
 }
 
 void print_summary(const metrics::RunMetrics& m) {
@@ -67,6 +100,8 @@ int run_scenario(const RunOptions& options) {
     if (*options.seed < 0) throw Error("--seed must be >= 0");
     s.simulation.seed = static_cast<std::uint64_t>(*options.seed);
   }
+  if (options.trace_robot) s.simulation.trace_robot = *options.trace_robot;
+  s.simulation.validate();
   const sim::ControllerFactory make = scenario::controller_factory(s);
   const bool terminal = isatty(fileno(stderr)) != 0;
   const auto start = std::chrono::steady_clock::now();
@@ -94,7 +129,13 @@ int run_scenario(const RunOptions& options) {
       out / "trajectory.svg",
       trajectory_svg(s.simulation, record, fmt::format("{} / {}", m.scenario, m.controller)));
   print_summary(m);
-  fmt::print("wrote metrics.json, trajectory.csv and trajectory.svg to {}\n", out.string());
+  std::string written = "metrics.json, trajectory.csv and trajectory.svg";
+  if (options.trace_robot) {
+    const std::string trace_file = fmt::format("trace_robot{}.jsonl", *options.trace_robot);
+    write_file(out / trace_file, trace_jsonl(record, *options.trace_robot));
+    written = fmt::format("metrics.json, trajectory.csv, trajectory.svg and {}", trace_file);
+  }
+  fmt::print("wrote {} to {}\n", written, out.string());
   return 0;
 }
 

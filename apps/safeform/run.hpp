@@ -14,10 +14,11 @@ struct RunOptions {
   std::string out_dir;                    ///< output folder; empty: out/<scenario name>
   std::optional<int> steps;               ///< overrides the scenario's step limit
   std::optional<long long> seed;          ///< overrides the scenario's seed
+  std::optional<int> trace_robot;         ///< write this robot's controller internals
 };
 
 /// Runs a scenario, prints the Table I summary and writes metrics.json, trajectory.csv and
-/// trajectory.svg.
+/// trajectory.svg (and trace_robot<N>.jsonl with a trace robot).
 /// @returns the process exit code (0).
 /// @throws safeform::Error for invalid input (unreadable or invalid scenario, unknown controller).
 int run_scenario(const RunOptions& options);

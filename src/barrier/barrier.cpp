@@ -1,9 +1,11 @@
 #include "safeform/barrier/barrier.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include "safeform/core/error.hpp"
+#include "safeform/geometry/convex_hull.hpp"
 #include "safeform/geometry/signed_distance.hpp"
 
 namespace safeform::barrier {
@@ -12,6 +14,21 @@ BarrierValue obstacle_barrier(const geometry::Polygon& polygon, const Vec2& velo
                               const Vec2& position_m, double clearance_m) {
   const geometry::SignedDistance sd = geometry::signed_distance(polygon, position_m);
   return {sd.distance_m - clearance_m, sd.gradient, -sd.gradient.dot(velocity_mps)};
+}
+
+BarrierValue swept_obstacle_barrier(const geometry::Polygon& polygon, const Vec2& velocity_mps,
+                                    const Vec2& acceleration_mps2, const Vec2& position_m,
+                                    double clearance_m, double lookahead_s) {
+  const Vec2 sweep = lookahead_s * velocity_mps;
+  if (!(sweep.norm() > 1e-6)) {
+    return obstacle_barrier(polygon, velocity_mps, position_m, clearance_m);
+  }
+  std::vector<Vec2> points = polygon.vertices();
+  for (const Vec2& v : polygon.vertices()) points.push_back(v + sweep);
+  const geometry::Polygon swept(geometry::convex_hull(points));
+  BarrierValue value = obstacle_barrier(swept, velocity_mps, position_m, clearance_m);
+  value.dh_dt -= lookahead_s * std::max(0.0, value.gradient.dot(acceleration_mps2));
+  return value;
 }
 
 BarrierValue pair_barrier(const Vec2& position_m, const Vec2& partner_m, double min_distance_m,

@@ -7,11 +7,12 @@
 namespace safeform::control {
 
 std::vector<std::string> controller_names() {
-  return {"distributed_cbf"};
+  return {"composed", "distributed_cbf"};
 }
 
 std::unique_ptr<Controller> make_controller(std::string_view name, int robot, const TeamSpec& team,
                                             const ControllerConfig& config) {
+  if (name == "composed") return std::make_unique<ComposedController>(robot, team, config.composed);
   if (name == "distributed_cbf") {
     return std::make_unique<DistributedCbf>(robot, team, config.distributed_cbf);
   }

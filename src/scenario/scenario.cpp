@@ -194,6 +194,10 @@ void read_params(const Field& f, Params& params) {
           v->fail("out of range");
         }
         field = static_cast<int>(value);
+      } else if constexpr (std::is_same_v<std::decay_t<decltype(field)>, bool>) {
+        field = v->boolean();
+      } else if constexpr (std::is_same_v<std::decay_t<decltype(field)>, std::string>) {
+        field = v->text();
       } else {
         field = v->number();
       }
@@ -321,7 +325,15 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
     }
   }
   if (auto blocks = top.find("controllers")) {
-    blocks->expect_map({"distributed_cbf"});
+    blocks->expect_map({"composed", "distributed_cbf"});
+    if (auto b = blocks->find("composed")) {
+      read_params(*b, s.controllers.composed);
+      // A relative tree file is relative to the scenario file.
+      std::string& tree = s.controllers.composed.tree_file;
+      if (!tree.empty() && std::filesystem::path(tree).is_relative()) {
+        tree = (std::filesystem::path(source).parent_path() / tree).lexically_normal().string();
+      }
+    }
     if (auto b = blocks->find("distributed_cbf")) read_params(*b, s.controllers.distributed_cbf);
   }
 

@@ -25,6 +25,10 @@ void SimulationSpec::validate() const {
   if (!(team.robot_radius_m > 0.0)) fail("robot radius must be > 0");
   if (!(team.max_speed_mps > 0.0)) fail("max speed must be > 0");
   if (!(sensing_range_m > 0.0)) fail("sensing_range_m must be > 0");
+  if (trace_robot < -1 || trace_robot >= team.size()) {
+    fail(fmt::format("trace_robot {} is not a robot of the team (0..{})", trace_robot,
+                     team.size() - 1));
+  }
   if (!(goal_tolerance_m > 0.0)) fail("goal_tolerance_m must be > 0");
   if (!(deadlock_duration_s > 0.0)) fail("deadlock_duration_s must be > 0");
   network.validate();
@@ -69,6 +73,7 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
   std::vector<std::vector<Vec2>> sensed_robots(count);
   std::vector<geometry::Polygon> shapes;
   std::vector<Vec2> obstacle_velocities;
+  std::vector<Vec2> obstacle_accelerations;
 
   RunRecord record;
   const int expected_samples = spec.steps + 1;
@@ -87,16 +92,19 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
     net.exchange(k, messages, points);
     shapes.clear();
     obstacle_velocities.clear();
+    obstacle_accelerations.clear();
     for (const MovingObstacle& o : spec.obstacles) {
       shapes.push_back(o.shape_at(t));
       obstacle_velocities.push_back(o.velocity_mps(t));
+      obstacle_accelerations.push_back(o.acceleration_mps2(t));
     }
     std::vector<RobotSample> samples(count);
     for (std::size_t i = 0; i < count; ++i) {
       perceived[i].clear();
       for (std::size_t o = 0; o < shapes.size(); ++o) {
         if (geometry::signed_distance(shapes[o], points[i]).distance_m <= spec.sensing_range_m) {
-          perceived[i].push_back({shapes[o], obstacle_velocities[o], 0.0, 1.0});
+          perceived[i].push_back(
+              {shapes[o], obstacle_velocities[o], obstacle_accelerations[o], 0.0, 1.0});
         }
       }
       sensed_robots[i].clear();
@@ -122,6 +130,9 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
                     status,
                     outputs[i].mode,
                     std::chrono::duration<double>(stop - start).count()};
+      if (static_cast<int>(i) == spec.trace_robot) {
+        controllers[i]->trace(record.trace.emplace_back());
+      }
     }
     bool all_slow = true;
     for (std::size_t i = 0; i < count; ++i) {

@@ -87,12 +87,21 @@ Vec2 Oscillation::velocity_at(double t_s) const {
   return amplitude_m * omega * std::cos(omega * t_s + phase_rad) * axis;
 }
 
+Vec2 Oscillation::acceleration_at(double t_s) const {
+  const double omega = 2.0 * std::numbers::pi / period_s;
+  return -amplitude_m * omega * omega * std::sin(omega * t_s + phase_rad) * axis;
+}
+
 Vec2 MovingObstacle::offset_m(double t_s) const {
   return std::visit([&](const auto& m) { return m.offset_m(t_s); }, motion_);
 }
 
 Vec2 MovingObstacle::velocity_mps(double t_s) const {
   return std::visit([&](const auto& m) { return m.velocity_at(t_s); }, motion_);
+}
+
+Vec2 MovingObstacle::acceleration_mps2(double t_s) const {
+  return std::visit([&](const auto& m) { return m.acceleration_at(t_s); }, motion_);
 }
 
 geometry::Polygon MovingObstacle::shape_at(double t_s) const {

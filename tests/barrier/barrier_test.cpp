@@ -64,6 +64,55 @@ TEST(Barrier, ObstacleMatchesFiniteDifferencesOnRandomPolygons) {
   EXPECT_GT(checked, 200);
 }
 
+TEST(Barrier, SweptObstacleMatchesFiniteDifferencesAndContainsTheSweep) {
+  const geometry::Polygon square({{-0.1, -0.1}, {0.1, -0.1}, {0.1, 0.1}, {-0.1, 0.1}});
+  const Vec2 velocity(0.0, 0.3);
+  const double lookahead = 1.0;
+  const Field field = [&](const Vec2& q, double t) {
+    return swept_obstacle_barrier(square.transformed(Pose2{velocity * t, 0.0}), velocity,
+                                  Vec2::Zero(), q, 0.05, lookahead);
+  };
+  for (const Vec2& p : {Vec2(0.5, 0.1), Vec2(0.4, 0.9), Vec2(-0.3, -0.5), Vec2(0.05, 0.7)}) {
+    expect_matches_finite_differences(field, p, 1e-6);
+  }
+  // A point the obstacle reaches within the look-ahead is already unsafe (inside the sweep);
+  // the plain barrier still calls it clear.
+  const Vec2 ahead(0.0, 0.35);
+  EXPECT_LT(swept_obstacle_barrier(square, velocity, Vec2::Zero(), ahead, 0.05, lookahead).h, 0.0);
+  EXPECT_GT(obstacle_barrier(square, velocity, ahead, 0.05).h, 0.0);
+  // Behind the obstacle and beside the sweep it agrees with the plain barrier.
+  const Vec2 beside(0.5, 0.0);
+  EXPECT_NEAR(swept_obstacle_barrier(square, velocity, Vec2::Zero(), beside, 0.05, lookahead).h,
+              obstacle_barrier(square, velocity, beside, 0.05).h, 1e-12);
+  // No look-ahead or no motion: exactly the plain barrier.
+  EXPECT_EQ(swept_obstacle_barrier(square, velocity, Vec2::Zero(), ahead, 0.05, 0.0).h,
+            obstacle_barrier(square, velocity, ahead, 0.05).h);
+  EXPECT_EQ(swept_obstacle_barrier(square, Vec2::Zero(), Vec2::Zero(), ahead, 0.05, 1.0).h,
+            obstacle_barrier(square, Vec2::Zero(), ahead, 0.05).h);
+}
+
+TEST(Barrier, SweptObstacleTimeDerivativeBoundsTheAcceleratingSweep) {
+  // The obstacle accelerates: P(t) = P + v t + a t²/2, v(t) = v + a t. Ahead of it (leading face)
+  // the bound is exact; beside or behind it the true ∂h/∂t is larger (the bound is conservative).
+  const geometry::Polygon square({{-0.1, -0.1}, {0.1, -0.1}, {0.1, 0.1}, {-0.1, 0.1}});
+  const Vec2 v0(0.0, 0.2);
+  const Vec2 a(0.0, 0.1);
+  const double lookahead = 1.0;
+  const auto h_at = [&](const Vec2& q, double t) {
+    const Vec2 offset = v0 * t + 0.5 * a * t * t;
+    return swept_obstacle_barrier(square.transformed(Pose2{offset, 0.0}), v0 + a * t, a, q, 0.05,
+                                  lookahead);
+  };
+  for (const Vec2& q : {Vec2(0.0, 0.8), Vec2(0.05, 0.6), Vec2(0.5, 0.0), Vec2(0.0, -0.5)}) {
+    const double fd = (h_at(q, kStep).h - h_at(q, -kStep).h) / (2 * kStep);
+    const BarrierValue value = h_at(q, 0.0);
+    EXPECT_GE(fd, value.dh_dt - 1e-6);
+    if (q.y() > 0.5) {
+      EXPECT_NEAR(fd, value.dh_dt, 1e-6);  // closest point on the leading face
+    }
+  }
+}
+
 TEST(Barrier, PairFormationAndConnectivityMatchFiniteDifferences) {
   Rng rng(12);
   for (int trial = 0; trial < 500; ++trial) {

@@ -26,8 +26,8 @@ TEST(DistributedCbf, RowsMatchHandComputedBarriers) {
   DistributedCbf controller(0, two_robots());
   const std::vector<Vec2> sensed{{0.3, 0.0}, {5.0, 0.0}};  // the second is beyond R_c = 1 m
   const std::vector<ObstacleEstimate> obstacles{
-      {geometry::Polygon({{0.0, 0.5}, {1.0, 0.5}, {1.0, 1.0}, {0.0, 1.0}}), Vec2::Zero(), 0.01,
-       1.0}};
+      {geometry::Polygon({{0.0, 0.5}, {1.0, 0.5}, {1.0, 1.0}, {0.0, 1.0}}), Vec2::Zero(),
+       Vec2::Zero(), 0.01, 1.0}};
   AgentInput in;
   in.robot = 0;
   in.self.position_m = Vec2(0.0, 0.0);
@@ -70,9 +70,10 @@ TEST(DistributedCbf, InfeasibleQpStops) {
   // Inside the margin of two facing walls: each row demands moving away from its wall.
   DistributedCbf controller(0, two_robots());
   const std::vector<ObstacleEstimate> walls{
-      {geometry::Polygon({{-1.0, 0.05}, {1.0, 0.05}, {1.0, 0.5}, {-1.0, 0.5}}), Vec2::Zero(), 0, 1},
-      {geometry::Polygon({{-1.0, -0.5}, {1.0, -0.5}, {1.0, -0.05}, {-1.0, -0.05}}), Vec2::Zero(), 0,
-       1}};
+      {geometry::Polygon({{-1.0, 0.05}, {1.0, 0.05}, {1.0, 0.5}, {-1.0, 0.5}}), Vec2::Zero(),
+       Vec2::Zero(), 0, 1},
+      {geometry::Polygon({{-1.0, -0.5}, {1.0, -0.5}, {1.0, -0.05}, {-1.0, -0.05}}), Vec2::Zero(),
+       Vec2::Zero(), 0, 1}};
   AgentInput in;
   in.obstacles = walls;
   AgentOutput out;

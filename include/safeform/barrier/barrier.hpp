@@ -40,6 +40,20 @@ struct CbfRow {
                                             const Vec2& velocity_mps, const Vec2& position_m,
                                             double clearance_m);
 
+/// Swept obstacle barrier: the obstacle barrier of the region the polygon sweeps over the next
+/// `lookahead_s` seconds at constant velocity, conv(P ∪ P + T·v_obs), so that a robot keeps out of
+/// a moving obstacle's path, not only clear of where it is now (an obstacle faster than the robot
+/// cannot otherwise be escaped once it is close). Its trailing face moves with v_obs and its
+/// leading face with v_obs + T·a_obs, so ∂h/∂t is bounded below by
+/// −∇hᵀv_obs − T·max(0, ∇hᵀa_obs), which is what dh_dt returns (exact when a_obs = 0: a robust
+/// time-varying CBF). lookahead_s = 0, or a still obstacle, gives obstacle_barrier. The hull fills
+/// a non-convex moving polygon's concavities (conservative).
+[[nodiscard]] BarrierValue swept_obstacle_barrier(const geometry::Polygon& polygon,
+                                                  const Vec2& velocity_mps,
+                                                  const Vec2& acceleration_mps2,
+                                                  const Vec2& position_m, double clearance_m,
+                                                  double lookahead_s);
+
 /// Inter-robot barrier (eq. 12): h = ‖p_i − p_j‖² − d_min² (m²). `partner_velocity_mps` is the
 /// velocity assumed for robot j; it enters ∂h/∂t = −2(p_i − p_j)ᵀv_j (zero under split
 /// responsibility, where each robot takes its half of the condition instead).

@@ -17,10 +17,11 @@ namespace safeform::control {
 
 /// One obstacle as the robot perceives it (world frame).
 struct ObstacleEstimate {
-  geometry::Polygon polygon;         ///< estimated outline, counter-clockwise [m]
-  Vec2 velocity_mps = Vec2::Zero();  ///< estimated translational velocity [m/s]
-  double margin_m = 0.0;             ///< uncertainty inflation to add to clearances [m], ≥ 0
-  double confidence = 1.0;           ///< in [0, 1]
+  geometry::Polygon polygon;              ///< estimated outline, counter-clockwise [m]
+  Vec2 velocity_mps = Vec2::Zero();       ///< estimated translational velocity [m/s]
+  Vec2 acceleration_mps2 = Vec2::Zero();  ///< estimated translational acceleration [m/s²]
+  double margin_m = 0.0;                  ///< uncertainty inflation to add to clearances [m], ≥ 0
+  double confidence = 1.0;                ///< in [0, 1]
 };
 
 /// A message a robot broadcasts to its graph neighbours each step.

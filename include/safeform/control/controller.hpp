@@ -2,11 +2,28 @@
 /// @file
 /// The interface every controller implements (the registry is in registry.hpp).
 
+#include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "safeform/control/agent_io.hpp"
 
 namespace safeform::control {
+
+/// One QP row of a traced step.
+struct TracedRow {
+  std::string label;        ///< what the row is, e.g. "safety obstacle 2"
+  double h = 0.0;           ///< barrier value behind it
+  double gate = 1.0;        ///< Π Φ applied to it
+  double multiplier = 0.0;  ///< its KKT multiplier (> 0: active)
+};
+
+/// Internals of one controller step, for `safeform run --trace` (allocates; debugging only).
+struct StepTrace {
+  std::vector<std::pair<std::string, double>> values;  ///< named scalars (h, slacks, ε, ...)
+  std::vector<TracedRow> rows;                         ///< the QP rows
+};
 
 /// One robot's controller. A step reads only its AgentInput and writes a caller-owned
 /// AgentOutput; once built, steps do not allocate beyond the outbox payload.
@@ -17,6 +34,8 @@ class Controller {
   [[nodiscard]] virtual StepStatus step(const AgentInput& in, AgentOutput& out) = 0;
   /// Drops warm starts and any internal state.
   virtual void reset() = 0;
+  /// Appends the last step's internals to `out` (controllers without internals add nothing).
+  virtual void trace(StepTrace& out) const { (void)out; }
   /// The registry name of this controller.
   [[nodiscard]] virtual std::string_view name() const = 0;
 };

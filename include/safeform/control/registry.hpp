@@ -7,6 +7,7 @@
 #include <string_view>
 #include <vector>
 
+#include "safeform/control/composed.hpp"
 #include "safeform/control/controller.hpp"
 #include "safeform/control/distributed_cbf.hpp"
 
@@ -14,6 +15,7 @@ namespace safeform::control {
 
 /// One parameter block per controller; a scenario file sets any of them.
 struct ControllerConfig {
+  ComposedParams composed;               ///< parameters of "composed" (the paper's controller)
   DistributedCbfParams distributed_cbf;  ///< parameters of "distributed_cbf"
 };
 

@@ -33,6 +33,7 @@ struct SimulationSpec {
   double goal_tolerance_m = 0.05;    ///< goal reached: formation centre this close [m], > 0
   double deadlock_speed_mps = 1e-3;  ///< deadlock: every robot slower than this ...
   double deadlock_duration_s = 5.0;  ///< ... for this long, goal not reached [s], > 0
+  int trace_robot = -1;              ///< robot whose controller internals are recorded, or −1
 
   /// @throws safeform::Error naming the first inconsistent field.
   void validate() const;
@@ -63,6 +64,8 @@ struct RunRecord {
   StopReason stop = StopReason::StepLimit;
   long messages_delivered = 0;  ///< by the network
   long messages_lost = 0;       ///< dropped or out of range
+  /// Controller internals of spec.trace_robot, one per step (trace[k] belongs to time_s[k]).
+  std::vector<control::StepTrace> trace;
 };
 
 /// Builds one robot's controller: (robot index, team) → controller.

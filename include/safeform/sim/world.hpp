@@ -18,6 +18,8 @@ struct Fixed {
   [[nodiscard]] Vec2 offset_m(double /*t_s*/) const { return Vec2::Zero(); }
   /// Velocity at t [m/s]: none.
   [[nodiscard]] Vec2 velocity_at(double /*t_s*/) const { return Vec2::Zero(); }
+  /// Acceleration: zero [m/s²].
+  [[nodiscard]] Vec2 acceleration_at(double /*t_s*/) const { return Vec2::Zero(); }
 };
 
 /// Translation at constant velocity.
@@ -27,6 +29,8 @@ struct ConstantVelocity {
   [[nodiscard]] Vec2 offset_m(double t_s) const { return t_s * velocity_mps; }
   /// Velocity at t [m/s].
   [[nodiscard]] Vec2 velocity_at(double /*t_s*/) const { return velocity_mps; }
+  /// Acceleration: zero [m/s²].
+  [[nodiscard]] Vec2 acceleration_at(double /*t_s*/) const { return Vec2::Zero(); }
 };
 
 /// Translation along a closed polyline of waypoints at constant speed, starting at the first
@@ -38,6 +42,8 @@ struct WaypointLoop {
   [[nodiscard]] Vec2 offset_m(double t_s) const;
   /// Velocity at t [m/s].
   [[nodiscard]] Vec2 velocity_at(double t_s) const;
+  /// Acceleration between waypoints: zero (the turns are instantaneous) [m/s²].
+  [[nodiscard]] Vec2 acceleration_at(double /*t_s*/) const { return Vec2::Zero(); }
 };
 
 /// Sinusoidal translation offset(t) = amplitude·sin(2πt/period + phase)·axis.
@@ -50,6 +56,8 @@ struct Oscillation {
   [[nodiscard]] Vec2 offset_m(double t_s) const;
   /// Velocity at t [m/s].
   [[nodiscard]] Vec2 velocity_at(double t_s) const;
+  /// Acceleration at t [m/s²].
+  [[nodiscard]] Vec2 acceleration_at(double t_s) const;
 };
 
 /// How an obstacle moves.
@@ -66,6 +74,8 @@ class MovingObstacle {
   [[nodiscard]] Vec2 offset_m(double t_s) const;
   /// Velocity at time t [m/s].
   [[nodiscard]] Vec2 velocity_mps(double t_s) const;
+  /// Acceleration at time t [m/s²].
+  [[nodiscard]] Vec2 acceleration_mps2(double t_s) const;
   /// Outline at time t [m].
   [[nodiscard]] geometry::Polygon shape_at(double t_s) const;
   /// Outline at t = 0 [m].

@@ -1,0 +1,210 @@
+#pragma once
+/// @file
+/// The paper's controller (§IV, eq. 22, Algorithm 1): a composed CBF-CLF-QP per robot whose active
+/// need levels, formation tolerances and nominal velocity are chosen each step by a behavior tree
+/// loaded from BehaviorTree.CPP v4 XML (trees/formation.xml by default). docs/composed.md gives
+/// the full derivation; in short, with x = (u, δ₂, δ₃, δ_clf):
+///
+///     min ‖u − u_nom‖² + κ₂δ₂² + κ₃δ₃² + κ_clf·δ_clf²
+///     s.t. H1 (hard):  ∇hᵀu ≥ share·(−γh − ∂h/∂t)        for every obstacle and sensed robot
+///          H2:         Φ₁·(∇hᵀu − b) + δ₂ ≥ 0              connectivity of graph edges
+///          H3:         Φ₁Φ₂·(∇hᵀu − b) + δ₃ ≥ 0            formation tube (d_ij ± ε_ij(t))
+///          CLF:        −∇Vᵀu + δ_clf ≥ α·V,  V = ‖p − p_goal,i‖²
+///          octagon inside ‖u‖ ≤ v_max;  δ ≥ 0
+///
+/// Φ_ℓ = smoothstep(H̃_ℓ) of the sigmoid-scaled log-sum-exp composition H_ℓ of the level's
+/// primitives (eq. 21). Pair-type rows (robots, connectivity, formation) use the split
+/// responsibility share = ½. With `compose_rows` each level is one composed row instead of one row
+/// per primitive. An infeasible QP falls back to the least-violating safe command (H1 relaxed by
+/// one heavily penalised slack), reported as SafeFallback.
+
+#include <array>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "safeform/barrier/barrier.hpp"
+#include "safeform/behavior/factory.hpp"
+#include "safeform/control/composed_nodes.hpp"
+#include "safeform/control/controller.hpp"
+#include "safeform/qp/dense_qp.hpp"
+
+namespace safeform::control {
+
+/// Parameters of ComposedController (the `controllers: composed:` block of a scenario).
+/// Thresholds of the mode logic are ports in the tree file, not here.
+struct ComposedParams {
+  double robot_distance_m = 0.15;      ///< d_min between robot centres (eq. 12) [m], > 0
+  double robot_gain = 2.0;             ///< γ_col of eq. 13 [1/s], > 0
+  double obstacle_margin_m = 0.08;     ///< d_safe kept between footprint and obstacle [m], ≥ 0
+  double static_obstacle_gain = 2.0;   ///< γ_stat of eq. 8 [1/s], > 0
+  double dynamic_obstacle_gain = 2.0;  ///< γ_dyn of eq. 11 [1/s], > 0
+  /// Moving obstacles are kept clear of the region they sweep over this horizon
+  /// (barrier::swept_obstacle_barrier); 0 gives the paper's eq. 9 exactly [s], ≥ 0.
+  double dynamic_lookahead_s = 1.0;
+  double connectivity_margin_m = 0.1;      ///< links are kept within R_c − this [m], ≥ 0
+  double connectivity_gain = 2.0;          ///< γ of the connectivity rows [1/s], > 0
+  double connectivity_slack_weight = 1e5;  ///< κ₂, > formation_slack_weight
+  double tolerance_nominal_m = 0.05;       ///< ε_nom of every edge [m], > 0
+  double tolerance_max_m = 0.2;            ///< ε_max [m], ≥ ε_nom
+  double formation_gain = 30.0;            ///< γ_f,base of eqs. 17–18 [1/s], > 0
+  double formation_recovery_gain = 100.0;  ///< γ_f,rec, used in RecoveryMode [1/s], > 0
+  double formation_slack_weight = 1e3;     ///< κ₃, > clf_slack_weight
+  double clf_slack_weight = 15.0;          ///< ε_clf, penalty of δ_clf² (the paper's value), > 0
+  double nominal_gain = 1.0;               ///< K of u_nom = K (p_goal,i − p) [1/s], > 0
+  double nominal_speed_mps = 0.2;  ///< saturation of u_nom (≤ v_max is enforced) [m/s], > 0
+  bool compose_rows = false;       ///< one log-sum-exp row per level instead of per primitive
+  double sharpness_per_m = 20.0;   ///< k of the log-sum-exp AND [1/m], > 0
+  double sigmoid_steepness_per_m = 20.0;  ///< w of eq. 21 [1/m], > 0
+  double gate_lower = -0.05;              ///< a_φ of the smoothstep gate, < 0
+  double gate_upper = 0.2;                ///< b_φ of the smoothstep gate, > 0
+  double progress_m = 0.01;         ///< goal-distance decrease that counts as progress [m], > 0
+  double detour_time_s = 4.0;       ///< how long a detour lasts once started [s], > 0
+  double detour_bias = 1.5;         ///< tangential / goal-ward ratio of the detour nominal, > 0
+  double neighbor_timeout_s = 1.0;  ///< links unheard for longer get no H2/H3 rows [s], > 0
+  std::string tree_file;            ///< behavior-tree XML; empty = built-in trees/formation.xml
+  int reserved_rows = 64;           ///< QP rows sized up front (grows on demand), ≥ 0
+
+  /// Calls v(name, field) for every field, in declaration order (scenario files, the CLI).
+  template <class Visitor>
+  void visit(Visitor&& v) {
+    v("robot_distance_m", robot_distance_m);
+    v("robot_gain", robot_gain);
+    v("obstacle_margin_m", obstacle_margin_m);
+    v("static_obstacle_gain", static_obstacle_gain);
+    v("dynamic_obstacle_gain", dynamic_obstacle_gain);
+    v("dynamic_lookahead_s", dynamic_lookahead_s);
+    v("connectivity_margin_m", connectivity_margin_m);
+    v("connectivity_gain", connectivity_gain);
+    v("connectivity_slack_weight", connectivity_slack_weight);
+    v("tolerance_nominal_m", tolerance_nominal_m);
+    v("tolerance_max_m", tolerance_max_m);
+    v("formation_gain", formation_gain);
+    v("formation_recovery_gain", formation_recovery_gain);
+    v("formation_slack_weight", formation_slack_weight);
+    v("clf_slack_weight", clf_slack_weight);
+    v("nominal_gain", nominal_gain);
+    v("nominal_speed_mps", nominal_speed_mps);
+    v("compose_rows", compose_rows);
+    v("sharpness_per_m", sharpness_per_m);
+    v("sigmoid_steepness_per_m", sigmoid_steepness_per_m);
+    v("gate_lower", gate_lower);
+    v("gate_upper", gate_upper);
+    v("progress_m", progress_m);
+    v("detour_time_s", detour_time_s);
+    v("detour_bias", detour_bias);
+    v("neighbor_timeout_s", neighbor_timeout_s);
+    v("tree_file", tree_file);
+    v("reserved_rows", reserved_rows);
+  }
+
+  /// @throws safeform::Error naming the first field out of range.
+  void validate() const;
+};
+
+/// Which level a QP row belongs to (for traces and tests).
+enum class RowLevel : std::uint8_t { Safety, Connectivity, Formation, Goal, Speed };
+
+/// Stable name of a level: "safety", "connectivity", "formation", "goal", "speed".
+[[nodiscard]] std::string_view to_string(RowLevel level);
+
+/// One row of the last step's QP, for traces and tests.
+struct RowInfo {
+  RowLevel level = RowLevel::Safety;  ///< need level
+  int index = -1;  ///< obstacle / sensed robot / neighbour index, −1 for composed or speed rows
+  bool upper = false;  ///< formation rows: the upper (stretch) barrier
+  double h = 0.0;      ///< the primitive's (or composition's) value
+  double gate = 1.0;   ///< Π Φ applied to the row
+};
+
+/// The composed CBF-CLF-QP controller of one robot.
+class ComposedController final : public Controller {
+ public:
+  /// @throws safeform::Error if the parameters or the team are invalid, or the tree file does not
+  ///         load (its message names the file and line).
+  ComposedController(int robot, TeamSpec team, ComposedParams params = {});
+  ~ComposedController() override;
+
+  [[nodiscard]] StepStatus step(const AgentInput& in, AgentOutput& out) override;
+  void reset() override;
+  [[nodiscard]] std::string_view name() const override { return "composed"; }
+  void trace(StepTrace& out) const override;
+
+  /// The mode chosen in the last step.
+  [[nodiscard]] ComposedMode mode() const { return context_.decision.mode; }
+  /// The decision of the last step.
+  [[nodiscard]] const ModeDecision& decision() const { return context_.decision; }
+  /// The QP rows of the last step (A of A x ≥ b, x = (u, δ₂, δ₃, δ_clf)).
+  [[nodiscard]] Eigen::Ref<const qp::RowMatrix> rows() const { return rows_.topRows(row_count_); }
+  /// Right-hand sides of the last step's rows.
+  [[nodiscard]] Eigen::Ref<const Eigen::VectorXd> rhs() const { return rhs_.head(row_count_); }
+  /// What each row of the last step is.
+  [[nodiscard]] const std::vector<RowInfo>& row_info() const { return row_info_; }
+  /// The QP solution of the last step (u, δ₂, δ₃, δ_clf); zero after a fallback.
+  [[nodiscard]] const Eigen::VectorXd& solution() const { return solution_; }
+  /// The nominal velocity of the last step [m/s].
+  [[nodiscard]] const Vec2& nominal_mps() const { return nominal_; }
+  /// Composed level values H₁, H₂, H₃ of the last step (+∞ for an empty level) [m].
+  [[nodiscard]] const std::array<double, 3>& level_values() const { return level_h_; }
+  /// Current tolerance ε of the edge to graph neighbour `neighbor` [m].
+  /// @throws safeform::Error if `neighbor` is not a graph neighbour.
+  [[nodiscard]] double tolerance_m(int neighbor) const;
+  /// The behavior tree (for inspection).
+  [[nodiscard]] const behavior::Tree& tree() const { return tree_; }
+
+ private:
+  struct Link;
+  struct Primitive {
+    barrier::BarrierValue value;  // in its natural units (m or m²)
+    double scale = 1.0;           // divides it to metres for composition and gating
+    double gain = 1.0;
+    double share = 1.0;
+    RowInfo info;
+  };
+
+  void read_inbox(const AgentInput& in);
+  void update_tolerances(double dt_s);
+  void build_rows();
+  void add_level_rows(const std::vector<Primitive>& level, int slack_column, double gate,
+                      double composed_gain);
+  void add_row(const barrier::CbfRow& row, int slack_column, double gate, const RowInfo& info);
+  [[nodiscard]] Vec2 nominal_velocity(const AgentInput& in) const;
+  [[nodiscard]] bool solve_fallback(AgentOutput& out);
+  void write_outbox(const AgentInput& in, AgentOutput& out) const;
+  [[nodiscard]] double composed_value(const std::vector<Primitive>& level);
+
+  int robot_;
+  TeamSpec team_;
+  ComposedParams params_;
+  ComposedStepContext context_;
+  behavior::Factory factory_;
+  behavior::Tree tree_;
+  std::vector<Link> links_;
+  std::vector<LinkState> link_states_;
+  std::vector<Primitive> safety_, connectivity_, formation_;
+  std::vector<barrier::BarrierValue> scratch_;
+  qp::DenseQpSolver solver_;
+  qp::DenseQpSolver fallback_solver_;
+  qp::RowMatrix rows_;
+  Eigen::VectorXd rhs_;
+  Eigen::MatrixXd hessian_;
+  Eigen::VectorXd linear_;
+  Eigen::VectorXd lower_, upper_;
+  Eigen::VectorXd solution_;
+  std::vector<RowInfo> row_info_;
+  int row_count_ = 0;
+  Vec2 position_ = Vec2::Zero();
+  Vec2 nominal_ = Vec2::Zero();
+  std::array<double, 3> level_h_{};
+  std::array<double, 2> gates_{};
+  double last_time_s_ = -1.0;
+  double best_goal_distance_m_ = 0.0;
+  double progress_time_s_ = 0.0;
+  double detour_until_s_ = -1.0;
+  double detour_sign_ = 1.0;
+  bool detour_active_ = false;
+  bool fallback_ = false;
+};
+
+}  // namespace safeform::control

@@ -1,0 +1,586 @@
+#include "safeform/control/composed.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "safeform/core/error.hpp"
+
+namespace safeform::control {
+namespace {
+
+constexpr int kVariables = 5;  // u_x, u_y, δ₂ (connectivity), δ₃ (formation), δ_clf
+constexpr int kConnectivitySlack = 2;
+constexpr int kFormationSlack = 3;
+constexpr int kClfSlack = 4;
+constexpr int kSpeedRows = 8;                    // octagon inscribed in ‖u‖ ≤ v_max
+constexpr double kFallbackWeight = 1e6;          // penalty of the H1 slack in the fallback QP
+constexpr double kToleranceTimeConstantS = 0.5;  // ε approaches its target no faster than this
+constexpr double kMinGate = 1e-6;                // rows gated below this are dropped
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+void require(bool ok, std::string_view field, std::string_view rule) {
+  if (!ok) throw Error(fmt::format("composed parameter {} must be {}", field, rule));
+}
+
+}  // namespace
+
+std::string_view to_string(RowLevel level) {
+  switch (level) {
+    case RowLevel::Safety: return "safety";
+    case RowLevel::Connectivity: return "connectivity";
+    case RowLevel::Formation: return "formation";
+    case RowLevel::Goal: return "goal";
+    case RowLevel::Speed: return "speed";
+  }
+  return "unknown";
+}
+
+void ComposedParams::validate() const {
+  require(robot_distance_m > 0.0, "robot_distance_m", "> 0");
+  require(robot_gain > 0.0, "robot_gain", "> 0");
+  require(obstacle_margin_m >= 0.0, "obstacle_margin_m", ">= 0");
+  require(static_obstacle_gain > 0.0, "static_obstacle_gain", "> 0");
+  require(dynamic_obstacle_gain > 0.0, "dynamic_obstacle_gain", "> 0");
+  require(dynamic_lookahead_s >= 0.0, "dynamic_lookahead_s", ">= 0");
+  require(connectivity_margin_m >= 0.0, "connectivity_margin_m", ">= 0");
+  require(connectivity_gain > 0.0, "connectivity_gain", "> 0");
+  require(tolerance_nominal_m > 0.0, "tolerance_nominal_m", "> 0");
+  require(tolerance_max_m >= tolerance_nominal_m, "tolerance_max_m", ">= tolerance_nominal_m");
+  require(formation_gain > 0.0, "formation_gain", "> 0");
+  require(formation_recovery_gain > 0.0, "formation_recovery_gain", "> 0");
+  require(clf_slack_weight > 0.0, "clf_slack_weight", "> 0");
+  require(formation_slack_weight > clf_slack_weight, "formation_slack_weight",
+          "> clf_slack_weight (κ₁ ≪ … ≪ κ_L: formation outranks the goal)");
+  require(connectivity_slack_weight > formation_slack_weight, "connectivity_slack_weight",
+          "> formation_slack_weight (connectivity outranks formation)");
+  require(nominal_gain > 0.0, "nominal_gain", "> 0");
+  require(nominal_speed_mps > 0.0, "nominal_speed_mps", "> 0");
+  require(sharpness_per_m > 0.0, "sharpness_per_m", "> 0");
+  require(sigmoid_steepness_per_m > 0.0, "sigmoid_steepness_per_m", "> 0");
+  require(gate_lower < 0.0, "gate_lower", "< 0");
+  require(gate_upper > 0.0 && gate_upper < 1.0, "gate_upper", "in (0, 1)");
+  require(progress_m > 0.0, "progress_m", "> 0");
+  require(detour_time_s > 0.0, "detour_time_s", "> 0");
+  require(detour_bias > 0.0, "detour_bias", "> 0");
+  require(neighbor_timeout_s > 0.0, "neighbor_timeout_s", "> 0");
+  require(reserved_rows >= 0, "reserved_rows", ">= 0");
+}
+
+/// A formation edge as this robot keeps it.
+struct ComposedController::Link {
+  int neighbor = -1;
+  double desired_m = 0.0;    // d_ij
+  double tolerance_m = 0.0;  // ε_ij
+  double rate_mps = 0.0;     // ε̇_ij applied since the last step
+  bool heard = false;
+  Vec2 position_m = Vec2::Zero();
+  Vec2 velocity_mps = Vec2::Zero();
+  double stamp_s = 0.0;
+  bool pressed = false;        // the neighbour reports an obstacle pressing on it
+  bool has_tolerance = false;  // the neighbour's ε for this edge is known
+  double neighbor_tolerance_m = 0.0;
+  double neighbor_rate_mps = 0.0;
+  double tolerance_stamp_s = 0.0;
+};
+
+ComposedController::ComposedController(int robot, TeamSpec team, ComposedParams params)
+    : robot_(robot),
+      team_(std::move(team)),
+      params_(std::move(params)),
+      solver_(kVariables, params_.reserved_rows + kSpeedRows + 1),
+      fallback_solver_(3, params_.reserved_rows + kSpeedRows),
+      rows_(params_.reserved_rows + kSpeedRows + 1, kVariables),
+      rhs_(params_.reserved_rows + kSpeedRows + 1),
+      hessian_(Eigen::MatrixXd::Zero(kVariables, kVariables)),
+      linear_(Eigen::VectorXd::Zero(kVariables)),
+      lower_(kVariables),
+      upper_(kVariables),
+      solution_(Eigen::VectorXd::Zero(kVariables)) {
+  params_.validate();
+  if (robot < 0 || robot >= team_.size()) {
+    throw Error(fmt::format("composed: robot {} is not in a team of {}", robot, team_.size()));
+  }
+  if (!(team_.max_speed_mps > 0.0)) throw Error("composed: team max_speed_mps must be > 0");
+  if (!(team_.communication_range_m > params_.connectivity_margin_m)) {
+    throw Error("composed: communication range must exceed connectivity_margin_m");
+  }
+  for (const auto& [a, b] : team_.formation_edges) {
+    if (a != robot && b != robot) continue;
+    const int j = a == robot ? b : a;
+    const double d = (team_.formation_offsets_m.at(static_cast<std::size_t>(robot)) -
+                      team_.formation_offsets_m.at(static_cast<std::size_t>(j)))
+                         .norm();
+    Link link;
+    link.neighbor = j;
+    link.desired_m = d;
+    link.tolerance_m = params_.tolerance_nominal_m;
+    links_.push_back(link);
+  }
+  link_states_.resize(links_.size());
+  // Diagonal cost: ‖u − u_nom‖² + κ₂δ₂² + κ₃δ₃² + κ_clf δ_clf² (factor 2 of ½xᵀHx).
+  hessian_.diagonal() << 2.0, 2.0, 2.0 * params_.connectivity_slack_weight,
+      2.0 * params_.formation_slack_weight, 2.0 * params_.clf_slack_weight;
+  const double v = team_.max_speed_mps;
+  lower_ << -v, -v, 0.0, 0.0, 0.0;
+  upper_ << v, v, kInfinity, kInfinity, kInfinity;
+
+  register_composed_nodes(factory_, &context_);
+  if (params_.tree_file.empty()) {
+    factory_.register_trees_from_text(default_formation_tree_xml(),
+                                      "trees/formation.xml (built in)");
+  } else {
+    factory_.register_trees_from_file(params_.tree_file);
+  }
+  // One tick on a neutral context surfaces tick-time port errors now, not mid-run.
+  tree_ = factory_.create_tree();
+  tree_.root_blackboard()->set("comm_range", team_.communication_range_m);
+  (void)tree_.tick_once();
+  reset();
+}
+
+ComposedController::~ComposedController() = default;
+
+void ComposedController::reset() {
+  tree_ = factory_.create_tree();
+  tree_.root_blackboard()->set("comm_range", team_.communication_range_m);
+  context_ = ComposedStepContext{};
+  for (Link& link : links_) {
+    const int neighbor = link.neighbor;
+    const double desired = link.desired_m;
+    link = Link{};
+    link.neighbor = neighbor;
+    link.desired_m = desired;
+    link.tolerance_m = params_.tolerance_nominal_m;
+  }
+  last_time_s_ = -1.0;
+  detour_until_s_ = -1.0;
+  detour_active_ = false;
+  best_goal_distance_m_ = 0.0;
+  progress_time_s_ = 0.0;
+  fallback_ = false;
+  solution_.setZero();
+}
+
+double ComposedController::tolerance_m(int neighbor) const {
+  for (const Link& link : links_) {
+    if (link.neighbor == neighbor) return link.tolerance_m;
+  }
+  throw Error(
+      fmt::format("composed: robot {} is not a graph neighbour of robot {}", neighbor, robot_));
+}
+
+void ComposedController::read_inbox(const AgentInput& in) {
+  for (const NeighborMessage& message : in.inbox) {
+    auto link = std::find_if(links_.begin(), links_.end(),
+                             [&](const Link& l) { return l.neighbor == message.sender; });
+    if (link == links_.end() || !message.position_m.allFinite() ||
+        !message.velocity_mps.allFinite() || (link->heard && message.stamp_s < link->stamp_s)) {
+      continue;  // not a graph neighbour, unusable, or older than what we have
+    }
+    link->heard = true;
+    link->position_m = message.position_m;
+    link->velocity_mps = message.velocity_mps;
+    link->stamp_s = message.stamp_s;
+    // Payload: [pressed, count, (robot, ε, ε̇) × count]; a malformed payload is ignored.
+    const std::vector<double>& p = message.payload;
+    if (p.size() < 2) continue;
+    const auto count = static_cast<std::size_t>(std::max(0.0, p[1]));
+    if (p.size() != 2 + 3 * count) continue;
+    link->pressed = p[0] > 0.5;
+    for (std::size_t k = 0; k < count; ++k) {
+      if (static_cast<int>(p[2 + 3 * k]) != robot_) continue;
+      const double eps = p[3 + 3 * k];
+      const double rate = p[4 + 3 * k];
+      if (!std::isfinite(eps) || !std::isfinite(rate)) break;
+      link->has_tolerance = true;
+      link->neighbor_tolerance_m = eps;
+      link->neighbor_rate_mps = rate;
+      link->tolerance_stamp_s = message.stamp_s;
+    }
+  }
+}
+
+void ComposedController::update_tolerances(double dt_s) {
+  const double eps_nom = params_.tolerance_nominal_m;
+  const double eps_max = params_.tolerance_max_m;
+  double excess = 0.0;
+  for (Link& link : links_) {
+    // Integrate the rate chosen last step, then agree with the neighbour: both ends keep the
+    // larger of their own value and the neighbour's, extrapolated by its rate (so that equal
+    // schedules agree exactly and a lost message only delays agreement).
+    link.tolerance_m = std::clamp(link.tolerance_m + link.rate_mps * dt_s, eps_nom, eps_max);
+    if (link.has_tolerance) {
+      const double theirs = link.neighbor_tolerance_m +
+                            link.neighbor_rate_mps * (context_.time_s - link.tolerance_stamp_s);
+      link.tolerance_m = std::max(link.tolerance_m, std::clamp(theirs, eps_nom, eps_max));
+    }
+    excess = std::max(excess, link.tolerance_m - eps_nom);
+  }
+  context_.tolerance_excess_m = excess;
+}
+
+double ComposedController::composed_value(const std::vector<Primitive>& level) {
+  scratch_.clear();
+  for (const Primitive& primitive : level) {
+    scratch_.push_back(barrier::scaled(primitive.value, primitive.scale));
+  }
+  return barrier::smooth_and(scratch_, params_.sharpness_per_m).h;
+}
+
+Vec2 ComposedController::nominal_velocity(const AgentInput& in) const {
+  if (context_.decision.stop) return Vec2::Zero();
+  const double cap = std::min(params_.nominal_speed_mps, team_.max_speed_mps);
+  Vec2 u = params_.nominal_gain * (team_.slot_goal(robot_) - in.self.position_m);
+  if (const double speed = u.norm(); speed > cap) u *= cap / speed;
+  if (!context_.decision.detour_allowed || !detour_active_ || safety_.empty()) {
+    return u;
+  }
+  // Detour: bias the goal direction along the tangent of the most constraining safety barrier,
+  // on the side fixed when the detour started.
+  const auto nearest =
+      std::min_element(safety_.begin(), safety_.end(), [](const Primitive& a, const Primitive& b) {
+        return a.value.h / a.scale < b.value.h / b.scale;
+      });
+  const Vec2 normal = nearest->value.gradient.normalized();
+  const Vec2 goal_direction = u.norm() > 1e-9 ? Vec2(u.normalized()) : Vec2(perp(normal));
+  const Vec2 direction =
+      (goal_direction + params_.detour_bias * detour_sign_ * perp(normal)).normalized();
+  return cap * direction;
+}
+
+void ComposedController::add_row(const barrier::CbfRow& row, int slack_column, double gate,
+                                 const RowInfo& info) {
+  if (gate < kMinGate) return;
+  if (row_count_ == rows_.rows()) {
+    const int rows = 2 * static_cast<int>(rows_.rows()) + 1;
+    rows_.conservativeResize(rows, kVariables);
+    rhs_.conservativeResize(rows);
+    solver_ = qp::DenseQpSolver(kVariables, rows);
+    fallback_solver_ = qp::DenseQpSolver(3, rows);
+  }
+  rows_.row(row_count_).setZero();
+  rows_(row_count_, 0) = gate * row.a.x();
+  rows_(row_count_, 1) = gate * row.a.y();
+  if (slack_column >= 0) rows_(row_count_, slack_column) = 1.0;
+  rhs_[row_count_] = gate * row.b;
+  row_info_.push_back(info);
+  row_info_.back().gate = gate;
+  ++row_count_;
+}
+
+void ComposedController::add_level_rows(const std::vector<Primitive>& level, int slack_column,
+                                        double gate, double composed_gain) {
+  if (level.empty()) return;
+  if (!params_.compose_rows) {
+    for (const Primitive& p : level) {
+      add_row(barrier::cbf_row(p.value, p.gain, p.share), slack_column, gate, p.info);
+    }
+    return;
+  }
+  // One composed row: H = LSE-AND of the primitives in metres. Pair-type primitives are owned by
+  // both robots, so the row keeps their split share.
+  scratch_.clear();
+  for (const Primitive& p : level) scratch_.push_back(barrier::scaled(p.value, p.scale));
+  const barrier::BarrierValue composed = barrier::smooth_and(scratch_, params_.sharpness_per_m);
+  RowInfo info = level.front().info;
+  info.index = -1;
+  info.h = composed.h;
+  add_row(barrier::cbf_row(composed, composed_gain, level.front().share), slack_column, gate, info);
+}
+
+void ComposedController::build_rows() {
+  row_count_ = 0;
+  row_info_.clear();
+  add_level_rows(safety_, -1, 1.0, params_.static_obstacle_gain);
+  const double gate_1 = gates_[0];
+  if (context_.decision.connectivity_level) {
+    add_level_rows(connectivity_, kConnectivitySlack, gate_1, params_.connectivity_gain);
+  }
+  if (context_.decision.formation_level) {
+    const double gain =
+        context_.decision.recovery_gain ? params_.formation_recovery_gain : params_.formation_gain;
+    add_level_rows(formation_, kFormationSlack, gate_1 * gates_[1], gain);
+  }
+  if (context_.decision.clf) {
+    const barrier::LyapunovValue clf = barrier::goal_clf(position_, team_.slot_goal(robot_));
+    // −∇Vᵀu + δ_clf ≥ α V  (eq. 20)
+    add_row({-clf.gradient, context_.decision.clf_rate_per_s * clf.v}, kClfSlack, 1.0,
+            {RowLevel::Goal, -1, false, clf.v, 1.0});
+  }
+  const double face = team_.max_speed_mps * std::cos(std::numbers::pi / kSpeedRows);
+  for (int k = 0; k < kSpeedRows; ++k) {  // −a_kᵀu ≥ −v_max cos(π/8)
+    const double angle = 2.0 * std::numbers::pi * k / kSpeedRows;
+    add_row({Vec2(-std::cos(angle), -std::sin(angle)), -face}, -1, 1.0,
+            {RowLevel::Speed, k, false, 0.0, 1.0});
+  }
+}
+
+bool ComposedController::solve_fallback(AgentOutput& out) {
+  // Least-violating safe command: every hard (H1) row may be violated by one shared slack δ₁ ≥ 0
+  // with weight 1e6, plus the speed octagon. Always feasible.
+  const int safety_rows =
+      static_cast<int>(std::count_if(row_info_.begin(), row_info_.end(), [](const RowInfo& r) {
+        return r.level == RowLevel::Safety || r.level == RowLevel::Speed;
+      }));
+  qp::RowMatrix a(safety_rows, 3);
+  Eigen::VectorXd b(safety_rows);
+  int m = 0;
+  for (int r = 0; r < row_count_; ++r) {
+    const RowLevel level = row_info_[static_cast<std::size_t>(r)].level;
+    if (level != RowLevel::Safety && level != RowLevel::Speed) continue;
+    a(m, 0) = rows_(r, 0);
+    a(m, 1) = rows_(r, 1);
+    a(m, 2) = level == RowLevel::Safety ? 1.0 : 0.0;
+    b[m] = rhs_[r];
+    ++m;
+  }
+  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+  h.diagonal() << 2.0, 2.0, 2.0 * kFallbackWeight;
+  const Eigen::Vector3d f(-2.0 * nominal_.x(), -2.0 * nominal_.y(), 0.0);
+  const double v = team_.max_speed_mps;
+  const Eigen::Vector3d lo(-v, -v, 0.0);
+  const Eigen::Vector3d hi(v, v, kInfinity);
+  const qp::QpStatus status = fallback_solver_.solve({h, f, a, b, lo, hi});
+  if (status != qp::QpStatus::Solved) {
+    out.command_mps.setZero();
+    return false;
+  }
+  out.command_mps = Vec2(fallback_solver_.result().x[0], fallback_solver_.result().x[1]);
+  return true;
+}
+
+StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
+  out.outbox.payload.clear();
+  position_ = in.self.position_m;
+  if (!position_.allFinite() || !std::isfinite(in.time_s)) {
+    out.command_mps.setZero();
+    out.mode = to_string(context_.decision.mode);
+    out.qp_status = qp::QpStatus::InvalidInput;
+    return StepStatus::InvalidInput;
+  }
+  const double dt = last_time_s_ < 0.0 ? 0.0 : std::max(0.0, in.time_s - last_time_s_);
+  last_time_s_ = in.time_s;
+  read_inbox(in);
+
+  // H1: obstacles (eqs. 7–11) and every sensed robot within R_c (eqs. 12–13, split share).
+  const double radius = team_.robot_radius_m;
+  safety_.clear();
+  context_.time_s = in.time_s;
+  context_.obstacle_clearance_m = kInfinity;
+  context_.robot_clearance_m = kInfinity;
+  context_.communication_range_m = team_.communication_range_m;
+  context_.neighbor_pressed = false;
+  context_.self_pressed = false;
+  context_.decision = ModeDecision{};
+  for (std::size_t o = 0; o < in.obstacles.size(); ++o) {
+    const ObstacleEstimate& obstacle = in.obstacles[o];
+    const bool moving = obstacle.velocity_mps.squaredNorm() > 0.0;
+    const double clearance = radius + params_.obstacle_margin_m + obstacle.margin_m;
+    Primitive p{moving ? barrier::swept_obstacle_barrier(obstacle.polygon, obstacle.velocity_mps,
+                                                         obstacle.acceleration_mps2, position_,
+                                                         clearance, params_.dynamic_lookahead_s)
+                       : barrier::obstacle_barrier(obstacle.polygon, obstacle.velocity_mps,
+                                                   position_, clearance),
+                1.0,
+                moving ? params_.dynamic_obstacle_gain : params_.static_obstacle_gain,
+                1.0,
+                {RowLevel::Safety, static_cast<int>(o), false, 0.0, 1.0}};
+    p.info.h = p.value.h;
+    context_.obstacle_clearance_m = std::min(context_.obstacle_clearance_m, p.value.h);
+    safety_.push_back(p);
+  }
+  const double d_min = params_.robot_distance_m;
+  const double range = team_.communication_range_m;
+  for (std::size_t k = 0; k < in.sensed_robots_m.size(); ++k) {
+    const Vec2& other = in.sensed_robots_m[k];
+    if (!other.allFinite() || (position_ - other).norm() > range) continue;
+    Primitive p{barrier::pair_barrier(position_, other, d_min),
+                2.0 * d_min,
+                params_.robot_gain,
+                0.5,
+                {RowLevel::Safety, static_cast<int>(k), false, 0.0, 1.0}};
+    p.info.h = p.value.h;
+    context_.robot_clearance_m =
+        std::min(context_.robot_clearance_m, (position_ - other).norm() - d_min);
+    safety_.push_back(p);
+  }
+
+  // H2: connectivity of graph edges heard recently, with the neighbour extrapolated to now.
+  connectivity_.clear();
+  const double link_range = range - params_.connectivity_margin_m;
+  for (std::size_t k = 0; k < links_.size(); ++k) {
+    const Link& link = links_[k];
+    LinkState& state = link_states_[k];
+    state = LinkState{};
+    if (!link.heard) continue;
+    state.age_s = in.time_s - link.stamp_s;
+    const Vec2 neighbor = link.position_m + link.velocity_mps * state.age_s;
+    state.offset_m = neighbor - position_;
+    state.relative_velocity_mps = link.velocity_mps - in.self.velocity_mps;
+    context_.neighbor_pressed = context_.neighbor_pressed || link.pressed;
+    if (state.age_s > params_.neighbor_timeout_s) continue;
+    Primitive p{barrier::connectivity_barrier(position_, neighbor, link_range),
+                2.0 * link_range,
+                params_.connectivity_gain,
+                0.5,
+                {RowLevel::Connectivity, link.neighbor, false, 0.0, 1.0}};
+    p.info.h = p.value.h;
+    connectivity_.push_back(p);
+  }
+  context_.links = link_states_;
+  level_h_[0] = composed_value(safety_);
+  level_h_[1] = composed_value(connectivity_);
+  auto gate_of = [&](double h) {
+    return barrier::smoothstep_gate(barrier::sigmoid_scale(h, params_.sigmoid_steepness_per_m),
+                                    params_.gate_lower, params_.gate_upper);
+  };
+  gates_[0] = gate_of(level_h_[0]);
+  gates_[1] = gate_of(level_h_[1]);
+
+  // Progress toward the slot goal, for the deadlock predicate. During a detour the clock is
+  // frozen so that the detour mode persists; when it ends the clock restarts.
+  const double goal_distance = (team_.slot_goal(robot_) - position_).norm();
+  context_.goal_distance_m = goal_distance;
+  const bool detour_ended = detour_active_ && in.time_s >= detour_until_s_;
+  if (detour_ended) detour_active_ = false;
+  if (!detour_active_ && (dt == 0.0 || detour_ended || goal_distance <= 2.0 * params_.progress_m ||
+                          goal_distance < best_goal_distance_m_ - params_.progress_m)) {
+    best_goal_distance_m_ = goal_distance;
+    progress_time_s_ = in.time_s;
+  }
+  context_.time_without_progress_s = in.time_s - progress_time_s_;
+
+  // The tree picks the mode, the levels, the tolerance schedule and adds the CLF.
+  (void)tree_.tick_once();
+  const ModeDecision& decision = context_.decision;
+  if (decision.detour_allowed && !detour_active_ && !safety_.empty()) {
+    const auto nearest = std::min_element(safety_.begin(), safety_.end(),
+                                          [](const Primitive& a, const Primitive& b) {
+                                            return a.value.h / a.scale < b.value.h / b.scale;
+                                          });
+    const Vec2 normal = nearest->value.gradient;
+    const Vec2 to_goal = team_.slot_goal(robot_) - position_;
+    const double side = perp(normal).dot(to_goal);
+    // Go round on the side the goal already leans to; head-on, every robot turns the same way.
+    detour_sign_ = std::abs(side) > 0.1 * normal.norm() * to_goal.norm() && side < 0.0 ? -1.0 : 1.0;
+    detour_until_s_ = in.time_s + params_.detour_time_s;
+    detour_active_ = true;
+  }
+
+  // Tolerances: integrate, agree with neighbours, then choose this step's rate.
+  update_tolerances(dt);
+  bool any_pressed = false;
+  for (const Link& link : links_) any_pressed = any_pressed || link.pressed;
+  any_pressed = any_pressed || context_.self_pressed;
+  formation_.clear();
+  const double formation_gain =
+      decision.recovery_gain ? params_.formation_recovery_gain : params_.formation_gain;
+  for (Link& link : links_) {
+    const double rate = decision.tolerance_rate_mps;
+    switch (decision.tolerance) {
+      case TolerancePolicy::Hold: link.rate_mps = 0.0; break;
+      case TolerancePolicy::Raise: {
+        const bool pressed = !any_pressed || context_.self_pressed || link.pressed;
+        link.rate_mps = pressed ? std::min(rate, (params_.tolerance_max_m - link.tolerance_m) /
+                                                     kToleranceTimeConstantS)
+                                : 0.0;
+        break;
+      }
+      case TolerancePolicy::Lower:
+        link.rate_mps = -std::min(
+            rate, (link.tolerance_m - params_.tolerance_nominal_m) / kToleranceTimeConstantS);
+        break;
+    }
+    if (!link.heard || in.time_s - link.stamp_s > params_.neighbor_timeout_s) continue;
+    const Vec2 neighbor = link.position_m + link.velocity_mps * (in.time_s - link.stamp_s);
+    // The tube's lower bound d_ij − ε_ij is dropped where it falls below d_min: there the H1
+    // pair barrier is the tighter constraint.
+    const bool lower_bound = link.desired_m - link.tolerance_m > params_.robot_distance_m;
+    for (const bool upper : {true, false}) {
+      if (!upper && !lower_bound) continue;
+      const barrier::BarrierValue value =
+          upper ? barrier::formation_upper_barrier(position_, neighbor, link.desired_m,
+                                                   link.tolerance_m, link.rate_mps)
+                : barrier::formation_lower_barrier(position_, neighbor, link.desired_m,
+                                                   link.tolerance_m, link.rate_mps);
+      formation_.push_back({value,
+                            2.0 * link.desired_m,
+                            formation_gain,
+                            0.5,
+                            {RowLevel::Formation, link.neighbor, upper, value.h, 1.0}});
+    }
+  }
+  level_h_[2] = composed_value(formation_);
+
+  nominal_ = nominal_velocity(in);
+  build_rows();
+  linear_.setZero();
+  linear_.head<2>() = -2.0 * Eigen::Vector2d(nominal_);
+  const qp::QpStatus status = solver_.solve(
+      {hessian_, linear_, rows_.topRows(row_count_), rhs_.head(row_count_), lower_, upper_});
+  out.qp_status = status;
+  out.qp_iterations = solver_.result().iterations;
+  out.qp_rows = row_count_;
+  out.mode = to_string(decision.mode);
+  StepStatus result = StepStatus::Ok;
+  fallback_ = status != qp::QpStatus::Solved;
+  if (!fallback_) {
+    const std::vector<double>& x = solver_.result().x;
+    for (int k = 0; k < kVariables; ++k) solution_[k] = x[static_cast<std::size_t>(k)];
+    out.command_mps = Vec2(solution_[0], solution_[1]);
+    context_.last_formation_slack = solution_[kFormationSlack];
+  } else {
+    solution_.setZero();
+    (void)solve_fallback(out);
+    result = StepStatus::SafeFallback;
+  }
+  write_outbox(in, out);
+  return result;
+}
+
+void ComposedController::write_outbox(const AgentInput& /*in*/, AgentOutput& out) const {
+  std::vector<double>& p = out.outbox.payload;
+  p.push_back(context_.self_pressed ? 1.0 : 0.0);
+  p.push_back(static_cast<double>(links_.size()));
+  for (const Link& link : links_) {
+    p.push_back(link.neighbor);
+    p.push_back(link.tolerance_m);
+    p.push_back(link.rate_mps);
+  }
+}
+
+void ComposedController::trace(StepTrace& out) const {
+  auto value = [&](std::string name, double v) { out.values.emplace_back(std::move(name), v); };
+  value("H1", level_h_[0]);
+  value("H2", level_h_[1]);
+  value("H3", level_h_[2]);
+  value("gate_H2", gates_[0]);
+  value("gate_H3", gates_[0] * gates_[1]);
+  value("slack_connectivity", solution_[kConnectivitySlack]);
+  value("slack_formation", solution_[kFormationSlack]);
+  value("slack_clf", solution_[kClfSlack]);
+  value("u_nom_x_mps", nominal_.x());
+  value("u_nom_y_mps", nominal_.y());
+  value("fallback", fallback_ ? 1.0 : 0.0);
+  value("obstacle_clearance_m", context_.obstacle_clearance_m);
+  value("time_without_progress_s", context_.time_without_progress_s);
+  for (const Link& link : links_) {
+    value(fmt::format("tolerance_{}_m", link.neighbor), link.tolerance_m);
+  }
+  const auto& multipliers = solver_.result().row_multipliers;
+  for (int r = 0; r < row_count_; ++r) {
+    const RowInfo& info = row_info_[static_cast<std::size_t>(r)];
+    std::string label(to_string(info.level));
+    if (info.level == RowLevel::Formation) label += info.upper ? " upper" : " lower";
+    if (info.index >= 0) label += fmt::format(" {}", info.index);
+    const double multiplier =
+        !fallback_ && static_cast<std::size_t>(r) < multipliers.size() ? multipliers[r] : 0.0;
+    out.rows.push_back({std::move(label), info.h, info.gate, multiplier});
+  }
+}
+
+}  // namespace safeform::control
