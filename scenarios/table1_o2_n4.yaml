@@ -30,7 +30,7 @@ obstacles:
   - name: mover_1
     vertices_m: [[0.5, -0.1], [0.7, -0.1], [0.7, 0.1], [0.5, 0.1]]
     motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 18, phase_rad: 1.1}
-controller: distributed_cbf
+controller: composed
 controllers:
   composed:
     robot_distance_m: 0.1    # the paper's d_safe between robot centres

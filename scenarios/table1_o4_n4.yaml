@@ -36,7 +36,7 @@ obstacles:
   - name: mover_3
     vertices_m: [[0.9, -0.1], [1.1, -0.1], [1.1, 0.1], [0.9, 0.1]]
     motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 22, phase_rad: 3.3}
-controller: distributed_cbf
+controller: composed
 controllers:
   composed:
     robot_distance_m: 0.1    # the paper's d_safe between robot centres

@@ -42,7 +42,7 @@ obstacles:
   - name: mover_5
     vertices_m: [[1.1, -0.1], [1.3, -0.1], [1.3, 0.1], [1.1, 0.1]]
     motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 26, phase_rad: 5.5}
-controller: distributed_cbf
+controller: composed
 controllers:
   composed:
     robot_distance_m: 0.1    # the paper's d_safe between robot centres

@@ -46,9 +46,17 @@ if(SAFEFORM_BUILD_APPS)
   set_tests_properties(cli_demo PROPERTIES LABELS cli PASS_REGULAR_EXPRESSION "status solved")
   add_test(NAME cli_run_narrow_passage
            COMMAND safeform_cli run ${PROJECT_SOURCE_DIR}/scenarios/narrow_passage.yaml
-                   --controller distributed_cbf --out ${CMAKE_CURRENT_BINARY_DIR}/cli_run)
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/cli_run --trace 0)
   set_tests_properties(cli_run_narrow_passage PROPERTIES LABELS cli
-                       PASS_REGULAR_EXPRESSION "collisions 0, qp_fallbacks")
+                       PASS_REGULAR_EXPRESSION "narrow_passage / composed.*collisions 0, qp_fallbacks")
+  add_test(NAME cli_tree COMMAND safeform_cli tree ${PROJECT_SOURCE_DIR}/trees/formation.xml)
+  set_tests_properties(cli_tree PROPERTIES LABELS cli
+                       PASS_REGULAR_EXPRESSION "valid: 1 tree.*IsObstacleTooClose \"ObstacleTooClose\\?\"")
+  add_test(NAME cli_tree_models COMMAND safeform_cli tree --models)
+  set_tests_properties(cli_tree_models PROPERTIES LABELS cli
+                       PASS_REGULAR_EXPRESSION "<Condition ID=\"IsObstacleTooClose\">")
+  add_test(NAME cli_tree_malformed COMMAND safeform_cli tree ${PROJECT_SOURCE_DIR}/CMakeLists.txt)
+  set_tests_properties(cli_tree_malformed PROPERTIES LABELS cli WILL_FAIL TRUE)
   add_test(NAME cli_validate COMMAND safeform_cli validate
                                      ${PROJECT_SOURCE_DIR}/scenarios/narrow_passage.yaml)
   set_tests_properties(cli_validate PROPERTIES LABELS cli PASS_REGULAR_EXPRESSION ": valid: ")

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <array>
+#include <string_view>
+#include <utility>
 
 namespace safeform::app {
 namespace {
@@ -13,6 +15,24 @@ constexpr double kMarginPx = 40.0;
 constexpr int kSnapshots = 5;
 constexpr std::array<const char*, 8> kColours{"#1f77b4", "#d62728", "#2ca02c", "#9467bd",
                                               "#ff7f0e", "#17becf", "#8c564b", "#e377c2"};
+
+// Path colours of the composed controller's modes; other controllers' paths keep robot colours.
+constexpr std::array<std::pair<std::string_view, const char*>, 7> kModeColours{{
+    {"nominal", "#2ca02c"},
+    {"slack", "#ff7f0e"},
+    {"recovery", "#1f77b4"},
+    {"safety", "#d62728"},
+    {"connectivity_separation", "#9467bd"},
+    {"separate_and_reach", "#8c564b"},
+    {"stop", "#7f7f7f"},
+}};
+
+const char* mode_colour(std::string_view mode) {
+  for (const auto& [name, colour] : kModeColours) {
+    if (name == mode) return colour;
+  }
+  return nullptr;
+}
 
 struct Frame {
   Vec2 min = Vec2::Constant(1e9);
@@ -31,7 +51,7 @@ struct Frame {
     return 2 * kMarginPx + (max.x() - min.x()) * kPixelsPerMetre;
   }
   [[nodiscard]] double height() const {
-    return 2 * kMarginPx + (max.y() - min.y()) * kPixelsPerMetre + 40;
+    return 2 * kMarginPx + (max.y() - min.y()) * kPixelsPerMetre + 56;
   }
 };
 
@@ -101,16 +121,29 @@ std::string trajectory_svg(const sim::SimulationSpec& spec, const sim::RunRecord
   }
   // Paths, starts (circles) and ends (filled discs of the robot radius).
   const double radius_px = spec.team.robot_radius_m * kPixelsPerMetre;
+  bool any_mode_colour = false;
   for (std::size_t i = 0; i < static_cast<std::size_t>(spec.team.size()); ++i) {
     const char* colour = kColours[i % kColours.size()];
-    std::string path;
-    for (const auto& robots : record.samples) {
-      path += fmt::format("{:.1f},{:.1f} ", f.x(robots[i].pose.position_m.x()),
-                          f.y(robots[i].pose.position_m.y()));
+    // One polyline per run of equal modes; sample k's mode holds from instant k to k + 1.
+    std::size_t k = 0;
+    while (k + 1 < record.samples.size()) {
+      const std::string_view mode = record.samples[k][i].mode;
+      const char* stroke = mode_colour(mode);
+      any_mode_colour = any_mode_colour || stroke != nullptr;
+      std::string path;
+      std::size_t end = k;
+      while (end + 1 < record.samples.size() && (end == k || record.samples[end][i].mode == mode)) {
+        path += fmt::format("{:.1f},{:.1f} ", f.x(record.samples[end][i].pose.position_m.x()),
+                            f.y(record.samples[end][i].pose.position_m.y()));
+        ++end;
+      }
+      path += fmt::format("{:.1f},{:.1f} ", f.x(record.samples[end][i].pose.position_m.x()),
+                          f.y(record.samples[end][i].pose.position_m.y()));
+      svg += fmt::format(
+          "<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\"/>\n", path,
+          stroke != nullptr ? stroke : colour);
+      k = end;
     }
-    svg +=
-        fmt::format("<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\"/>\n",
-                    path, colour);
     const Vec2& start = record.samples.front()[i].pose.position_m;
     const Vec2& end = record.samples.back()[i].pose.position_m;
     svg += fmt::format(
@@ -125,7 +158,7 @@ std::string trajectory_svg(const sim::SimulationSpec& spec, const sim::RunRecord
       "stroke-width=\"2\"/>\n",
       f.x(goal.x()), f.y(goal.y()));
   // Scale bar and a two-line legend along the bottom.
-  const double base = f.height() - 44;
+  const double base = f.height() - 60;
   svg += fmt::format(
       "<line x1=\"{0:.0f}\" y1=\"{1:.0f}\" x2=\"{2:.0f}\" y2=\"{1:.0f}\" stroke=\"black\" "
       "stroke-width=\"3\"/>\n<text x=\"{0:.0f}\" y=\"{3:.0f}\">0.5 m</text>\n",
@@ -135,6 +168,17 @@ std::string trajectory_svg(const sim::SimulationSpec& spec, const sim::RunRecord
       "instants (fainter = earlier)</text>\n<text x=\"{0:.0f}\" y=\"{3:.0f}\">dashed: formation "
       "at the same instants · open / filled circle: start / end · ×: goal</text>\n",
       kMarginPx, base + 20, kSnapshots, base + 36);
+  if (any_mode_colour) {
+    double x = kMarginPx;
+    svg +=
+        fmt::format("<text x=\"{:.0f}\" y=\"{:.0f}\">path colour = mode:</text>\n", x, base + 52);
+    x += 130;
+    for (const auto& [name, stroke] : kModeColours) {
+      svg += fmt::format("<text x=\"{:.0f}\" y=\"{:.0f}\" fill=\"{}\">{}</text>\n", x, base + 52,
+                         stroke, name);
+      x += 7.0 * static_cast<double>(name.size()) + 12.0;
+    }
+  }
   svg += "</svg>\n";
   return svg;
 }

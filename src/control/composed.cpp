@@ -231,25 +231,30 @@ double ComposedController::composed_value(const std::vector<Primitive>& level) {
   return barrier::smooth_and(scratch_, params_.sharpness_per_m).h;
 }
 
-Vec2 ComposedController::nominal_velocity(const AgentInput& in) const {
-  if (context_.decision.stop) return Vec2::Zero();
-  const double cap = std::min(params_.nominal_speed_mps, team_.max_speed_mps);
-  Vec2 u = params_.nominal_gain * (team_.slot_goal(robot_) - in.self.position_m);
-  if (const double speed = u.norm(); speed > cap) u *= cap / speed;
-  if (!context_.decision.detour_allowed || !detour_active_ || safety_.empty()) {
-    return u;
+void ComposedController::plan_nominal() {
+  clf_target_ = team_.slot_goal(robot_);
+  if (context_.decision.stop) {
+    nominal_.setZero();
+    return;
   }
+  const double cap = std::min(params_.nominal_speed_mps, team_.max_speed_mps);
+  nominal_ = params_.nominal_gain * (clf_target_ - position_);
+  if (const double speed = nominal_.norm(); speed > cap) nominal_ *= cap / speed;
+  if (!context_.decision.detour_allowed || !detour_active_ || safety_.empty()) return;
   // Detour: bias the goal direction along the tangent of the most constraining safety barrier,
-  // on the side fixed when the detour started.
+  // on the side fixed when the detour started. The CLF then targets a waypoint ahead on that
+  // heading, since the goal CLF is what holds a robot in a CBF deadlock.
   const auto nearest =
       std::min_element(safety_.begin(), safety_.end(), [](const Primitive& a, const Primitive& b) {
         return a.value.h / a.scale < b.value.h / b.scale;
       });
   const Vec2 normal = nearest->value.gradient.normalized();
-  const Vec2 goal_direction = u.norm() > 1e-9 ? Vec2(u.normalized()) : Vec2(perp(normal));
+  const Vec2 goal_direction =
+      nominal_.norm() > 1e-9 ? Vec2(nominal_.normalized()) : Vec2(perp(normal));
   const Vec2 direction =
       (goal_direction + params_.detour_bias * detour_sign_ * perp(normal)).normalized();
-  return cap * direction;
+  nominal_ = cap * direction;
+  clf_target_ = position_ + params_.detour_time_s * cap * direction;
 }
 
 void ComposedController::add_row(const barrier::CbfRow& row, int slack_column, double gate,
@@ -306,51 +311,54 @@ void ComposedController::build_rows() {
     add_level_rows(formation_, kFormationSlack, gate_1 * gates_[1], gain);
   }
   if (context_.decision.clf) {
-    const barrier::LyapunovValue clf = barrier::goal_clf(position_, team_.slot_goal(robot_));
+    const barrier::LyapunovValue clf = barrier::goal_clf(position_, clf_target_);
     // −∇Vᵀu + δ_clf ≥ α V  (eq. 20)
     add_row({-clf.gradient, context_.decision.clf_rate_per_s * clf.v}, kClfSlack, 1.0,
-            {RowLevel::Goal, -1, false, clf.v, 1.0});
+            {RowLevel::Goal, -1, false, false, clf.v, 1.0});
   }
   const double face = team_.max_speed_mps * std::cos(std::numbers::pi / kSpeedRows);
   for (int k = 0; k < kSpeedRows; ++k) {  // −a_kᵀu ≥ −v_max cos(π/8)
     const double angle = 2.0 * std::numbers::pi * k / kSpeedRows;
     add_row({Vec2(-std::cos(angle), -std::sin(angle)), -face}, -1, 1.0,
-            {RowLevel::Speed, k, false, 0.0, 1.0});
+            {RowLevel::Speed, k, false, false, 0.0, 1.0});
   }
 }
 
 bool ComposedController::solve_fallback(AgentOutput& out) {
-  // Least-violating safe command: every hard (H1) row may be violated by one shared slack δ₁ ≥ 0
-  // with weight 1e6, plus the speed octagon. Always feasible.
-  const int safety_rows =
-      static_cast<int>(std::count_if(row_info_.begin(), row_info_.end(), [](const RowInfo& r) {
-        return r.level == RowLevel::Safety || r.level == RowLevel::Speed;
-      }));
+  // Least-violating safe command over x = (u, δ₁): the speed octagon stays hard; the obstacle rows
+  // share one slack δ₁ ≥ 0 of weight 1e6. Teammate rows stay hard in the first attempt (u = 0
+  // satisfies every pair row whose h ≥ 0, so that attempt is feasible unless a pair is already
+  // violated), and share δ₁ in the second.
+  int safety_rows = 0;
+  for (const RowInfo& info : row_info_) {
+    safety_rows += info.level == RowLevel::Safety || info.level == RowLevel::Speed ? 1 : 0;
+  }
   qp::RowMatrix a(safety_rows, 3);
   Eigen::VectorXd b(safety_rows);
-  int m = 0;
-  for (int r = 0; r < row_count_; ++r) {
-    const RowLevel level = row_info_[static_cast<std::size_t>(r)].level;
-    if (level != RowLevel::Safety && level != RowLevel::Speed) continue;
-    a(m, 0) = rows_(r, 0);
-    a(m, 1) = rows_(r, 1);
-    a(m, 2) = level == RowLevel::Safety ? 1.0 : 0.0;
-    b[m] = rhs_[r];
-    ++m;
-  }
   Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
   h.diagonal() << 2.0, 2.0, 2.0 * kFallbackWeight;
   const Eigen::Vector3d f(-2.0 * nominal_.x(), -2.0 * nominal_.y(), 0.0);
   const double v = team_.max_speed_mps;
   const Eigen::Vector3d lo(-v, -v, 0.0);
   const Eigen::Vector3d hi(v, v, kInfinity);
-  const qp::QpStatus status = fallback_solver_.solve({h, f, a, b, lo, hi});
-  if (status != qp::QpStatus::Solved) {
-    out.command_mps.setZero();
-    return false;
+  for (const bool relax_robots : {false, true}) {
+    int m = 0;
+    for (int r = 0; r < row_count_; ++r) {
+      const RowInfo& info = row_info_[static_cast<std::size_t>(r)];
+      if (info.level != RowLevel::Safety && info.level != RowLevel::Speed) continue;
+      a(m, 0) = rows_(r, 0);
+      a(m, 1) = rows_(r, 1);
+      a(m, 2) = info.level == RowLevel::Safety && (relax_robots || !info.robot) ? 1.0 : 0.0;
+      b[m] = rhs_[r];
+      ++m;
+    }
+    if (fallback_solver_.solve({h, f, a, b, lo, hi}) == qp::QpStatus::Solved) {
+      out.command_mps = Vec2(fallback_solver_.result().x[0], fallback_solver_.result().x[1]);
+      return true;
+    }
   }
-  out.command_mps = Vec2(fallback_solver_.result().x[0], fallback_solver_.result().x[1]);
-  return true;
+  out.command_mps.setZero();
+  return false;
 }
 
 StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
@@ -388,7 +396,7 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
                 1.0,
                 moving ? params_.dynamic_obstacle_gain : params_.static_obstacle_gain,
                 1.0,
-                {RowLevel::Safety, static_cast<int>(o), false, 0.0, 1.0}};
+                {RowLevel::Safety, static_cast<int>(o), false, false, 0.0, 1.0}};
     p.info.h = p.value.h;
     context_.obstacle_clearance_m = std::min(context_.obstacle_clearance_m, p.value.h);
     safety_.push_back(p);
@@ -402,7 +410,7 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
                 2.0 * d_min,
                 params_.robot_gain,
                 0.5,
-                {RowLevel::Safety, static_cast<int>(k), false, 0.0, 1.0}};
+                {RowLevel::Safety, static_cast<int>(k), false, true, 0.0, 1.0}};
     p.info.h = p.value.h;
     context_.robot_clearance_m =
         std::min(context_.robot_clearance_m, (position_ - other).norm() - d_min);
@@ -427,7 +435,7 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
                 2.0 * link_range,
                 params_.connectivity_gain,
                 0.5,
-                {RowLevel::Connectivity, link.neighbor, false, 0.0, 1.0}};
+                {RowLevel::Connectivity, link.neighbor, false, false, 0.0, 1.0}};
     p.info.h = p.value.h;
     connectivity_.push_back(p);
   }
@@ -511,12 +519,12 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
                             2.0 * link.desired_m,
                             formation_gain,
                             0.5,
-                            {RowLevel::Formation, link.neighbor, upper, value.h, 1.0}});
+                            {RowLevel::Formation, link.neighbor, upper, false, value.h, 1.0}});
     }
   }
   level_h_[2] = composed_value(formation_);
 
-  nominal_ = nominal_velocity(in);
+  plan_nominal();
   build_rows();
   linear_.setZero();
   linear_.head<2>() = -2.0 * Eigen::Vector2d(nominal_);
@@ -575,6 +583,7 @@ void ComposedController::trace(StepTrace& out) const {
   for (int r = 0; r < row_count_; ++r) {
     const RowInfo& info = row_info_[static_cast<std::size_t>(r)];
     std::string label(to_string(info.level));
+    if (info.level == RowLevel::Safety) label += info.robot ? " robot" : " obstacle";
     if (info.level == RowLevel::Formation) label += info.upper ? " upper" : " lower";
     if (info.index >= 0) label += fmt::format(" {}", info.index);
     const double multiplier =

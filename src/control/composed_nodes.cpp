@@ -214,11 +214,14 @@ class ModeAction : public Action {
              ModeDecision decision)
       : Action(name, std::move(config), context), preset_(decision) {}
 
-  static PortList level_ports(bool connectivity, bool formation) {
+  static PortList level_ports(bool connectivity, bool formation, const char* detour_after) {
     return {input_port<bool>("connectivity", connectivity ? "true" : "false",
                              "H2 (connectivity) rows active"),
             input_port<bool>("formation", formation ? "true" : "false",
-                             "H3 (formation tube) rows active")};
+                             "H3 (formation tube) rows active"),
+            input_port<double>("detour_after_s", detour_after,
+                               "a robot without progress for this long takes the tangential "
+                               "detour (inf: never) [s]")};
   }
 
  protected:
@@ -231,6 +234,8 @@ class ModeAction : public Action {
     c.decision.clf_rate_per_s = clf_rate;
     c.decision.connectivity_level = require_input<bool>("connectivity");
     c.decision.formation_level = require_input<bool>("formation");
+    c.decision.detour_allowed =
+        c.time_without_progress_s >= require_input<double>("detour_after_s");
     if (config().ports.contains("rate_mps")) {
       c.decision.tolerance_rate_mps = require_input<double>("rate_mps");
     }
@@ -248,15 +253,14 @@ ModeDecision preset(ComposedMode mode, TolerancePolicy tolerance = TolerancePoli
   d.tolerance = tolerance;
   d.stop = mode == ComposedMode::Stop;
   d.recovery_gain = mode == ComposedMode::Recovery;
-  d.detour_allowed =
-      mode == ComposedMode::ConnectivitySeparation || mode == ComposedMode::SeparateAndReach;
   return d;
 }
 
 /// Registers one mode action with its Algorithm 1 level defaults and extra ports.
 void register_mode(behavior::Factory& factory, ComposedStepContext* context, const std::string& id,
-                   ModeDecision decision, bool connectivity, bool formation, PortList extra) {
-  PortList ports = ModeAction::level_ports(connectivity, formation);
+                   ModeDecision decision, bool connectivity, bool formation,
+                   const char* detour_after, PortList extra) {
+  PortList ports = ModeAction::level_ports(connectivity, formation, detour_after);
   ports.insert(ports.end(), extra.begin(), extra.end());
   factory.register_builder({id, behavior::NodeKind::Action, std::move(ports), false},
                            [context, decision](const std::string& name, NodeConfig config) {
@@ -300,17 +304,21 @@ void register_composed_nodes(behavior::Factory& factory, ComposedStepContext* co
   const PortList rate = {input_port<double>("rate_mps", "0.05", "|dε_ij/dt| [m/s]")};
   PortList rate_and_slack = rate;
   rate_and_slack.push_back(slack_out.front());
-  register_mode(factory, context, "StopMission", preset(ComposedMode::Stop), true, true, {});
-  register_mode(factory, context, "SafetyQP", preset(ComposedMode::Safety), false, false, {});
+  // Level defaults follow Algorithm 1, except that SlackMode keeps H3 with the raised ε_ij
+  // (docs/composed.md). Stalled robots detour in the safety and separation modes.
+  register_mode(factory, context, "StopMission", preset(ComposedMode::Stop), true, true, "inf", {});
+  register_mode(factory, context, "SafetyQP", preset(ComposedMode::Safety), false, false, "2.0",
+                {});
   register_mode(factory, context, "ConnectivityAwareSeparation",
-                preset(ComposedMode::ConnectivitySeparation), true, false, {});
+                preset(ComposedMode::ConnectivitySeparation), true, false, "2.0", {});
   register_mode(factory, context, "SeparateAndReach", preset(ComposedMode::SeparateAndReach), false,
-                false, {});
+                false, "2.0", {});
   register_mode(factory, context, "SlackModeQP",
-                preset(ComposedMode::Slack, TolerancePolicy::Raise), true, true, rate_and_slack);
+                preset(ComposedMode::Slack, TolerancePolicy::Raise), true, true, "inf",
+                rate_and_slack);
   register_mode(factory, context, "RecoveryModeQP",
-                preset(ComposedMode::Recovery, TolerancePolicy::Lower), true, true, rate);
-  register_mode(factory, context, "NominalModeQP", preset(ComposedMode::Nominal), true, true,
+                preset(ComposedMode::Recovery, TolerancePolicy::Lower), true, true, "inf", rate);
+  register_mode(factory, context, "NominalModeQP", preset(ComposedMode::Nominal), true, true, "inf",
                 slack_out);
 }
 

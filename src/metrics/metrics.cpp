@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "safeform/geometry/signed_distance.hpp"
@@ -40,6 +41,7 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
   double solve_sum_s = 0.0;
   double solve_max_s = 0.0;
   long solve_count = 0;
+  std::map<std::string, long> mode_steps;
   for (std::size_t k = 0; k < record.samples.size(); ++k) {
     const std::vector<sim::RobotSample>& robots = record.samples[k];
     const double t = record.time_s[k];
@@ -73,7 +75,12 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
       solve_max_s = std::max(solve_max_s, r.solve_time_s);
       ++solve_count;
       m.qp_fallbacks += r.status == control::StepStatus::SafeFallback ? 1 : 0;
+      ++mode_steps[std::string(r.mode)];
     }
+  }
+  for (const auto& [mode, count] : mode_steps) {
+    m.mode_time_fraction.emplace_back(
+        mode, static_cast<double>(count) / static_cast<double>(solve_count));
   }
   m.avg_formation_error_m = formation_sum / static_cast<double>(record.samples.size());
   if (solve_count > 0) {
@@ -109,6 +116,9 @@ std::string to_json(const RunMetrics& m) {
   j["max_solve_time_ms"] = m.max_solve_time_ms;
   j["avg_step_solve_time_ms"] = m.avg_step_solve_time_ms;
   j["qp_fallbacks"] = m.qp_fallbacks;
+  nlohmann::ordered_json modes = nlohmann::ordered_json::object();
+  for (const auto& [mode, fraction] : m.mode_time_fraction) modes[mode] = fraction;
+  j["mode_time_fraction"] = modes;
   return j.dump(2) + "\n";
 }
 

@@ -114,9 +114,10 @@ TEST(DistributedCbf, RejectsBadConfigurationAndInput) {
 
 TEST(ControllerRegistry, BuildsByNameAndListsValidNames) {
   EXPECT_EQ(make_controller("distributed_cbf", 0, two_robots())->name(), "distributed_cbf");
+  EXPECT_EQ(make_controller("composed", 0, two_robots())->name(), "composed");
   EXPECT_THAT([] { (void)make_controller("nope", 0, two_robots()); },
               ::testing::ThrowsMessage<Error>(::testing::HasSubstr(
-                  "unknown controller 'nope'; valid controllers: distributed_cbf")));
+                  "unknown controller 'nope'; valid controllers: composed, distributed_cbf")));
   EXPECT_EQ(to_string(StepStatus::SafeFallback), "safe_fallback");
 }
 

@@ -37,6 +37,10 @@ sim::RunRecord hand_record() {
   r.samples = {{at(0.0, 1.0), at(0.4, 3.0)},                                     // error 0
                {at(0.5, 2.0, control::StepStatus::SafeFallback), at(1.0, 2.0)},  // error 0.1
                {at(0.78, 0.0), at(1.2, 0.0)}};  // error 0.02, centre (0.99, 0): goal
+  r.samples[0][0].mode = "nominal";
+  r.samples[0][1].mode = "slack";
+  r.samples[1][0].mode = "nominal";
+  r.samples[1][1].mode = "nominal";
   return r;
 }
 
@@ -58,6 +62,12 @@ TEST(Metrics, HandComputedRun) {
   EXPECT_NEAR(m.avg_step_solve_time_ms, 4.0, 1e-12);  // (4 + 4) / 2 steps
   EXPECT_EQ(m.qp_fallbacks, 1);
   EXPECT_FALSE(m.deadlock);
+  // Modes of the 4 robot-steps (the final instant has none): 3 nominal, 1 slack.
+  ASSERT_EQ(m.mode_time_fraction.size(), 2U);
+  EXPECT_EQ(m.mode_time_fraction[0].first, "nominal");
+  EXPECT_DOUBLE_EQ(m.mode_time_fraction[0].second, 0.75);
+  EXPECT_EQ(m.mode_time_fraction[1].first, "slack");
+  EXPECT_DOUBLE_EQ(m.mode_time_fraction[1].second, 0.25);
 }
 
 TEST(Metrics, CountsContactsPerInstantAndPair) {
@@ -94,7 +104,10 @@ TEST(Metrics, JsonHasExactlyTheDocumentedKeys) {
                                       "avg_solve_time_ms",
                                       "max_solve_time_ms",
                                       "avg_step_solve_time_ms",
-                                      "qp_fallbacks"};
+                                      "qp_fallbacks",
+                                      "mode_time_fraction",
+                                      "nominal",
+                                      "slack"};
   std::size_t position = 0;
   for (const std::string& key : keys) {
     const std::size_t found = json.find("\"" + key + "\"", position);

@@ -93,8 +93,9 @@ TEST(Scenario, EachProblemNamesFileLineAndField) {
       error_of(replace(kValid, "offsets_m: [[-0.15, 0], [0.15, 0]]", "offsets_m: [[0, 0]]")),
       HasSubstr("formation.offsets_m: 1 offsets for 2 robots"));
   EXPECT_THAT(error_of("name: [unclosed"), HasSubstr("test.yaml:1: YAML syntax error"));
-  EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\ncontroller: magic")),
-              HasSubstr("controller: unknown controller 'magic' (valid: distributed_cbf)"));
+  EXPECT_THAT(
+      error_of(replace(kValid, "steps: 50", "steps: 50\ncontroller: magic")),
+      HasSubstr("controller: unknown controller 'magic' (valid: composed, distributed_cbf)"));
 }
 
 TEST(Scenario, EveryShippedScenarioLoadsAndRunsToCompletion) {
@@ -108,6 +109,24 @@ TEST(Scenario, EveryShippedScenarioLoadsAndRunsToCompletion) {
         << entry.path() << " stopped early: " << sim::to_string(record.stop);
   }
   EXPECT_GE(count, 6);
+}
+
+// The composed controller's invariants (issue 4) on every shipped scenario, oracle perception.
+TEST(Scenario, ComposedReachesTheGoalSafelyOnEveryShippedScenario) {
+  for (const auto& entry : std::filesystem::directory_iterator(SAFEFORM_SCENARIO_DIR)) {
+    if (entry.path().extension() != ".yaml") continue;
+    const Scenario s = load_scenario(entry.path());
+    const sim::RunRecord record =
+        sim::run_simulation(s.simulation, controller_factory(s, "composed"));
+    const metrics::RunMetrics m = metrics::compute_metrics(s.simulation, record, "composed");
+    const std::string name = entry.path().filename().string();
+    EXPECT_EQ(m.collisions, 0) << name;
+    EXPECT_GE(m.min_robot_obstacle_distance_m, 0.0) << name;
+    EXPECT_GT(m.min_robot_robot_distance_m, 0.0) << name;
+    EXPECT_TRUE(m.time_to_goal_s.has_value()) << name << ": goal not reached";
+    EXPECT_FALSE(m.deadlock) << name;
+    EXPECT_LE(m.final_formation_error_m, 0.05) << name;
+  }
 }
 
 TEST(Scenario, NarrowPassageHasNoRobotRobotCollision) {

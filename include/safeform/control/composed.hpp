@@ -15,8 +15,9 @@
 /// Φ_ℓ = smoothstep(H̃_ℓ) of the sigmoid-scaled log-sum-exp composition H_ℓ of the level's
 /// primitives (eq. 21). Pair-type rows (robots, connectivity, formation) use the split
 /// responsibility share = ½. With `compose_rows` each level is one composed row instead of one row
-/// per primitive. An infeasible QP falls back to the least-violating safe command (H1 relaxed by
-/// one heavily penalised slack), reported as SafeFallback.
+/// per primitive. An infeasible QP falls back to the least-violating safe command, reported as
+/// SafeFallback: first with the teammate rows kept hard and the obstacle rows relaxed by one
+/// heavily penalised slack, then, if that is infeasible too, with every H1 row relaxed.
 
 #include <array>
 #include <memory>
@@ -39,10 +40,10 @@ struct ComposedParams {
   double robot_gain = 2.0;             ///< γ_col of eq. 13 [1/s], > 0
   double obstacle_margin_m = 0.08;     ///< d_safe kept between footprint and obstacle [m], ≥ 0
   double static_obstacle_gain = 2.0;   ///< γ_stat of eq. 8 [1/s], > 0
-  double dynamic_obstacle_gain = 2.0;  ///< γ_dyn of eq. 11 [1/s], > 0
+  double dynamic_obstacle_gain = 1.0;  ///< γ_dyn of eq. 11 [1/s], > 0
   /// Moving obstacles are kept clear of the region they sweep over this horizon
   /// (barrier::swept_obstacle_barrier); 0 gives the paper's eq. 9 exactly [s], ≥ 0.
-  double dynamic_lookahead_s = 1.0;
+  double dynamic_lookahead_s = 1.5;
   double connectivity_margin_m = 0.1;      ///< links are kept within R_c − this [m], ≥ 0
   double connectivity_gain = 2.0;          ///< γ of the connectivity rows [1/s], > 0
   double connectivity_slack_weight = 1e5;  ///< κ₂, > formation_slack_weight
@@ -114,6 +115,7 @@ struct RowInfo {
   RowLevel level = RowLevel::Safety;  ///< need level
   int index = -1;  ///< obstacle / sensed robot / neighbour index, −1 for composed or speed rows
   bool upper = false;  ///< formation rows: the upper (stretch) barrier
+  bool robot = false;  ///< safety rows: a teammate (index into sensed robots), not an obstacle
   double h = 0.0;      ///< the primitive's (or composition's) value
   double gate = 1.0;   ///< Π Φ applied to the row
 };
@@ -169,7 +171,7 @@ class ComposedController final : public Controller {
   void add_level_rows(const std::vector<Primitive>& level, int slack_column, double gate,
                       double composed_gain);
   void add_row(const barrier::CbfRow& row, int slack_column, double gate, const RowInfo& info);
-  [[nodiscard]] Vec2 nominal_velocity(const AgentInput& in) const;
+  void plan_nominal();
   [[nodiscard]] bool solve_fallback(AgentOutput& out);
   void write_outbox(const AgentInput& in, AgentOutput& out) const;
   [[nodiscard]] double composed_value(const std::vector<Primitive>& level);
@@ -196,6 +198,7 @@ class ComposedController final : public Controller {
   int row_count_ = 0;
   Vec2 position_ = Vec2::Zero();
   Vec2 nominal_ = Vec2::Zero();
+  Vec2 clf_target_ = Vec2::Zero();
   std::array<double, 3> level_h_{};
   std::array<double, 2> gates_{};
   double last_time_s_ = -1.0;

@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "safeform/sim/simulation.hpp"
@@ -33,6 +34,9 @@ struct RunMetrics {
   double max_solve_time_ms = 0.0;  ///< largest controller step wall time [ms]
   double avg_step_solve_time_ms = 0.0;  ///< mean over steps of the robots' summed step times [ms]
   int qp_fallbacks = 0;                 ///< controller steps that returned SafeFallback
+  /// Fraction of robot-steps spent in each controller mode (trajectory.csv's mode), by name,
+  /// sorted; the fractions sum to 1.
+  std::vector<std::pair<std::string, double>> mode_time_fraction;
 };
 
 /// Formation error at one instant: mean over formation edges (i, j) of
