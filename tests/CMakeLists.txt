@@ -31,7 +31,8 @@ safeform_add_test(behavior_test behavior behavior/sequence_test.cpp behavior/fal
                   behavior/force_success_test.cpp behavior/force_failure_test.cpp
                   behavior/leaves_test.cpp behavior/xml_loader_test.cpp)
 target_link_libraries(behavior_test PRIVATE GTest::gmock)
-safeform_add_test(control_test control control/distributed_cbf_test.cpp)
+safeform_add_test(control_test control control/distributed_cbf_test.cpp control/composed_test.cpp)
+target_link_libraries(control_test PRIVATE GTest::gmock)
 safeform_add_test(comm_test comm comm/network_test.cpp)
 safeform_add_test(sim_test sim sim/world_test.cpp sim/simulation_test.cpp)
 safeform_add_test(metrics_test metrics metrics/metrics_test.cpp)

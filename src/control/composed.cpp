@@ -19,6 +19,7 @@ constexpr int kClfSlack = 4;
 constexpr int kSpeedRows = 8;                    // octagon inscribed in ‖u‖ ≤ v_max
 constexpr double kFallbackWeight = 1e6;          // penalty of the H1 slack in the fallback QP
 constexpr double kToleranceTimeConstantS = 0.5;  // ε approaches its target no faster than this
+constexpr double kToleranceSnapM = 1e-4;         // ε this close to ε_nom / ε_max is there
 constexpr double kMinGate = 1e-6;                // rows gated below this are dropped
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
@@ -213,6 +214,9 @@ void ComposedController::update_tolerances(double dt_s) {
     // larger of their own value and the neighbour's, extrapolated by its rate (so that equal
     // schedules agree exactly and a lost message only delays agreement).
     link.tolerance_m = std::clamp(link.tolerance_m + link.rate_mps * dt_s, eps_nom, eps_max);
+    // The approach to either end is exponential; within kToleranceSnapM it has arrived.
+    if (link.tolerance_m - eps_nom < kToleranceSnapM) link.tolerance_m = eps_nom;
+    if (eps_max - link.tolerance_m < kToleranceSnapM) link.tolerance_m = eps_max;
     if (link.has_tolerance) {
       const double theirs = link.neighbor_tolerance_m +
                             link.neighbor_rate_mps * (context_.time_s - link.tolerance_stamp_s);

@@ -1,0 +1,347 @@
+// The composed CBF-CLF-QP: QP rows on hand-computed cases, both assemblies, mode selection from
+// the tree (including an edited XML threshold), tolerance agreement, slack → recovery → nominal,
+// the infeasible fallback, and a deadlock the plain CBF-QP cannot leave.
+#include "safeform/control/composed.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "safeform/control/registry.hpp"
+#include "safeform/core/error.hpp"
+#include "safeform/metrics/metrics.hpp"
+#include "safeform/sim/simulation.hpp"
+
+namespace safeform::control {
+namespace {
+
+using ::testing::HasSubstr;
+
+// Robot 0 at the origin, robot 1 at its formation distance 0.4 m to the east; goal 2 m east.
+TeamSpec pair_team() {
+  TeamSpec team;
+  team.formation_offsets_m = {Vec2(0.0, 0.0), Vec2(0.4, 0.0)};
+  team.formation_edges = {{0, 1}};
+  team.goal_m = Vec2(2.0, 0.0);
+  team.robot_radius_m = 0.05;
+  team.max_speed_mps = 0.2;
+  team.communication_range_m = 1.0;
+  return team;
+}
+
+NeighborMessage message_from_1(double stamp_s, std::vector<double> payload = {}) {
+  return {1, stamp_s, Vec2(0.4, 0.0), Vec2::Zero(), std::move(payload)};
+}
+
+const geometry::Polygon kNorthBlock({{0.0, 0.5}, {1.0, 0.5}, {1.0, 1.0}, {0.0, 1.0}});
+
+struct Step {
+  std::vector<ObstacleEstimate> obstacles;
+  std::vector<NeighborMessage> inbox;
+  std::vector<Vec2> sensed;
+  AgentOutput out;
+  StepStatus status = StepStatus::Ok;
+
+  StepStatus run(ComposedController& c, double t, const Vec2& p = Vec2::Zero()) {
+    AgentInput in;
+    in.robot = 0;
+    in.time_s = t;
+    in.self.position_m = p;
+    in.obstacles = obstacles;
+    in.inbox = inbox;
+    in.sensed_robots_m = sensed;
+    status = c.step(in, out);
+    return status;
+  }
+};
+
+Step free_step() {
+  Step s;
+  s.obstacles = {{kNorthBlock, Vec2::Zero(), Vec2::Zero(), 0.0, 1.0}};
+  s.inbox = {message_from_1(0.0)};
+  s.sensed = {Vec2(0.4, 0.0)};
+  return s;
+}
+
+double gate(double h, const ComposedParams& p) {
+  const double scaled = 2.0 / (1.0 + std::exp(-p.sigmoid_steepness_per_m * h)) - 1.0;
+  if (scaled <= p.gate_lower) return 0.0;
+  if (scaled >= p.gate_upper) return 1.0;
+  const double s = (scaled - p.gate_lower) / (p.gate_upper - p.gate_lower);
+  return 3 * s * s - 2 * s * s * s;
+}
+
+TEST(Composed, RowsMatchHandComputedBarriers) {
+  const ComposedParams params;
+  ComposedController c(0, pair_team(), params);
+  Step s = free_step();
+  ASSERT_EQ(s.run(c, 0.0), StepStatus::Ok);
+  EXPECT_EQ(c.mode(), ComposedMode::Nominal);
+  EXPECT_EQ(s.out.mode, "nominal");
+  const auto a = c.rows();
+  const auto b = c.rhs();
+  const auto& info = c.row_info();
+  ASSERT_EQ(a.rows(), 14);  // obstacle, robot, link, 2 tube, CLF, 8 speed
+  // H1 obstacle: h = 0.5 − (0.05 + 0.08) = 0.37, ∇h = (0, −1), static: b = −γ_stat h.
+  EXPECT_EQ(info[0].level, RowLevel::Safety);
+  EXPECT_FALSE(info[0].robot);
+  EXPECT_NEAR(info[0].h, 0.37, 1e-12);
+  EXPECT_NEAR(a(0, 0), 0.0, 1e-12);
+  EXPECT_NEAR(a(0, 1), -1.0, 1e-12);
+  EXPECT_NEAR(b[0], -params.static_obstacle_gain * 0.37, 1e-12);
+  // H1 robot: h = 0.16 − 0.15², ∇h = 2(p − p_j) = (−0.8, 0), half share of −γ h.
+  const double h_pair = 0.16 - 0.0225;
+  EXPECT_TRUE(info[1].robot);
+  EXPECT_NEAR(a(1, 0), -0.8, 1e-12);
+  EXPECT_NEAR(b[1], 0.5 * (-params.robot_gain * h_pair), 1e-12);
+  EXPECT_EQ(a(1, 2) + a(1, 3) + a(1, 4), 0.0);  // hard: no slack
+  // The gates from the composed levels.
+  const double lse_arg =
+      std::exp(-params.sharpness_per_m * 0.37) + std::exp(-params.sharpness_per_m * h_pair / 0.3);
+  const double h1 = -std::log(lse_arg) / params.sharpness_per_m;
+  EXPECT_NEAR(c.level_values()[0], h1, 1e-12);
+  const double link_range = 1.0 - params.connectivity_margin_m;
+  const double h2 = (link_range * link_range - 0.16) / (2 * link_range);
+  EXPECT_NEAR(c.level_values()[1], h2, 1e-12);
+  const double g1 = gate(h1, params);
+  const double g12 = g1 * gate(h2, params);
+  // H2 link: h = R² − ‖p_ij‖², ∇h = (0.8, 0), gated, slack δ₂.
+  EXPECT_EQ(info[2].level, RowLevel::Connectivity);
+  EXPECT_NEAR(a(2, 0), g1 * 0.8, 1e-12);
+  EXPECT_EQ(a(2, 2), 1.0);
+  EXPECT_NEAR(b[2], g1 * 0.5 * (-params.connectivity_gain * (link_range * link_range - 0.16)),
+              1e-12);
+  // H3 tube: upper (0.45² − 0.16, ∇ = (0.8, 0)) and lower (0.16 − 0.35², ∇ = (−0.8, 0)), δ₃.
+  EXPECT_TRUE(info[3].upper);
+  EXPECT_NEAR(a(3, 0), g12 * 0.8, 1e-12);
+  EXPECT_EQ(a(3, 3), 1.0);
+  EXPECT_NEAR(b[3], g12 * 0.5 * (-params.formation_gain * (0.2025 - 0.16)), 1e-12);
+  EXPECT_FALSE(info[4].upper);
+  EXPECT_NEAR(a(4, 0), -g12 * 0.8, 1e-12);
+  EXPECT_NEAR(b[4], g12 * 0.5 * (-params.formation_gain * (0.16 - 0.1225)), 1e-12);
+  // CLF (eq. 20): V = 4, ∇V = (−4, 0): 4 u_x + δ_clf ≥ α V with the tree's α = 0.5.
+  EXPECT_EQ(info[5].level, RowLevel::Goal);
+  EXPECT_NEAR(a(5, 0), 4.0, 1e-12);
+  EXPECT_EQ(a(5, 4), 1.0);
+  EXPECT_NEAR(b[5], 0.5 * 4.0, 1e-12);
+  for (int r = 6; r < 14; ++r) EXPECT_EQ(info[static_cast<std::size_t>(r)].level, RowLevel::Speed);
+  // The command satisfies every row (slacks included) and the speed limit.
+  const Eigen::VectorXd& x = c.solution();
+  EXPECT_TRUE(((a * x - b).array() >= -1e-9).all());
+  EXPECT_LE(s.out.command_mps.norm(), 0.2 + 1e-12);
+  EXPECT_GT(s.out.command_mps.x(), 0.0);  // heading for the goal
+}
+
+TEST(Composed, ComposedRowsAssemblyHasOneRowPerLevel) {
+  ComposedParams params;
+  params.compose_rows = true;
+  ComposedController c(0, pair_team(), params);
+  Step s = free_step();
+  ASSERT_EQ(s.run(c, 0.0), StepStatus::Ok);
+  const auto& info = c.row_info();
+  ASSERT_EQ(c.rows().rows(), 12);  // H1, H2, H3, CLF, 8 speed
+  EXPECT_EQ(info[0].level, RowLevel::Safety);
+  EXPECT_EQ(info[0].index, -1);
+  EXPECT_NEAR(info[0].h, c.level_values()[0], 1e-12);
+  EXPECT_EQ(info[1].level, RowLevel::Connectivity);
+  EXPECT_EQ(info[2].level, RowLevel::Formation);
+  EXPECT_NEAR(info[2].h, c.level_values()[2], 1e-12);
+  // The H1 row's gradient is the weighted sum of the primitives' (scaled) gradients.
+  const double w_obstacle = std::exp(-params.sharpness_per_m * 0.37);
+  const double w_robot = std::exp(-params.sharpness_per_m * (0.16 - 0.0225) / 0.3);
+  const double sum = w_obstacle + w_robot;
+  EXPECT_NEAR(c.rows()(0, 0), (w_robot / sum) * (-0.8 / 0.3), 1e-12);
+  EXPECT_NEAR(c.rows()(0, 1), (w_obstacle / sum) * -1.0, 1e-12);
+}
+
+TEST(Composed, ObstacleTooCloseKeepsOnlySafety) {
+  ComposedController c(0, pair_team());
+  Step s = free_step();
+  // Obstacle 0.14 m away: h = 0.14 − 0.13 = 0.01 < d_min = 0.02 of the tree.
+  s.obstacles = {{kNorthBlock.transformed(Pose2{Vec2(0.0, -0.36), 0.0}), Vec2::Zero(), Vec2::Zero(),
+                  0.0, 1.0}};
+  ASSERT_EQ(s.run(c, 0.0), StepStatus::Ok);
+  EXPECT_EQ(c.mode(), ComposedMode::Safety);
+  for (const RowInfo& info : c.row_info()) {
+    EXPECT_NE(info.level, RowLevel::Connectivity);
+    EXPECT_NE(info.level, RowLevel::Formation);
+  }
+}
+
+std::filesystem::path write_tree(const std::string& name, const std::string& xml) {
+  const auto path = std::filesystem::temp_directory_path() / name;
+  std::ofstream(path) << xml;
+  return path;
+}
+
+TEST(Composed, EditedThresholdInACopyOfTheTreeChangesTheMode) {
+  std::string xml(default_formation_tree_xml());
+  const std::string from = R"(d_min="0.02")";
+  const std::size_t at = xml.find(from);
+  ASSERT_NE(at, std::string::npos);
+  xml.replace(at, from.size(), R"(d_min="1.0")");
+  ComposedParams params;
+  params.tree_file = write_tree("safeform_edited_tree.xml", xml).string();
+  ComposedController edited(0, pair_team(), params);
+  ComposedController stock(0, pair_team());
+  Step s = free_step();
+  ASSERT_EQ(s.run(stock, 0.0), StepStatus::Ok);
+  EXPECT_EQ(stock.mode(), ComposedMode::Nominal);
+  ASSERT_EQ(s.run(edited, 0.0), StepStatus::Ok);
+  EXPECT_EQ(edited.mode(), ComposedMode::Safety);  // 0.37 m is now "too close"
+  std::filesystem::remove(params.tree_file);
+}
+
+TEST(Composed, BadTreeFileIsAnErrorWithItsLine) {
+  ComposedParams params;
+  params.tree_file = write_tree("safeform_bad_tree.xml",
+                                "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"T\">\n"
+                                "<IsObstacleTooClose dmin=\"0.1\"/>\n</BehaviorTree>\n</root>")
+                         .string();
+  EXPECT_THAT([&] { ComposedController c(0, pair_team(), params); },
+              ::testing::ThrowsMessage<Error>(HasSubstr("safeform_bad_tree.xml:3: a port with name "
+                                                        "[dmin]")));
+  params.tree_file = "/nonexistent/tree.xml";
+  EXPECT_THROW(ComposedController(0, pair_team(), params), Error);
+  std::filesystem::remove(std::filesystem::temp_directory_path() / "safeform_bad_tree.xml");
+}
+
+TEST(Composed, InvalidParametersAndInputs) {
+  ComposedParams params;
+  params.formation_slack_weight = 1.0;  // below the CLF weight: the hierarchy would invert
+  EXPECT_THAT([&] { ComposedController c(0, pair_team(), params); },
+              ::testing::ThrowsMessage<Error>(HasSubstr("formation_slack_weight")));
+  EXPECT_THROW(ComposedController(5, pair_team()), Error);
+  ComposedController c(0, pair_team());
+  Step s = free_step();
+  EXPECT_EQ(s.run(c, 0.0, Vec2(std::nan(""), 0.0)), StepStatus::InvalidInput);
+  EXPECT_EQ(s.out.command_mps, Vec2::Zero());
+}
+
+TEST(Composed, NeighboursAgreeOnTheLargerTolerance) {
+  ComposedController c(0, pair_team());
+  Step s = free_step();
+  // Robot 1 reports ε = 0.15 on edge (1, 0), constant.
+  s.inbox = {message_from_1(0.0, {0.0, 1.0, 0.0, 0.15, 0.0})};
+  ASSERT_EQ(s.run(c, 0.0), StepStatus::Ok);
+  EXPECT_NEAR(c.tolerance_m(1), 0.15, 1e-12);
+  // Its own message carries the agreed value for the edge.
+  ASSERT_EQ(s.out.outbox.payload.size(), 5U);
+  EXPECT_EQ(s.out.outbox.payload[2], 1.0);
+  EXPECT_NEAR(s.out.outbox.payload[3], 0.15, 1e-12);
+  // A lowering neighbour is extrapolated by its rate: sent at 1.0 s with 0.12 and −0.05 m/s,
+  // read at 1.2 s as 0.11; the robot's own value (still 0.15, Hold) stays, being larger.
+  s.inbox = {message_from_1(1.0, {0.0, 1.0, 0.0, 0.12, -0.05})};
+  ASSERT_EQ(s.run(c, 1.2), StepStatus::Ok);
+  EXPECT_NEAR(c.tolerance_m(1), 0.15, 1e-12);
+  // A malformed payload is ignored (the position still counts).
+  s.inbox = {message_from_1(1.3, {0.0, 3.0, 0.0})};
+  EXPECT_EQ(s.run(c, 1.3), StepStatus::Ok);
+  EXPECT_THROW((void)c.tolerance_m(7), Error);
+}
+
+TEST(Composed, SlackThenRecoveryThenNominal) {
+  // The robot moves with its command; its neighbour keeps formation beside it and an obstacle
+  // (while present) rides along 0.25 m to its north (h = 0.12 < proximity_m = 0.2).
+  ComposedController c(0, pair_team());
+  Step s;
+  Vec2 p = Vec2::Zero();
+  double t = 0.0;
+  const auto advance = [&](bool obstacle) {
+    s.inbox = {{1, t, p + Vec2(0.4, 0.0), s.out.command_mps, {}}};
+    s.sensed = {p + Vec2(0.4, 0.0)};
+    s.obstacles.clear();
+    if (obstacle) {
+      s.obstacles.push_back({kNorthBlock.transformed(Pose2{Vec2(p.x(), -0.25), 0.0}), Vec2::Zero(),
+                             Vec2::Zero(), 0.0, 1.0});
+    }
+    ASSERT_EQ(s.run(c, t, p), StepStatus::Ok);
+    p += 0.1 * s.out.command_mps;
+    t += 0.1;
+  };
+  for (int k = 0; k < 20; ++k) {
+    advance(true);
+    EXPECT_EQ(c.mode(), ComposedMode::Slack) << t;
+  }
+  const double raised = c.tolerance_m(1);
+  EXPECT_GT(raised, 0.12);
+  EXPECT_LE(raised, ComposedParams{}.tolerance_max_m);
+  // The obstacle is gone: after hold_time_s = 1 s passed_flag holds and RecoveryMode lowers ε
+  // at rate_mps = 0.05 with the recovery gain.
+  bool saw_recovery = false;
+  double previous = raised;
+  for (int k = 0; k < 100; ++k) {
+    advance(false);
+    if (c.mode() == ComposedMode::Recovery) {
+      saw_recovery = true;
+      EXPECT_TRUE(c.decision().recovery_gain);
+      EXPECT_LE(c.tolerance_m(1), previous + 1e-12);
+    }
+    previous = c.tolerance_m(1);
+  }
+  EXPECT_TRUE(saw_recovery);
+  EXPECT_NEAR(c.tolerance_m(1), ComposedParams{}.tolerance_nominal_m, 1e-9);
+  EXPECT_EQ(c.mode(), ComposedMode::Nominal);  // the flag clears once ε is back at nominal
+}
+
+TEST(Composed, InfeasibleQpFallsBackToTheLeastViolatingCommand) {
+  ComposedController c(0, pair_team());
+  Step s = free_step();
+  s.sensed.clear();
+  // Two walls closing in from north and south at 0.5 m/s, each 0.1 m from the centre line:
+  // no command can keep both barriers' decay rates.
+  const geometry::Polygon south({{-1.0, -1.0}, {1.0, -1.0}, {1.0, -0.24}, {-1.0, -0.24}});
+  const geometry::Polygon north({{-1.0, 0.24}, {1.0, 0.24}, {1.0, 1.0}, {-1.0, 1.0}});
+  s.obstacles = {{south, Vec2(0.0, 0.5), Vec2::Zero(), 0.0, 1.0},
+                 {north, Vec2(0.0, -0.5), Vec2::Zero(), 0.0, 1.0}};
+  EXPECT_EQ(s.run(c, 0.0), StepStatus::SafeFallback);
+  EXPECT_EQ(s.out.qp_status, qp::QpStatus::Infeasible);
+  EXPECT_TRUE(s.out.command_mps.allFinite());
+  EXPECT_LE(s.out.command_mps.norm(), 0.2 + 1e-9);
+  EXPECT_NEAR(s.out.command_mps.y(), 0.0, 1e-6);  // symmetric squeeze: no side is better
+}
+
+// One robot, a square block exactly on the line to its goal: the plain CBF-QP stalls against
+// it (u_nom anti-parallel to ∇h), the composed controller detects the stall and goes round.
+sim::SimulationSpec blocked_spec() {
+  sim::SimulationSpec spec;
+  spec.name = "blocked";
+  spec.dt_s = 0.1;
+  spec.steps = 600;
+  spec.starts = {Pose2{Vec2(-1.0, 0.0), 0.0}};
+  spec.team.formation_offsets_m = {Vec2::Zero()};
+  spec.team.goal_m = Vec2(1.0, 0.0);
+  spec.team.robot_radius_m = 0.05;
+  spec.team.max_speed_mps = 0.2;
+  spec.obstacles.emplace_back(
+      geometry::Polygon({{-0.2, -0.2}, {0.2, -0.2}, {0.2, 0.2}, {-0.2, 0.2}}), sim::Fixed{});
+  spec.deadlock_duration_s = 5.0;
+  return spec;
+}
+
+TEST(Composed, ResolvesTheSymmetricDeadlockThatStopsThePlainCbf) {
+  const sim::SimulationSpec spec = blocked_spec();
+  const auto run = [&](const std::string& name) {
+    const sim::RunRecord record = sim::run_simulation(
+        spec, [&](int robot, const TeamSpec& team) { return make_controller(name, robot, team); });
+    return metrics::compute_metrics(spec, record, name);
+  };
+  const metrics::RunMetrics plain = run("distributed_cbf");
+  EXPECT_TRUE(plain.deadlock);
+  const metrics::RunMetrics composed = run("composed");
+  EXPECT_FALSE(composed.deadlock);
+  ASSERT_TRUE(composed.time_to_goal_s.has_value());
+  EXPECT_EQ(composed.collisions, 0);
+  EXPECT_GE(composed.min_robot_obstacle_distance_m, 0.0);
+  bool detoured = false;
+  for (const auto& [mode, fraction] : composed.mode_time_fraction) {
+    detoured = detoured || (mode == "safety" && fraction > 0.0);
+  }
+  EXPECT_TRUE(detoured);
+}
+
+}  // namespace
+}  // namespace safeform::control
