@@ -3,8 +3,11 @@
 //   build/release/bin/controller_bench
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <string>
+#include <vector>
 
 #include "per_call_timer.hpp"
 #include "safeform/control/registry.hpp"
@@ -38,28 +41,37 @@ sim::SimulationSpec circle_team(int robots) {
   return spec;
 }
 
-void bm_distributed_cbf_run(benchmark::State& state) {
+// Whole runs with every robot running `controller`; counters give the per-robot controller step
+// (median, p99, max) as the simulator timed it inside the loop.
+void bm_run(benchmark::State& state, const std::string& controller) {
   const sim::SimulationSpec spec = circle_team(static_cast<int>(state.range(0)));
-  const auto make = [](int robot, const control::TeamSpec& team) {
-    return control::make_controller("distributed_cbf", robot, team);
+  const auto make = [&](int robot, const control::TeamSpec& team) {
+    return control::make_controller(controller, robot, team);
   };
-  double step_time_sum_s = 0.0;
-  double step_time_max_s = 0.0;
-  long steps = 0;
+  std::vector<double> step_times_s;
   for (auto _ : state) {
     const sim::RunRecord record = sim::run_simulation(spec, make);
     for (std::size_t k = 0; k + 1 < record.samples.size(); ++k) {
-      for (const sim::RobotSample& r : record.samples[k]) {
-        step_time_sum_s += r.solve_time_s;
-        step_time_max_s = std::max(step_time_max_s, r.solve_time_s);
-        ++steps;
-      }
+      for (const sim::RobotSample& r : record.samples[k]) step_times_s.push_back(r.solve_time_s);
     }
   }
-  state.counters["robot_step_mean_us"] = 1e6 * step_time_sum_s / static_cast<double>(steps);
-  state.counters["robot_step_max_us"] = 1e6 * step_time_max_s;
+  std::sort(step_times_s.begin(), step_times_s.end());
+  const auto quantile = [&](double q) {
+    return 1e6 *
+           step_times_s[static_cast<std::size_t>(q * static_cast<double>(step_times_s.size() - 1))];
+  };
+  state.counters["robot_step_median_us"] = quantile(0.5);
+  state.counters["robot_step_p99_us"] = quantile(0.99);
+  state.counters["robot_step_max_us"] = quantile(1.0);
 }
-BENCHMARK(bm_distributed_cbf_run)->Arg(4)->Arg(20)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(bm_run, distributed_cbf, std::string("distributed_cbf"))
+    ->Arg(4)
+    ->Arg(20)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(bm_run, composed, std::string("composed"))
+    ->Arg(4)
+    ->Arg(20)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace safeform::bench

@@ -1,6 +1,8 @@
 // Tick and halt semantics follow BehaviorTree.CPP 4 (../shared/design/behavior-tree.md §A.5).
 #include "builtin_nodes.hpp"
 
+#include <array>
+
 #include "safeform/behavior/factory.hpp"
 
 namespace safeform::behavior {
@@ -148,7 +150,8 @@ class MappingDecorator final : public DecoratorNode {
     const NodeStatus status = child()->execute_tick();
     if (status == NodeStatus::Running) return status;
     child()->reset_status();
-    return status == NodeStatus::Success ? OnSuccess : OnFailure;
+    constexpr std::array<NodeStatus, 2> kResult{OnFailure, OnSuccess};  // [failed, succeeded]
+    return kResult[status == NodeStatus::Success ? 1 : 0];
   }
 };
 

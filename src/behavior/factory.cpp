@@ -5,8 +5,8 @@
 #include <tinyxml2.h>
 
 #include <algorithm>
+#include <array>
 #include <fstream>
-#include <set>
 #include <sstream>
 #include <utility>
 
@@ -38,11 +38,16 @@ struct TreeDefinition {
   Element root;
 };
 
-const std::set<std::string, std::less<>> kScriptAttributes = {
+constexpr std::array<std::string_view, 8> kScriptAttributes = {
     "_skipIf",    "_successIf", "_failureIf", "_while",
     "_onSuccess", "_onFailure", "_onHalted",  "_post"};
-const std::set<std::string, std::less<>> kExplicitTags = {"Action", "Condition", "Control",
-                                                          "Decorator"};
+constexpr std::array<std::string_view, 4> kExplicitTags = {"Action", "Condition", "Control",
+                                                           "Decorator"};
+
+template <std::size_t N>
+bool contains(const std::array<std::string_view, N>& names, std::string_view name) {
+  return std::find(names.begin(), names.end(), name) != names.end();
+}
 
 Element copy_element(const tinyxml2::XMLElement& xml) {
   Element out{xml.Name(), {}, xml.GetLineNum(), {}};
@@ -92,7 +97,9 @@ std::map<std::string, PortBinding, std::less<>> bind_ports(const Element& e,
                                                            const NodeManifest& manifest,
                                                            const std::string& source) {
   std::map<std::string, PortBinding, std::less<>> bindings;
-  for (const auto& [name, value] : e.attributes) {
+  for (const auto& attribute : e.attributes) {
+    const std::string& name = attribute.first;
+    const std::string& value = attribute.second;
     if (name == "name" || name == "ID" || name.empty() ||
         !std::isalpha(static_cast<unsigned char>(name.front()))) {
       continue;  // the instance name, the explicit ID, or a non-port attribute (_uid, ...)
@@ -147,9 +154,9 @@ struct Factory::Impl {
   std::vector<std::filesystem::path> loading;  // files being loaded, to reject include cycles
 
   /// The registered type an element names, checking the compact/explicit forms.
-  const NodeManifest& manifest_of(const Element& e, const std::string& source) const {
+  [[nodiscard]] const NodeManifest& manifest_of(const Element& e, const std::string& source) const {
     std::string id = e.tag;
-    if (kExplicitTags.contains(e.tag)) {
+    if (contains(kExplicitTags, e.tag)) {
       const std::string* explicit_id = e.attribute("ID");
       if (explicit_id == nullptr) fail(source, e.line, fmt::format("<{}> needs an ID", e.tag));
       id = *explicit_id;
@@ -169,7 +176,7 @@ struct Factory::Impl {
   /// Checks one node element and everything below it (no tree is built).
   void validate(const Element& e, const std::string& source) const {
     for (const auto& [name, value] : e.attributes) {
-      if (kScriptAttributes.contains(name)) {
+      if (contains(kScriptAttributes, name)) {
         fail(source, e.line,
              fmt::format("attribute [{}] holds a script, which safeform does not "
                          "support",
@@ -262,7 +269,8 @@ class SimpleLeaf final : public Base {
 }  // namespace
 
 void Factory::register_simple_condition(const std::string& id,
-                                        std::function<NodeStatus(TreeNode&)> tick, PortList ports) {
+                                        const std::function<NodeStatus(TreeNode&)>& tick,
+                                        PortList ports) {
   register_builder({id, NodeKind::Condition, std::move(ports), false},
                    [tick](const std::string& name, NodeConfig config) {
                      return std::make_unique<SimpleLeaf<ConditionNode>>(name, std::move(config),
@@ -271,7 +279,8 @@ void Factory::register_simple_condition(const std::string& id,
 }
 
 void Factory::register_simple_action(const std::string& id,
-                                     std::function<NodeStatus(TreeNode&)> tick, PortList ports) {
+                                     const std::function<NodeStatus(TreeNode&)>& tick,
+                                     PortList ports) {
   register_builder({id, NodeKind::Action, std::move(ports), false}, [tick](const std::string& name,
                                                                            NodeConfig config) {
     return std::make_unique<SimpleLeaf<SyncActionNode>>(name, std::move(config), tick);
@@ -341,8 +350,9 @@ void Factory::Impl::load(std::string_view xml, const std::string& source,
       fail(source, c->GetLineNum(), "<BehaviorTree> needs an ID when a file holds several trees");
     }
     std::string id = id_attribute ? id_attribute : fmt::format("BehaviorTree_{}", anonymous++);
-    if (!is_legal_id(id))
+    if (!is_legal_id(id)) {
       fail(source, c->GetLineNum(), fmt::format("'{}' is not a legal tree ID", id));
+    }
     if (manifests.contains(id)) {
       fail(source, c->GetLineNum(), fmt::format("tree ID '{}' is the name of a node type", id));
     }
@@ -415,10 +425,16 @@ class TreeBuilder {
                   const std::shared_ptr<Blackboard>& board,
                   std::map<std::string, PortType, std::less<>>& key_types) {
     if (e.tag == "SubTree") return build_subtree(e, source, board);
-    const std::string& id = kExplicitTags.contains(e.tag) ? *e.attribute("ID") : e.tag;
+    const std::string* type_id = contains(kExplicitTags, e.tag) ? e.attribute("ID") : &e.tag;
+    if (type_id == nullptr) {  // load-time validation guarantees it; keep the message anyway
+      throw Error(fmt::format("{}:{}: <{}> needs an ID", source, e.line, e.tag));
+    }
+    const std::string& id = *type_id;
     const NodeManifest& manifest = manifests_.find(id)->second;
     NodeConfig config{board, bind_ports(e, manifest, source), id, source, e.line};
-    for (const auto& [port, binding] : config.ports) {
+    for (const auto& bound : config.ports) {
+      const std::string& port = bound.first;
+      const PortBinding& binding = bound.second;
       if (binding.key.empty()) continue;
       const PortInfo& info = *std::find_if(manifest.ports.begin(), manifest.ports.end(),
                                            [&](const PortInfo& p) { return p.name == port; });
@@ -609,11 +625,13 @@ void describe(const TreeNode& node, int depth, std::string& out) {
   out += std::string(static_cast<std::size_t>(2 * depth), ' ');
   out += node.type_id();
   if (node.name() != node.type_id()) out += fmt::format(" \"{}\"", node.name());
-  for (const auto& [port, binding] : node.config().ports) {
-    if (!binding.key.empty()) {
-      out += fmt::format(" {}={{{}}}", port, binding.key);
-    } else if (binding.literal) {
-      std::visit([&](const auto& v) { out += fmt::format(" {}={}", port, v); }, *binding.literal);
+  for (const auto& bound : node.config().ports) {
+    const std::string& port = bound.first;
+    if (!bound.second.key.empty()) {
+      out += fmt::format(" {}={{{}}}", port, bound.second.key);
+    } else if (bound.second.literal) {
+      std::visit([&](const auto& v) { out += fmt::format(" {}={}", port, v); },
+                 *bound.second.literal);
     }
   }
   out += '\n';

@@ -73,19 +73,19 @@ void ComposedParams::validate() const {
 
 /// A formation edge as this robot keeps it.
 struct ComposedController::Link {
-  int neighbor = -1;
-  double desired_m = 0.0;    // d_ij
-  double tolerance_m = 0.0;  // ε_ij
-  double rate_mps = 0.0;     // ε̇_ij applied since the last step
-  bool heard = false;
-  Vec2 position_m = Vec2::Zero();
-  Vec2 velocity_mps = Vec2::Zero();
-  double stamp_s = 0.0;
-  bool pressed = false;        // the neighbour reports an obstacle pressing on it
-  bool has_tolerance = false;  // the neighbour's ε for this edge is known
-  double neighbor_tolerance_m = 0.0;
+  Vec2 position_m = Vec2::Zero();     // last heard position of the neighbour
+  Vec2 velocity_mps = Vec2::Zero();   // and its velocity
+  double desired_m = 0.0;             // d_ij
+  double tolerance_m = 0.0;           // ε_ij
+  double rate_mps = 0.0;              // ε̇_ij applied since the last step
+  double stamp_s = 0.0;               // time of the last message
+  double neighbor_tolerance_m = 0.0;  // the neighbour's ε for this edge, when known
   double neighbor_rate_mps = 0.0;
   double tolerance_stamp_s = 0.0;
+  int neighbor = -1;
+  bool heard = false;
+  bool pressed = false;        // the neighbour reports an obstacle pressing on it
+  bool has_tolerance = false;  // the neighbour's ε for this edge is known
 };
 
 ComposedController::ComposedController(int robot, TeamSpec team, ComposedParams params)

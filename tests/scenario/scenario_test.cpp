@@ -30,6 +30,7 @@ obstacles:
     motion: {type: waypoints, waypoints_m: [[0, 0], [0.2, 0]], speed_mps: 0.1}
 controllers:
   distributed_cbf: {pair_gain: 50, reserved_rows: 8}
+  composed: {compose_rows: true, tree_file: trees/x.xml, robot_gain: 3}
 )";
 
 std::string error_of(const std::string& text) {
@@ -58,7 +59,10 @@ TEST(Scenario, ParsesAValidFile) {
   EXPECT_FALSE(s.simulation.obstacles[0].is_static());
   EXPECT_DOUBLE_EQ(s.controllers.distributed_cbf.pair_gain, 50.0);
   EXPECT_EQ(s.controllers.distributed_cbf.reserved_rows, 8);
-  EXPECT_EQ(s.controller, "distributed_cbf");
+  EXPECT_EQ(s.controller, "composed");  // the default
+  EXPECT_TRUE(s.controllers.composed.compose_rows);
+  EXPECT_DOUBLE_EQ(s.controllers.composed.robot_gain, 3.0);
+  EXPECT_EQ(s.controllers.composed.tree_file, "trees/x.xml");  // relative to test.yaml's folder
 }
 
 TEST(Scenario, EachProblemNamesFileLineAndField) {
@@ -85,6 +89,10 @@ TEST(Scenario, EachProblemNamesFileLineAndField) {
       HasSubstr("controllers.distributed_cbf: distributed_cbf parameter pair_gain must be > 0"));
   EXPECT_THAT(error_of(replace(kValid, "{pair_gain: 50, reserved_rows: 8}", "{gain: 1}")),
               HasSubstr("controllers.distributed_cbf.gain: unknown key"));
+  EXPECT_THAT(error_of(replace(kValid, "compose_rows: true", "compose_rows: maybe")),
+              HasSubstr("controllers.composed.compose_rows: expected true or false"));
+  EXPECT_THAT(error_of(replace(kValid, "robot_gain: 3", "robot_gain: -3")),
+              HasSubstr("composed parameter robot_gain must be > 0"));
   EXPECT_THAT(error_of(replace(kValid, "type: waypoints", "type: teleport")),
               HasSubstr("obstacles[0].motion.type: unknown motion type 'teleport'"));
   EXPECT_THAT(error_of(replace(kValid, "  radius_m: 0.05\n", "")),

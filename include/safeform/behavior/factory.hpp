@@ -93,10 +93,12 @@ class Factory {
                      });
   }
   /// Registers a condition given as a function of the node (to read its ports).
-  void register_simple_condition(const std::string& id, std::function<NodeStatus(TreeNode&)> tick,
+  void register_simple_condition(const std::string& id,
+                                 const std::function<NodeStatus(TreeNode&)>& tick,
                                  PortList ports = {});
   /// Registers a synchronous action given as a function of the node.
-  void register_simple_action(const std::string& id, std::function<NodeStatus(TreeNode&)> tick,
+  void register_simple_action(const std::string& id,
+                              const std::function<NodeStatus(TreeNode&)>& tick,
                               PortList ports = {});
   /// Registers a node type from its manifest and builder.
   /// @throws safeform::Error if the ID is taken or not a legal ID.

@@ -14,9 +14,9 @@ namespace safeform::scenario {
 
 /// A loaded, validated scenario.
 struct Scenario {
-  sim::SimulationSpec simulation;              ///< the run
-  control::ControllerConfig controllers;       ///< parameter block of every controller
-  std::string controller = "distributed_cbf";  ///< controller used unless the caller picks one
+  sim::SimulationSpec simulation;         ///< the run
+  control::ControllerConfig controllers;  ///< parameter block of every controller
+  std::string controller = "composed";    ///< controller used unless the caller picks one
 };
 
 /// Builds the scenario's controller (its `controller`, or `override_name` when not empty) for
