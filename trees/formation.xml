@@ -3,7 +3,7 @@
   safeform's default mode-selection tree for the composed controller (BehaviorTree.CPP v4 format,
   editable in Groot2; the models option of `safeform tree` prints the node palette).
 
-  It encodes Fig. 2 of the paper with the semantics of Algorithm 1 (docs/behavior-tree.md):
+  It encodes Fig. 2 of the paper with the semantics of Algorithm 1 (docs/composed.md):
   the ModeSelector picks ONE mode per control step (termination, safety, connectivity/deadlock,
   slack, recovery, nominal, in that priority order). A mode action only configures the step:
   which need levels are active (H1 safety is always on), how the formation tolerances eps_ij move,
