@@ -8,6 +8,8 @@
 #include <numbers>
 
 #include "safeform/core/error.hpp"
+#include "safeform/geometry/raycast.hpp"
+#include "safeform/geometry/signed_distance.hpp"
 
 namespace safeform::control {
 namespace {
@@ -20,7 +22,11 @@ constexpr int kSpeedRows = 8;                    // octagon inscribed in ‖u‖
 constexpr double kFallbackWeight = 1e6;          // penalty of the H1 slack in the fallback QP
 constexpr double kToleranceTimeConstantS = 0.5;  // ε approaches its target no faster than this
 constexpr double kToleranceSnapM = 1e-4;         // ε this close to ε_nom / ε_max is there
-constexpr double kMinGate = 1e-6;                // rows gated below this are dropped
+constexpr double kMinGate = 1e-6;
+constexpr double kDetourProbeM = 0.3;       // how far ahead a detour heading is probed
+constexpr int kDetourHeadings = 16;         // candidate detour headings
+constexpr double kDetourTangentBias = 1.5;  // tangential / goal-ward ratio round a moving obstacle
+                                            // // rows gated below this are dropped
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 void require(bool ok, std::string_view field, std::string_view rule) {
@@ -66,7 +72,6 @@ void ComposedParams::validate() const {
   require(gate_upper > 0.0 && gate_upper < 1.0, "gate_upper", "in (0, 1)");
   require(progress_m > 0.0, "progress_m", "> 0");
   require(detour_time_s > 0.0, "detour_time_s", "> 0");
-  require(detour_bias > 0.0, "detour_bias", "> 0");
   require(neighbor_timeout_s > 0.0, "neighbor_timeout_s", "> 0");
   require(reserved_rows >= 0, "reserved_rows", ">= 0");
 }
@@ -244,21 +249,28 @@ void ComposedController::plan_nominal() {
   const double cap = std::min(params_.nominal_speed_mps, team_.max_speed_mps);
   nominal_ = params_.nominal_gain * (clf_target_ - position_);
   if (const double speed = nominal_.norm(); speed > cap) nominal_ *= cap / speed;
-  if (!context_.decision.detour_allowed || !detour_active_ || safety_.empty()) return;
-  // Detour: bias the goal direction along the tangent of the most constraining safety barrier,
-  // on the side fixed when the detour started. The CLF then targets a waypoint ahead on that
-  // heading, since the goal CLF is what holds a robot in a CBF deadlock.
-  const auto nearest =
-      std::min_element(safety_.begin(), safety_.end(), [](const Primitive& a, const Primitive& b) {
-        return a.value.h / a.scale < b.value.h / b.scale;
-      });
-  const Vec2 normal = nearest->value.gradient.normalized();
-  const Vec2 goal_direction =
-      nominal_.norm() > 1e-9 ? Vec2(nominal_.normalized()) : Vec2(perp(normal));
-  const Vec2 direction =
-      (goal_direction + params_.detour_bias * detour_sign_ * perp(normal)).normalized();
-  nominal_ = cap * direction;
-  clf_target_ = position_ + params_.detour_time_s * cap * direction;
+  if (!context_.decision.detour_allowed || !detour_active_) return;
+  if (detour_tangent_) {
+    // Along the tangent of the most constraining safety barrier, on the side fixed at the start.
+    if (safety_.empty()) return;
+    const auto nearest = std::min_element(safety_.begin(), safety_.end(),
+                                          [](const Primitive& a, const Primitive& b) {
+                                            return a.value.h / a.scale < b.value.h / b.scale;
+                                          });
+    const Vec2 normal = nearest->value.gradient.normalized();
+    const Vec2 goal_direction =
+        nominal_.norm() > 1e-9 ? Vec2(nominal_.normalized()) : Vec2(perp(normal));
+    const Vec2 direction =
+        (goal_direction + kDetourTangentBias * detour_sign_ * perp(normal)).normalized();
+    nominal_ = cap * direction;
+    clf_target_ = position_ + params_.detour_time_s * cap * direction;
+    return;
+  }
+  // Head for the waypoint chosen when the detour started. The CLF targets it too, since the goal
+  // CLF is what holds a robot in a CBF deadlock.
+  clf_target_ = detour_waypoint_;
+  const Vec2 to_waypoint = detour_waypoint_ - position_;
+  nominal_ = to_waypoint.norm() > 1e-9 ? Vec2(cap * to_waypoint.normalized()) : Vec2::Zero();
 }
 
 void ComposedController::add_row(const barrier::CbfRow& row, int slack_column, double gate,
@@ -365,6 +377,51 @@ bool ComposedController::solve_fallback(AgentOutput& out) {
   return false;
 }
 
+Vec2 ComposedController::detour_heading(const AgentInput& in) {
+  // A waypoint round the blockage on the freer side: of kDetourHeadings directions, prefer one the
+  // safety rows allow at the nominal speed, then the one whose probe point (kDetourProbeM ahead)
+  // sees most of the straight line to the slot goal free of obstacles and teammates, then the
+  // most goal-ward. Ties go to the lower index (deterministic).
+  sight_polygons_.clear();
+  for (const ObstacleEstimate& obstacle : in.obstacles) sight_polygons_.push_back(obstacle.polygon);
+  sight_discs_.clear();
+  for (const Vec2& other : in.sensed_robots_m) {
+    sight_discs_.push_back({other, team_.robot_radius_m});
+  }
+  const double cap = std::min(params_.nominal_speed_mps, team_.max_speed_mps);
+  const Vec2 goal = team_.slot_goal(robot_);
+  const Vec2 goal_direction =
+      (goal - position_).norm() > 1e-9 ? Vec2((goal - position_).normalized()) : Vec2::UnitX();
+  Vec2 best = goal_direction;
+  double best_score = -kInfinity;
+  for (int k = 0; k < kDetourHeadings; ++k) {
+    const double angle = 2.0 * std::numbers::pi * k / kDetourHeadings;
+    const Vec2 heading(std::cos(angle), std::sin(angle));
+    bool allowed = true;
+    for (const Primitive& p : safety_) {
+      const barrier::CbfRow row = barrier::cbf_row(p.value, p.gain, p.share);
+      allowed = allowed && row.a.dot(cap * heading) >= row.b - 1e-9;
+    }
+    const Vec2 probe = position_ + kDetourProbeM * heading;
+    double sight = 1.0;
+    for (const geometry::Polygon& polygon : sight_polygons_) {
+      if (geometry::signed_distance(polygon, probe).distance_m < team_.robot_radius_m) sight = 0.0;
+    }
+    const Vec2 to_goal = goal - probe;
+    if (sight > 0.0 && to_goal.norm() > 1e-9) {
+      const auto hit =
+          geometry::cast_ray(probe, to_goal, to_goal.norm(), sight_polygons_, sight_discs_);
+      if (hit) sight = hit->distance_m / to_goal.norm();
+    }
+    const double score = (allowed ? 2.0 : 0.0) + sight + 0.5 * heading.dot(goal_direction);
+    if (score > best_score + 1e-12) {
+      best_score = score;
+      best = heading;
+    }
+  }
+  return best;
+}
+
 StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   out.outbox.payload.clear();
   position_ = in.self.position_m;
@@ -469,16 +526,29 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   // The tree picks the mode, the levels, the tolerance schedule and adds the CLF.
   (void)tree_.tick_once();
   const ModeDecision& decision = context_.decision;
-  if (decision.detour_allowed && !detour_active_ && !safety_.empty()) {
+  if (decision.detour_allowed && !detour_active_) {
+    // Blocked by a moving obstacle: follow its tangent on the side the goal leans to (it clears
+    // itself, and its sweep changes side as it turns). Blocked by anything still: a waypoint on
+    // the freer side.
     const auto nearest = std::min_element(safety_.begin(), safety_.end(),
                                           [](const Primitive& a, const Primitive& b) {
                                             return a.value.h / a.scale < b.value.h / b.scale;
                                           });
-    const Vec2 normal = nearest->value.gradient;
-    const Vec2 to_goal = team_.slot_goal(robot_) - position_;
-    const double side = perp(normal).dot(to_goal);
-    // Go round on the side the goal already leans to; head-on, every robot turns the same way.
-    detour_sign_ = std::abs(side) > 0.1 * normal.norm() * to_goal.norm() && side < 0.0 ? -1.0 : 1.0;
+    detour_tangent_ =
+        nearest != safety_.end() && !nearest->info.robot &&
+        in.obstacles[static_cast<std::size_t>(nearest->info.index)].velocity_mps.squaredNorm() >
+            0.0;
+    if (detour_tangent_) {
+      const Vec2 normal = nearest->value.gradient;
+      const Vec2 to_goal = team_.slot_goal(robot_) - position_;
+      const double lean = perp(normal).dot(to_goal);
+      // Head-on, every robot turns the same way (counter-clockwise round the obstacle).
+      detour_sign_ =
+          std::abs(lean) > 0.1 * normal.norm() * to_goal.norm() && lean < 0.0 ? -1.0 : 1.0;
+    } else {
+      const double cap = std::min(params_.nominal_speed_mps, team_.max_speed_mps);
+      detour_waypoint_ = position_ + params_.detour_time_s * cap * detour_heading(in);
+    }
     detour_until_s_ = in.time_s + params_.detour_time_s;
     detour_active_ = true;
   }

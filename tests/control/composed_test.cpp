@@ -304,6 +304,26 @@ TEST(Composed, InfeasibleQpFallsBackToTheLeastViolatingCommand) {
   EXPECT_NEAR(s.out.command_mps.y(), 0.0, 1e-6);  // symmetric squeeze: no side is better
 }
 
+TEST(Composed, DisturbedIntoTheMarginItBacksOutOrFallsBackOutward) {
+  ComposedController c(0, pair_team());
+  Step s;
+  s.inbox = {message_from_1(0.0)};
+  s.sensed = {Vec2(0.4, 0.0)};
+  // Robot 0.1 m south of the block's face: h = 0.1 − 0.13 = −0.03, inside the margin. The row
+  // −u_y ≥ γ_stat·0.03 = 0.06 is still feasible: the command moves it out (south).
+  s.obstacles = {
+      {kNorthBlock.transformed(Pose2{Vec2(0.0, -0.4), 0.0}), Vec2::Zero(), Vec2::Zero(), 0.0, 1.0}};
+  ASSERT_EQ(s.run(c, 0.0), StepStatus::Ok);
+  EXPECT_LE(s.out.command_mps.y(), -0.06 + 1e-9);
+  // Pushed deep inside (h = −0.13 m: γh demands 0.26 m/s > v_max): no feasible command, so the
+  // fallback, which still moves it outward as fast as the speed bound allows.
+  s.obstacles = {
+      {kNorthBlock.transformed(Pose2{Vec2(0.0, -0.5), 0.0}), Vec2::Zero(), Vec2::Zero(), 0.0, 1.0}};
+  EXPECT_EQ(s.run(c, 0.1), StepStatus::SafeFallback);
+  EXPECT_LT(s.out.command_mps.y(), -0.15);
+  EXPECT_LE(s.out.command_mps.norm(), 0.2 + 1e-9);
+}
+
 // One robot, a square block exactly on the line to its goal: the plain CBF-QP stalls against
 // it (u_nom anti-parallel to ∇h), the composed controller detects the stall and goes round.
 sim::SimulationSpec blocked_spec() {
@@ -341,6 +361,48 @@ TEST(Composed, ResolvesTheSymmetricDeadlockThatStopsThePlainCbf) {
     detoured = detoured || (mode == "safety" && fraction > 0.0);
   }
   EXPECT_TRUE(detoured);
+}
+
+// A triangle of three robots whose tube cannot fit a 0.3 m gap even at ε_max (= ε_nom here:
+// single file needs one edge of 0.7 m > d + ε = 0.45 m). The team must separate, pass one by one
+// and re-form at the goal, not freeze at the entrance.
+TEST(Composed, TeamThatCannotFitSeparatesAndRendezvous) {
+  sim::SimulationSpec spec;
+  spec.name = "cannot_fit";
+  spec.dt_s = 0.1;
+  spec.steps = 1500;
+  spec.team.formation_offsets_m = {Vec2(0.35 / 3.0, 0.2), Vec2(0.35 / 3.0, -0.2),
+                                   Vec2(-0.7 / 3.0, 0.0)};
+  spec.team.formation_edges = {{0, 1}, {1, 2}, {2, 0}};
+  spec.team.goal_m = Vec2(1.2, 0.0);
+  spec.team.robot_radius_m = 0.045;
+  spec.team.max_speed_mps = 0.2;
+  spec.team.communication_range_m = 1.2;
+  for (const Vec2& offset : spec.team.formation_offsets_m) {
+    spec.starts.push_back(Pose2{Vec2(-1.2, 0.0) + offset, 0.0});
+  }
+  spec.obstacles.emplace_back(
+      geometry::Polygon({{-0.3, 0.15}, {0.3, 0.15}, {0.3, 1.6}, {-0.3, 1.6}}), sim::Fixed{});
+  spec.obstacles.emplace_back(
+      geometry::Polygon({{-0.3, -1.6}, {0.3, -1.6}, {0.3, -0.15}, {-0.3, -0.15}}), sim::Fixed{});
+  ComposedParams params;
+  params.robot_distance_m = 0.1;
+  params.tolerance_max_m = params.tolerance_nominal_m;
+  const sim::RunRecord record = sim::run_simulation(spec, [&](int robot, const TeamSpec& team) {
+    return std::make_unique<ComposedController>(robot, team, params);
+  });
+  const metrics::RunMetrics m = metrics::compute_metrics(spec, record, "composed");
+  EXPECT_FALSE(m.deadlock);
+  ASSERT_TRUE(m.time_to_goal_s.has_value());
+  EXPECT_EQ(m.collisions, 0);
+  EXPECT_LE(m.final_formation_error_m, 0.05);
+  double separated = 0.0;  // formation rows off: a separation mode or safety
+  for (const auto& [mode, fraction] : m.mode_time_fraction) {
+    if (mode == "safety" || mode == "connectivity_separation" || mode == "separate_and_reach") {
+      separated += fraction;
+    }
+  }
+  EXPECT_GT(separated, 0.05);
 }
 
 }  // namespace

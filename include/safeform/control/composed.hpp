@@ -29,6 +29,7 @@
 #include "safeform/behavior/factory.hpp"
 #include "safeform/control/composed_nodes.hpp"
 #include "safeform/control/controller.hpp"
+#include "safeform/geometry/raycast.hpp"
 #include "safeform/qp/dense_qp.hpp"
 
 namespace safeform::control {
@@ -62,7 +63,6 @@ struct ComposedParams {
   double gate_upper = 0.2;                ///< b_φ of the smoothstep gate, > 0
   double progress_m = 0.01;         ///< goal-distance decrease that counts as progress [m], > 0
   double detour_time_s = 4.0;       ///< how long a detour lasts once started [s], > 0
-  double detour_bias = 1.5;         ///< tangential / goal-ward ratio of the detour nominal, > 0
   double neighbor_timeout_s = 1.0;  ///< links unheard for longer get no H2/H3 rows [s], > 0
   std::string tree_file;            ///< behavior-tree XML; empty = built-in trees/formation.xml
   int reserved_rows = 64;           ///< QP rows sized up front (grows on demand), ≥ 0
@@ -94,7 +94,6 @@ struct ComposedParams {
     v("gate_upper", gate_upper);
     v("progress_m", progress_m);
     v("detour_time_s", detour_time_s);
-    v("detour_bias", detour_bias);
     v("neighbor_timeout_s", neighbor_timeout_s);
     v("tree_file", tree_file);
     v("reserved_rows", reserved_rows);
@@ -172,6 +171,7 @@ class ComposedController final : public Controller {
                       double composed_gain);
   void add_row(const barrier::CbfRow& row, int slack_column, double gate, const RowInfo& info);
   void plan_nominal();
+  [[nodiscard]] Vec2 detour_heading(const AgentInput& in);
   [[nodiscard]] bool solve_fallback(AgentOutput& out);
   void write_outbox(const AgentInput& in, AgentOutput& out) const;
   [[nodiscard]] double composed_value(const std::vector<Primitive>& level);
@@ -186,6 +186,8 @@ class ComposedController final : public Controller {
   std::vector<LinkState> link_states_;
   std::vector<Primitive> safety_, connectivity_, formation_;
   std::vector<barrier::BarrierValue> scratch_;
+  std::vector<geometry::Polygon> sight_polygons_;  // detour_heading's scratch
+  std::vector<geometry::Disc> sight_discs_;
   qp::DenseQpSolver solver_;
   qp::DenseQpSolver fallback_solver_;
   qp::RowMatrix rows_;
@@ -205,7 +207,9 @@ class ComposedController final : public Controller {
   double best_goal_distance_m_ = 0.0;
   double progress_time_s_ = 0.0;
   double detour_until_s_ = -1.0;
+  Vec2 detour_waypoint_ = Vec2::Zero();
   double detour_sign_ = 1.0;
+  bool detour_tangent_ = false;
   bool detour_active_ = false;
   bool fallback_ = false;
 };
