@@ -232,12 +232,12 @@ void ComposedController::update_tolerances(double dt_s) {
   context_.tolerance_excess_m = excess;
 }
 
-double ComposedController::composed_value(const std::vector<Primitive>& level) {
+barrier::BarrierValue ComposedController::compose(const std::vector<Primitive>& level) {
   scratch_.clear();
   for (const Primitive& primitive : level) {
     scratch_.push_back(barrier::scaled(primitive.value, primitive.scale));
   }
-  return barrier::smooth_and(scratch_, params_.sharpness_per_m).h;
+  return barrier::smooth_and(scratch_, params_.sharpness_per_m);
 }
 
 void ComposedController::plan_nominal() {
@@ -304,9 +304,7 @@ void ComposedController::add_level_rows(const std::vector<Primitive>& level, int
   }
   // One composed row: H = LSE-AND of the primitives in metres. Pair-type primitives are owned by
   // both robots, so the row keeps their split share.
-  scratch_.clear();
-  for (const Primitive& p : level) scratch_.push_back(barrier::scaled(p.value, p.scale));
-  const barrier::BarrierValue composed = barrier::smooth_and(scratch_, params_.sharpness_per_m);
+  const barrier::BarrierValue composed = compose(level);
   RowInfo info = level.front().info;
   info.index = -1;
   info.h = composed.h;
@@ -501,8 +499,8 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
     connectivity_.push_back(p);
   }
   context_.links = link_states_;
-  level_h_[0] = composed_value(safety_);
-  level_h_[1] = composed_value(connectivity_);
+  level_h_[0] = compose(safety_).h;
+  level_h_[1] = compose(connectivity_).h;
   auto gate_of = [&](double h) {
     return barrier::smoothstep_gate(barrier::sigmoid_scale(h, params_.sigmoid_steepness_per_m),
                                     params_.gate_lower, params_.gate_upper);
@@ -596,7 +594,7 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
                             {RowLevel::Formation, link.neighbor, upper, false, value.h, 1.0}});
     }
   }
-  level_h_[2] = composed_value(formation_);
+  level_h_[2] = compose(formation_).h;
 
   plan_nominal();
   build_rows();
@@ -620,11 +618,11 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
     (void)solve_fallback(out);
     result = StepStatus::SafeFallback;
   }
-  write_outbox(in, out);
+  write_outbox(out);
   return result;
 }
 
-void ComposedController::write_outbox(const AgentInput& /*in*/, AgentOutput& out) const {
+void ComposedController::write_outbox(AgentOutput& out) const {
   std::vector<double>& p = out.outbox.payload;
   p.push_back(context_.self_pressed ? 1.0 : 0.0);
   p.push_back(static_cast<double>(links_.size()));

@@ -173,8 +173,9 @@ class ComposedController final : public Controller {
   void plan_nominal();
   [[nodiscard]] Vec2 detour_heading(const AgentInput& in);
   [[nodiscard]] bool solve_fallback(AgentOutput& out);
-  void write_outbox(const AgentInput& in, AgentOutput& out) const;
-  [[nodiscard]] double composed_value(const std::vector<Primitive>& level);
+  void write_outbox(AgentOutput& out) const;
+  /// The level's log-sum-exp AND of its primitives brought to metres.
+  [[nodiscard]] barrier::BarrierValue compose(const std::vector<Primitive>& level);
 
   int robot_;
   TeamSpec team_;
