@@ -16,3 +16,7 @@ target_link_libraries(geometry_bench PRIVATE safeform::safeform safeform_bench_s
 add_executable(controller_bench controller_bench.cpp)
 target_link_libraries(controller_bench PRIVATE safeform::safeform safeform_bench_support
                       benchmark::benchmark safeform_warnings)
+
+add_executable(perception_bench perception_bench.cpp)
+target_link_libraries(perception_bench PRIVATE safeform::safeform safeform_bench_support
+                      benchmark::benchmark safeform_warnings)

@@ -18,6 +18,11 @@ safeform_add_module(barrier
   SOURCES barrier/barrier.cpp
   PUBLIC_DEPS safeform::geometry)
 
+safeform_add_module(perception
+  SOURCES perception/lidar.cpp perception/clustering.cpp
+  PUBLIC_DEPS safeform::geometry
+  PRIVATE_DEPS fmt::fmt)
+
 find_package(tinyxml2 REQUIRED)
 safeform_add_module(behavior
   SOURCES behavior/blackboard.cpp behavior/tree_node.cpp behavior/builtin_nodes.cpp

@@ -1,0 +1,163 @@
+#include "safeform/perception/clustering.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "safeform/core/error.hpp"
+#include "safeform/geometry/convex_hull.hpp"
+
+namespace safeform::perception {
+namespace {
+
+void require(bool ok, std::string_view field, std::string_view rule) {
+  if (!ok) throw Error(fmt::format("perception parameter {} must be {}", field, rule));
+}
+
+/// Distance from p to the line through a and b (to a when a == b).
+double distance_to_chord(const Vec2& p, const Vec2& a, const Vec2& b) {
+  const Vec2 ab = b - a;
+  const double length = ab.norm();
+  if (length < 1e-12) return (p - a).norm();
+  return std::abs(cross(ab, p - a)) / length;
+}
+
+/// Appends to `cuts` the split points of points[first..last] (Douglas–Peucker).
+void split(const std::vector<Vec2>& points, std::size_t first, std::size_t last, double tolerance,
+           std::vector<std::size_t>& cuts) {
+  if (last <= first + 1) return;
+  std::size_t worst = first;
+  double worst_distance = 0.0;
+  for (std::size_t i = first + 1; i < last; ++i) {
+    const double d = distance_to_chord(points[i], points[first], points[last]);
+    if (d > worst_distance) {
+      worst_distance = d;
+      worst = i;
+    }
+  }
+  if (worst_distance <= tolerance) return;
+  split(points, first, worst, tolerance, cuts);
+  cuts.push_back(worst);
+  split(points, worst, last, tolerance, cuts);
+}
+
+/// Convex hull of the points and their copies pushed `depth` away from the sensor; a square when
+/// that is degenerate (one point, or points along a beam).
+geometry::Polygon piece(std::span<const Vec2> points, const Vec2& sensor_m, double depth) {
+  std::vector<Vec2> cloud(points.begin(), points.end());
+  for (const Vec2& p : points) {
+    const Vec2 away = p - sensor_m;
+    const double n = away.norm();
+    cloud.push_back(p + (n > 1e-12 ? Vec2(away / n) : Vec2::UnitX()) * depth);
+  }
+  std::vector<Vec2> hull = geometry::convex_hull(cloud);
+  if (hull.size() >= 3 && std::abs(geometry::twice_signed_area(hull)) > 1e-4 * depth * depth) {
+    return geometry::Polygon(std::move(hull));
+  }
+  Vec2 centre = Vec2::Zero();
+  for (const Vec2& p : points) centre += p / static_cast<double>(points.size());
+  const double h = 0.5 * depth;
+  return geometry::Polygon(
+      {centre + Vec2(-h, -h), centre + Vec2(h, -h), centre + Vec2(h, h), centre + Vec2(-h, h)});
+}
+
+}  // namespace
+
+void ClusterParams::validate() const {
+  require(jump_m >= 0.0, "jump_m", ">= 0");
+  require(jump_spacings >= 0.0, "jump_spacings", ">= 0");
+  require(max_gap_beams >= 0, "max_gap_beams", ">= 0");
+  require(min_points >= 1, "min_points", ">= 1");
+  require(teammate_margin_m >= 0.0, "teammate_margin_m", ">= 0");
+  require(split_tolerance_m > 0.0, "split_tolerance_m", "> 0");
+  require(thickness_m > 0.0, "thickness_m", "> 0");
+  require(noise_sigmas >= 0.0, "noise_sigmas", ">= 0");
+}
+
+std::vector<Cluster> cluster_scan(const Scan& scan, std::span<const geometry::Disc> teammates,
+                                  const ClusterParams& params) {
+  const std::size_t beams = scan.ranges_m.size();
+  // Which beams carry a usable (non-teammate) return.
+  std::vector<char> usable(beams, 0);
+  for (std::size_t k = 0; k < beams; ++k) {
+    if (!scan.hit(k)) continue;
+    const Vec2 p = scan.point_m(k);
+    usable[k] = std::none_of(teammates.begin(), teammates.end(), [&](const geometry::Disc& d) {
+      return (p - d.center_m).norm() <= d.radius_m + params.teammate_margin_m;
+    });
+  }
+  const bool full_circle = std::abs(static_cast<double>(beams) * scan.angle_step_rad -
+                                    2.0 * 3.14159265358979323846) < 1e-9;
+  // Start right after a break so that a cluster wrapping past the last beam stays whole.
+  std::size_t start = 0;
+  if (full_circle) {  // (a full ring of returns starts anywhere)
+    const auto empty = std::find(usable.begin(), usable.end(), 0);
+    if (empty != usable.end()) start = static_cast<std::size_t>(empty - usable.begin());
+  }
+  std::vector<Cluster> clusters;
+  Cluster current;
+  double last_range = 0.0;
+  int gap = 0;
+  const auto close = [&] {
+    if (static_cast<int>(current.points_m.size()) >= params.min_points) {
+      clusters.push_back(std::move(current));
+    }
+    current = Cluster{};
+  };
+  for (std::size_t i = 0; i < beams; ++i) {
+    const std::size_t k = (start + i) % beams;
+    if (!usable[k]) {
+      ++gap;
+      if (gap > params.max_gap_beams && !current.beams.empty()) close();
+      continue;
+    }
+    const double r = scan.ranges_m[k];
+    if (!current.beams.empty()) {
+      const auto skipped = static_cast<double>(gap + 1);
+      const double allowed = params.jump_m + params.jump_spacings * skipped *
+                                                 std::max(r, last_range) * scan.angle_step_rad;
+      if (std::abs(r - last_range) > allowed) close();
+    }
+    if (!current.beams.empty()) current.missing_beams += gap;
+    gap = 0;
+    current.beams.push_back(k);
+    current.points_m.push_back(scan.point_m(k));
+    current.max_range_m = std::max(current.max_range_m, r);
+    last_range = r;
+  }
+  if (!current.beams.empty()) close();
+  return clusters;
+}
+
+std::vector<geometry::Polygon> cluster_pieces(const Cluster& cluster, const Vec2& sensor_m,
+                                              const ClusterParams& params) {
+  std::vector<geometry::Polygon> pieces;
+  const std::vector<Vec2>& points = cluster.points_m;
+  if (points.empty()) return pieces;
+  std::vector<std::size_t> cuts{0};
+  split(points, 0, points.size() - 1, params.split_tolerance_m, cuts);
+  cuts.push_back(points.size() - 1);
+  for (std::size_t c = 0; c + 1 < cuts.size(); ++c) {
+    const std::size_t first = cuts[c];
+    const std::size_t last = cuts[c + 1];
+    pieces.push_back(piece(std::span<const Vec2>(points).subspan(first, last - first + 1), sensor_m,
+                           params.thickness_m));
+  }
+  if (points.size() == 1) {
+    pieces.push_back(piece(std::span<const Vec2>(points), sensor_m, params.thickness_m));
+  }
+  return pieces;
+}
+
+double uncertainty_margin_m(const Cluster& cluster, const Scan& scan, double range_noise_m,
+                            const ClusterParams& params) {
+  return params.noise_sigmas * range_noise_m + 0.5 * cluster.max_range_m * scan.angle_step_rad;
+}
+
+double cluster_confidence(const Cluster& cluster) {
+  const auto returned = static_cast<double>(cluster.beams.size());
+  return returned / (returned + static_cast<double>(cluster.missing_beams));
+}
+
+}  // namespace safeform::perception

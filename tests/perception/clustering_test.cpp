@@ -1,0 +1,174 @@
+// Clustering, teammate removal, convex pieces (a U is not filled in), the uncertainty margin and
+// confidence, and the accuracy of the estimated visible boundary (Hausdorff distance).
+#include "safeform/perception/clustering.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "safeform/core/error.hpp"
+#include "safeform/geometry/convex_hull.hpp"
+#include "safeform/geometry/signed_distance.hpp"
+
+namespace safeform::perception {
+namespace {
+
+Scan scan_of(std::span<const geometry::Polygon> polygons, std::span<const geometry::Disc> discs,
+             const Pose2& pose, double noise_m = 0.0, double dropout = 0.0,
+             std::uint64_t seed = 1) {
+  LidarParams params;
+  params.range_noise_m = noise_m;
+  params.dropout_probability = dropout;
+  params.max_range_m = 3.0;
+  Rng rng(seed);
+  Scan scan;
+  Lidar(params).scan(pose, polygons, discs, rng, scan);
+  return scan;
+}
+
+double min_signed_distance(const std::vector<geometry::Polygon>& pieces, const Vec2& p) {
+  double d = std::numeric_limits<double>::infinity();
+  for (const geometry::Polygon& piece : pieces) {
+    d = std::min(d, geometry::signed_distance(piece, p).distance_m);
+  }
+  return d;
+}
+
+TEST(Clustering, SeparateObstaclesGiveSeparateClusters) {
+  const std::vector<geometry::Polygon> boxes{
+      geometry::Polygon({{1.0, -0.6}, {1.3, -0.6}, {1.3, -0.3}, {1.0, -0.3}}),
+      geometry::Polygon({{1.0, 0.3}, {1.3, 0.3}, {1.3, 0.6}, {1.0, 0.6}})};
+  const Scan scan = scan_of(boxes, {}, Pose2{Vec2::Zero(), 0.0});
+  const ClusterParams params;
+  const std::vector<Cluster> clusters = cluster_scan(scan, {}, params);
+  ASSERT_EQ(clusters.size(), 2U);
+  for (const Cluster& cluster : clusters) {
+    EXPECT_EQ(cluster.missing_beams, 0);
+    EXPECT_DOUBLE_EQ(cluster_confidence(cluster), 1.0);
+    // Every return is on (within 1e-9 of) its own box and covered by the cluster's pieces.
+    const std::vector<geometry::Polygon> pieces =
+        cluster_pieces(cluster, scan.sensor_pose.position_m, params);
+    for (const Vec2& p : cluster.points_m) EXPECT_LE(min_signed_distance(pieces, p), 1e-9);
+  }
+}
+
+TEST(Clustering, RangeJumpSplitsAWallBehindAPost) {
+  // A post in front of a wall: the jump in range separates them.
+  const std::vector<geometry::Polygon> shapes{
+      geometry::Polygon({{2.0, -1.0}, {2.2, -1.0}, {2.2, 1.0}, {2.0, 1.0}}),
+      geometry::Polygon({{1.0, -0.05}, {1.1, -0.05}, {1.1, 0.05}, {1.0, 0.05}})};
+  const Scan scan = scan_of(shapes, {}, Pose2{Vec2::Zero(), 0.0});
+  EXPECT_EQ(cluster_scan(scan, {}, ClusterParams{}).size(), 3U);  // wall, post, wall
+}
+
+TEST(Clustering, TeammateReturnsAreDroppedOthersStay) {
+  const geometry::Polygon wall({{1.5, -1.0}, {1.7, -1.0}, {1.7, 1.0}, {1.5, 1.0}});
+  const std::vector<geometry::Disc> robots{{Vec2(0.8, 0.0), 0.05}, {Vec2(0.8, 0.6), 0.05}};
+  const Scan scan = scan_of(std::span(&wall, 1), robots, Pose2{Vec2::Zero(), 0.0});
+  const std::vector<geometry::Disc> teammates{robots[0]};  // robots[1] is not a neighbour
+  const std::vector<Cluster> clusters = cluster_scan(scan, teammates, ClusterParams{});
+  bool saw_stranger = false;
+  for (const Cluster& cluster : clusters) {
+    for (const Vec2& p : cluster.points_m) {
+      EXPECT_GT((p - robots[0].center_m).norm(), 0.05 + 0.03);
+      saw_stranger = saw_stranger || (p - robots[1].center_m).norm() < 0.06;
+    }
+  }
+  EXPECT_TRUE(saw_stranger);
+  // The wall is split where the teammate shadows it: wall, stranger, wall pieces remain.
+  EXPECT_GE(clusters.size(), 3U);
+}
+
+TEST(Clustering, AUSeenFromItsMouthIsNotFilledIn) {
+  // A U opening to the west, sensor inside its mouth.
+  const geometry::Polygon u({{0.0, -0.6},
+                             {0.8, -0.6},
+                             {0.8, 0.6},
+                             {0.0, 0.6},
+                             {0.0, 0.45},
+                             {0.6, 0.45},
+                             {0.6, -0.45},
+                             {0.0, -0.45}});
+  const Vec2 sensor(0.2, 0.0);
+  const Scan scan = scan_of(std::span(&u, 1), {}, Pose2{sensor, 0.0});
+  const ClusterParams params;
+  const std::vector<Cluster> clusters = cluster_scan(scan, {}, params);
+  ASSERT_FALSE(clusters.empty());
+  std::vector<geometry::Polygon> pieces;
+  std::vector<Vec2> all_points;
+  for (const Cluster& c : clusters) {
+    for (geometry::Polygon& p : cluster_pieces(c, sensor, params)) pieces.push_back(std::move(p));
+    all_points.insert(all_points.end(), c.points_m.begin(), c.points_m.end());
+  }
+  // The robot is clear of every piece by nearly the true gap (0.25 m to the back, 0.45 to sides).
+  EXPECT_GT(min_signed_distance(pieces, sensor), 0.2);
+  // One convex hull of the same returns would swallow the robot.
+  EXPECT_LT(geometry::signed_distance(geometry::Polygon(geometry::convex_hull(all_points)), sensor)
+                .distance_m,
+            0.0);
+}
+
+TEST(Clustering, MarginAndConfidenceUnderNoiseAndDropouts) {
+  const geometry::Polygon wall({{1.0, -0.5}, {1.2, -0.5}, {1.2, 0.5}, {1.0, 0.5}});
+  const Scan scan = scan_of(std::span(&wall, 1), {}, Pose2{Vec2::Zero(), 0.0}, 0.01, 0.2, 7);
+  ClusterParams params;
+  params.max_gap_beams = 3;
+  const std::vector<Cluster> clusters = cluster_scan(scan, {}, params);
+  ASSERT_EQ(clusters.size(), 1U);  // the dropouts are bridged
+  const Cluster& c = clusters.front();
+  EXPECT_GT(c.missing_beams, 0);
+  EXPECT_LT(cluster_confidence(c), 1.0);
+  EXPECT_GT(cluster_confidence(c), 0.6);
+  const double margin = uncertainty_margin_m(c, scan, 0.01, params);
+  EXPECT_NEAR(margin, 3 * 0.01 + 0.5 * c.max_range_m * scan.angle_step_rad, 1e-15);
+  // With the margin, every true boundary point the beams saw is covered.
+  const std::vector<geometry::Polygon> pieces =
+      cluster_pieces(c, scan.sensor_pose.position_m, params);
+  for (std::size_t k : c.beams) {
+    const Vec2 truth = scan.sensor_pose.position_m + geometry::cast_ray(scan.sensor_pose.position_m,
+                                                                        scan.direction(k), 3.0,
+                                                                        std::span(&wall, 1), {})
+                                                             ->distance_m *
+                                                         scan.direction(k);
+    EXPECT_LE(min_signed_distance(pieces, truth), margin);
+  }
+}
+
+TEST(Clustering, VisibleBoundaryHausdorffErrorIsWithinTheNoiseBound) {
+  // A box seen from two sides (σ = 0.01 m): the Hausdorff distance between the true visible
+  // boundary (true hits) and the estimated one (the pieces' faces) stays below 4σ + split tol.
+  const geometry::Polygon box({{0.8, 0.3}, {1.3, 0.3}, {1.3, 0.8}, {0.8, 0.8}});
+  const Pose2 pose{Vec2::Zero(), 0.0};
+  const Scan noisy = scan_of(std::span(&box, 1), {}, pose, 0.01, 0.0, 11);
+  const ClusterParams params;
+  const std::vector<Cluster> clusters = cluster_scan(noisy, {}, params);
+  ASSERT_EQ(clusters.size(), 1U);
+  const std::vector<geometry::Polygon> pieces = cluster_pieces(clusters[0], Vec2::Zero(), params);
+  double truth_to_estimate = 0.0;
+  double estimate_to_truth = 0.0;
+  for (std::size_t k : clusters[0].beams) {
+    const double true_range =
+        geometry::cast_ray(Vec2::Zero(), noisy.direction(k), 3.0, std::span(&box, 1), {})
+            ->distance_m;
+    const Vec2 truth = true_range * noisy.direction(k);
+    truth_to_estimate = std::max(truth_to_estimate, std::abs(min_signed_distance(pieces, truth)));
+    estimate_to_truth = std::max(
+        estimate_to_truth, std::abs(geometry::signed_distance(box, noisy.point_m(k)).distance_m));
+  }
+  const double bound = 4 * 0.01 + params.split_tolerance_m;
+  EXPECT_LE(std::max(truth_to_estimate, estimate_to_truth), bound);
+}
+
+TEST(Clustering, RejectsInvalidParameters) {
+  ClusterParams params;
+  params.thickness_m = 0.0;
+  EXPECT_THROW(params.validate(), Error);
+  params = ClusterParams{};
+  params.min_points = 0;
+  EXPECT_THROW(params.validate(), Error);
+}
+
+}  // namespace
+}  // namespace safeform::perception
