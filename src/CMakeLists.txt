@@ -19,7 +19,7 @@ safeform_add_module(barrier
   PUBLIC_DEPS safeform::geometry)
 
 safeform_add_module(perception
-  SOURCES perception/lidar.cpp perception/clustering.cpp
+  SOURCES perception/lidar.cpp perception/clustering.cpp perception/tracker.cpp
   PUBLIC_DEPS safeform::geometry
   PRIVATE_DEPS fmt::fmt)
 

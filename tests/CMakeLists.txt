@@ -25,7 +25,8 @@ set_source_files_properties(qp/no_allocation_test.cpp PROPERTIES COMPILE_OPTIONS
                             -Wno-mismatched-new-delete)
 
 safeform_add_test(barrier_test barrier barrier/barrier_test.cpp)
-safeform_add_test(perception_test perception perception/lidar_test.cpp perception/clustering_test.cpp)
+safeform_add_test(perception_test perception perception/lidar_test.cpp perception/clustering_test.cpp
+                  perception/tracker_test.cpp)
 safeform_add_test(behavior_test behavior behavior/sequence_test.cpp behavior/fallback_test.cpp
                   behavior/reactive_sequence_test.cpp behavior/reactive_fallback_test.cpp
                   behavior/sequence_with_memory_test.cpp behavior/inverter_test.cpp

@@ -44,10 +44,12 @@ void split(const std::vector<Vec2>& points, std::size_t first, std::size_t last,
 
 /// Convex hull of the points and their copies pushed `depth` away from the sensor; a square when
 /// that is degenerate (one point, or points along a beam).
-geometry::Polygon piece(std::span<const Vec2> points, const Vec2& sensor_m, double depth) {
+geometry::Polygon piece(std::span<const Vec2> points, std::span<const Vec2> viewpoints,
+                        double depth) {
   std::vector<Vec2> cloud(points.begin(), points.end());
-  for (const Vec2& p : points) {
-    const Vec2 away = p - sensor_m;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Vec2& p = points[i];
+    const Vec2 away = p - viewpoints[i];
     const double n = away.norm();
     cloud.push_back(p + (n > 1e-12 ? Vec2(away / n) : Vec2::UnitX()) * depth);
   }
@@ -130,24 +132,31 @@ std::vector<Cluster> cluster_scan(const Scan& scan, std::span<const geometry::Di
   return clusters;
 }
 
-std::vector<geometry::Polygon> cluster_pieces(const Cluster& cluster, const Vec2& sensor_m,
-                                              const ClusterParams& params) {
+std::vector<geometry::Polygon> boundary_pieces(std::span<const Vec2> points,
+                                               std::span<const Vec2> viewpoints,
+                                               const ClusterParams& params) {
+  if (viewpoints.size() != points.size()) {
+    throw Error("boundary_pieces: one viewpoint per point is required");
+  }
   std::vector<geometry::Polygon> pieces;
-  const std::vector<Vec2>& points = cluster.points_m;
   if (points.empty()) return pieces;
+  const std::vector<Vec2> ordered(points.begin(), points.end());
   std::vector<std::size_t> cuts{0};
-  split(points, 0, points.size() - 1, params.split_tolerance_m, cuts);
-  cuts.push_back(points.size() - 1);
+  split(ordered, 0, ordered.size() - 1, params.split_tolerance_m, cuts);
+  cuts.push_back(ordered.size() - 1);
   for (std::size_t c = 0; c + 1 < cuts.size(); ++c) {
     const std::size_t first = cuts[c];
-    const std::size_t last = cuts[c + 1];
-    pieces.push_back(piece(std::span<const Vec2>(points).subspan(first, last - first + 1), sensor_m,
-                           params.thickness_m));
-  }
-  if (points.size() == 1) {
-    pieces.push_back(piece(std::span<const Vec2>(points), sensor_m, params.thickness_m));
+    const std::size_t count = cuts[c + 1] - first + 1;
+    pieces.push_back(
+        piece(points.subspan(first, count), viewpoints.subspan(first, count), params.thickness_m));
   }
   return pieces;
+}
+
+std::vector<geometry::Polygon> cluster_pieces(const Cluster& cluster, const Vec2& sensor_m,
+                                              const ClusterParams& params) {
+  const std::vector<Vec2> viewpoints(cluster.points_m.size(), sensor_m);
+  return boundary_pieces(cluster.points_m, viewpoints, params);
 }
 
 double uncertainty_margin_m(const Cluster& cluster, const Scan& scan, double range_noise_m,

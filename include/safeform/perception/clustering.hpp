@@ -65,6 +65,13 @@ struct Cluster {
                                                             const Vec2& sensor_m,
                                                             const ClusterParams& params);
 
+/// Convex pieces along an ordered run of boundary points, each point pushed thickness_m away from
+/// its own viewpoint (where it was seen from) to give the piece depth; cluster_pieces is this with
+/// one viewpoint. `viewpoints` has one entry per point.
+[[nodiscard]] std::vector<geometry::Polygon> boundary_pieces(std::span<const Vec2> points_m,
+                                                             std::span<const Vec2> viewpoints_m,
+                                                             const ClusterParams& params);
+
 /// The uncertainty margin to add to clearances for a cluster: the noise bound noise_sigmas·σ plus
 /// half the beam spacing at its farthest return (a feature thinner than the spacing can hide
 /// between beams) [m].

@@ -1,0 +1,142 @@
+// The tracker on synthetic scans with known answers: velocity after k scans (constant velocity and
+// oscillation), static classification from a moving sensor, memory build-up and decay.
+#include "safeform/perception/tracker.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "safeform/core/error.hpp"
+#include "safeform/geometry/signed_distance.hpp"
+
+namespace safeform::perception {
+namespace {
+
+const geometry::Polygon kSquare({{-0.1, -0.1}, {0.1, -0.1}, {0.1, 0.1}, {-0.1, 0.1}});
+
+struct Rig {
+  LidarParams lidar_params;
+  Lidar lidar{lidar_params};
+  ObstacleTracker tracker{TrackerParams{}, lidar_params.range_noise_m};
+  Rng rng{1};
+  Scan scan;
+
+  void observe(const Pose2& sensor, const geometry::Polygon& world_shape, double t) {
+    lidar.scan(sensor, std::span(&world_shape, 1), {}, rng, scan);
+    tracker.update(scan, {}, t);
+  }
+};
+
+TEST(Tracker, ConstantVelocityIsEstimatedWithinABoundAfterTenScans) {
+  Rig rig;
+  const Vec2 velocity(0.2, 0.05);
+  double worst_late = 0.0;
+  for (int k = 0; k < 40; ++k) {
+    const double t = 0.1 * k;
+    rig.observe(Pose2{Vec2(0.0, -1.0), 0.0},
+                kSquare.transformed(Pose2{Vec2(-0.6, 0.0) + velocity * t, 0.0}), t);
+    ASSERT_EQ(rig.tracker.tracks().size(), 1U) << t;
+    if (k >= 10) {
+      worst_late = std::max(worst_late, (rig.tracker.tracks()[0].velocity_mps - velocity).norm());
+    }
+  }
+  // σ = 0.01 m, 0.1 s scans. Measured 0.061 m/s: the mean of the returns shifts as the faces in
+  // view change (south + west, then south + east); the stated bound is 0.08 m/s after 10 scans.
+  EXPECT_LT(worst_late, 0.08);
+  EXPECT_TRUE(rig.tracker.tracks()[0].moving);
+  EXPECT_EQ(rig.tracker.estimates().front().velocity_mps, rig.tracker.tracks()[0].velocity_mps);
+}
+
+TEST(Tracker, OscillationIsFollowedWithBoundedLag) {
+  Rig rig;
+  const double amplitude = 0.6;
+  const double omega = 2.0 * std::numbers::pi / 16.0;
+  double worst = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    const double t = 0.1 * k;
+    const Vec2 offset(0.0, amplitude * std::sin(omega * t));
+    rig.observe(Pose2{Vec2(-1.0, 0.0), 0.0}, kSquare.transformed(Pose2{offset, 0.0}), t);
+    if (k >= 20) {
+      const Vec2 truth(0.0, amplitude * omega * std::cos(omega * t));
+      worst = std::max(worst, (rig.tracker.tracks()[0].velocity_mps - truth).norm());
+    }
+  }
+  // Peak speed 0.236 m/s, peak acceleration 0.093 m/s²: the α–β filter lags; measured 0.081 m/s,
+  // stated bound 0.1 m/s after 2 s.
+  EXPECT_LT(worst, 0.1);
+}
+
+TEST(Tracker, StaticObstacleSeenFromAPassingRobotStaysStatic) {
+  Rig rig;
+  for (int k = 0; k < 60; ++k) {
+    const double t = 0.1 * k;
+    rig.observe(Pose2{Vec2(-1.2 + 0.04 * k, -0.6), 0.0}, kSquare, t);
+    ASSERT_EQ(rig.tracker.tracks().size(), 1U);
+    EXPECT_FALSE(rig.tracker.tracks()[0].moving) << t;
+    for (const EstimatedObstacle& e : rig.tracker.estimates()) {
+      EXPECT_EQ(e.velocity_mps, Vec2::Zero());
+    }
+  }
+}
+
+double cover(const std::vector<EstimatedObstacle>& estimates, const Vec2& p) {
+  double d = std::numeric_limits<double>::infinity();
+  for (const EstimatedObstacle& e : estimates) {
+    d = std::min(d, geometry::signed_distance(e.polygon, p).distance_m - e.margin_m);
+  }
+  return d;
+}
+
+TEST(Tracker, MemoryBuildsUpGeometryAndDecays) {
+  Rig rig;
+  const geometry::Polygon box({{0.0, 0.0}, {0.4, 0.0}, {0.4, 0.4}, {0.0, 0.4}});
+  // Seen from the west (only the west face), then from the south-west round to the south (only
+  // the south face at the end), the sensor moving at 0.2 m/s on a circle about the box's centre.
+  for (int k = 0; k < 5; ++k) rig.observe(Pose2{Vec2(-0.6, 0.2), 0.0}, box, 0.1 * k);
+  const Vec2 west_face(0.0, 0.2);
+  EXPECT_LE(cover(rig.tracker.estimates(), west_face), 0.0);
+  const Vec2 centre(0.2, 0.2);
+  const int steps = 40;  // a quarter circle of radius 0.8 m at 0.2 m/s is 6.3 s; 40 steps of 0.16 s
+  for (int k = 0; k <= steps; ++k) {
+    const double angle = std::numbers::pi + 0.5 * std::numbers::pi * k / steps;
+    rig.observe(Pose2{centre + 0.8 * Vec2(std::cos(angle), std::sin(angle)), 0.0}, box,
+                0.5 + 0.16 * k);
+  }
+  // (At grazing incidence a face can split into two clusters, so there may be two tracks.)
+  ASSERT_FALSE(rig.tracker.tracks().empty());
+  for (const Track& t : rig.tracker.tracks()) EXPECT_FALSE(t.moving);
+  // Now both faces are part of the estimate, although only the south one is in view.
+  EXPECT_LE(cover(rig.tracker.estimates(), Vec2(0.2, 0.0)), 0.0);
+  EXPECT_LE(cover(rig.tracker.estimates(), west_face), 0.0);
+  double remembered_confidence = 1.0;
+  for (const EstimatedObstacle& e : rig.tracker.estimates()) {
+    if (geometry::signed_distance(e.polygon, west_face).distance_m <= 0.0) {
+      remembered_confidence = std::min(remembered_confidence, e.confidence);
+    }
+  }
+  EXPECT_LT(remembered_confidence, 1.0);  // faded
+  // Out of sight for longer than memory_s: forgotten.
+  LidarParams blind;
+  blind.max_range_m = 0.1;
+  const Lidar short_lidar(blind);
+  for (int k = 0; k < 40; ++k) {
+    short_lidar.scan(Pose2{Vec2(3.0, 3.0), 0.0}, std::span(&box, 1), {}, rig.rng, rig.scan);
+    rig.tracker.update(rig.scan, {}, 7.0 + 0.1 * k);
+  }
+  EXPECT_TRUE(rig.tracker.tracks().empty());
+  EXPECT_TRUE(rig.tracker.estimates().empty());
+}
+
+TEST(Tracker, RejectsInvalidParameters) {
+  TrackerParams params;
+  params.alpha = 0.0;
+  EXPECT_THROW(ObstacleTracker{params}, Error);
+  params = TrackerParams{};
+  params.memory_s = 0.0;
+  EXPECT_THROW(ObstacleTracker{params}, Error);
+}
+
+}  // namespace
+}  // namespace safeform::perception
