@@ -36,8 +36,8 @@ void TrackerParams::validate() const {
   require(memory_cell_m > 0.0, "memory_cell_m", "> 0");
 }
 
-ObstacleTracker::ObstacleTracker(TrackerParams params, double range_noise_m)
-    : params_(std::move(params)), range_noise_m_(range_noise_m) {
+ObstacleTracker::ObstacleTracker(const TrackerParams& params, double range_noise_m)
+    : params_(params), range_noise_m_(range_noise_m) {
   params_.validate();
   if (!(range_noise_m >= 0.0)) throw Error("perception: range noise must be >= 0");
 }

@@ -54,7 +54,7 @@ struct Track {
 class ObstacleTracker {
  public:
   /// @throws safeform::Error for invalid parameters.
-  explicit ObstacleTracker(TrackerParams params = {}, double range_noise_m = 0.0);
+  explicit ObstacleTracker(const TrackerParams& params = {}, double range_noise_m = 0.0);
 
   /// Takes the scan taken at `time_s`; returns of the `teammates` discs are ignored.
   void update(const Scan& scan, std::span<const geometry::Disc> teammates, double time_s);
