@@ -1,6 +1,6 @@
 // One robot's perception at N = 20 in a Table I scene: the simulated 360-beam scan (culled) next to
-// the same scan cast beam by beam against every shape (the reference), and scan → clusters →
-// pieces.
+// the same scan cast beam by beam against every shape (the reference), scan → clusters → pieces,
+// and a whole tracker update.
 //
 //   taskset -c 1 build/release/bin/perception_bench --benchmark_repetitions=5
 #include <benchmark/benchmark.h>
@@ -11,6 +11,7 @@
 
 #include "safeform/perception/clustering.hpp"
 #include "safeform/perception/lidar.hpp"
+#include "safeform/perception/tracker.hpp"
 
 namespace safeform::bench {
 namespace {
@@ -78,6 +79,23 @@ void bm_clusters_and_pieces(benchmark::State& state) {
   }
 }
 BENCHMARK(bm_clusters_and_pieces)->Unit(benchmark::kMicrosecond);
+
+void bm_tracker_update(benchmark::State& state) {
+  // Clusters, association, filter, memory and pieces, scan after scan of the same scene.
+  const Scene scene;
+  const perception::Lidar lidar(perception::LidarParams{});
+  Rng rng(1);
+  perception::Scan scan;
+  lidar.scan(scene.pose, scene.polygons, scene.robots, rng, scan);
+  perception::ObstacleTracker tracker(perception::TrackerParams{}, 0.01);
+  double t = 0.0;
+  for (auto _ : state) {
+    tracker.update(scan, {}, t);
+    t += 0.1;
+    benchmark::DoNotOptimize(tracker.estimates().data());
+  }
+}
+BENCHMARK(bm_tracker_update)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace safeform::bench

@@ -48,7 +48,7 @@ safeform_add_module(comm
 
 safeform_add_module(sim
   SOURCES sim/world.cpp sim/simulation.cpp
-  PUBLIC_DEPS safeform::geometry safeform::control safeform::comm
+  PUBLIC_DEPS safeform::geometry safeform::perception safeform::control safeform::comm
   PRIVATE_DEPS fmt::fmt)
 
 find_package(nlohmann_json 3 REQUIRED)

@@ -33,6 +33,12 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
   m.steps = static_cast<int>(record.samples.size()) - 1;  // the last instant has no step
   m.dt_s = spec.dt_s;
   m.deadlock = record.stop == sim::StopReason::Deadlock;
+  m.perception = std::string(sim::to_string(spec.perception));
+  if (spec.perception == sim::Perception::Lidar) {
+    m.sensor = spec.lidar;
+    m.max_outline_error_m = record.max_outline_error_m;
+    m.max_velocity_error_mps = record.max_velocity_error_mps;
+  }
   const double radius = spec.team.robot_radius_m;
   constexpr double kInf = std::numeric_limits<double>::infinity();
   m.min_robot_obstacle_distance_m = kInf;
@@ -100,6 +106,20 @@ std::string to_json(const RunMetrics& m) {
   j["steps"] = m.steps;
   j["dt_s"] = m.dt_s;
   j["perception"] = m.perception;
+  if (m.sensor) {
+    nlohmann::ordered_json sensor;
+    perception::LidarParams params = *m.sensor;
+    params.visit(
+        [&](std::string_view name, const auto& value) { sensor[std::string(name)] = value; });
+    j["sensor"] = sensor;
+  } else {
+    j["sensor"] = nullptr;
+  }
+  const auto optional = [](const std::optional<double>& v) {
+    return v ? nlohmann::ordered_json(*v) : nlohmann::ordered_json(nullptr);
+  };
+  j["max_outline_error_m"] = optional(m.max_outline_error_m);
+  j["max_velocity_error_mps"] = optional(m.max_velocity_error_mps);
   j["reached_goal"] = m.reached_goal;
   j["deadlock"] = m.deadlock;
   j["time_to_goal_s"] = m.time_to_goal_s ? nlohmann::ordered_json(*m.time_to_goal_s) : nullptr;

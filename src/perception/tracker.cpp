@@ -28,6 +28,7 @@ Vec2 centroid(const std::vector<Vec2>& points) {
 void TrackerParams::validate() const {
   clusters.validate();
   require(association_gate_m > 0.0, "association_gate_m", "> 0");
+  require(max_speed_mps > 0.0, "max_speed_mps", "> 0");
   require(alpha > 0.0 && alpha <= 1.0, "alpha", "in (0, 1]");
   require(beta > 0.0 && beta < 2.0, "beta", "in (0, 2)");
   require(static_speed_mps >= 0.0, "static_speed_mps", ">= 0");
@@ -90,6 +91,9 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     const Vec2 residual = centres[c] - predicted;
     t.centroid_m = predicted + params_.alpha * residual;
     if (dt > 0.0) t.velocity_mps += (params_.beta / dt) * residual;
+    if (const double speed = t.velocity_mps.norm(); speed > params_.max_speed_mps) {
+      t.velocity_mps *= params_.max_speed_mps / speed;
+    }
     t.last_seen_s = time_s;
     ++t.updates;
     // Hysteresis: moving above static_speed_mps·2, static again below static_speed_mps.

@@ -221,8 +221,8 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
   }
   const Field top(root, "", source, 1);
   top.expect_map({"name", "dt_s", "steps", "seed", "stop_at_goal", "goal_tolerance_m", "goal_m",
-                  "robots", "formation", "obstacles", "sensing_range_m", "communication",
-                  "controller", "controllers"});
+                  "robots", "formation", "obstacles", "sensing_range_m", "perception", "lidar",
+                  "communication", "controller", "controllers"});
   Scenario s;
   sim::SimulationSpec& sim = s.simulation;
   sim.name = top.get("name").text();
@@ -238,6 +238,15 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
   if (auto v = top.find("goal_tolerance_m")) sim.goal_tolerance_m = v->positive();
   sim.team.goal_m = top.get("goal_m").vec2();
   if (auto v = top.find("sensing_range_m")) sim.sensing_range_m = v->positive();
+  if (auto v = top.find("perception")) {
+    const std::string mode = v->text();
+    if (mode == "lidar") {
+      sim.perception = sim::Perception::Lidar;
+    } else if (mode != "oracle") {
+      v->fail(fmt::format("unknown perception '{}' (allowed: oracle, lidar)", mode));
+    }
+  }
+  if (auto v = top.find("lidar")) read_params(*v, sim.lidar);
 
   const Field robots = top.get("robots");
   robots.expect_map({"radius_m", "max_speed_mps", "dynamics", "unicycle", "starts"});

@@ -2,8 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 
 #include "safeform/control/controller.hpp"
@@ -11,6 +13,10 @@
 #include "safeform/geometry/signed_distance.hpp"
 
 namespace safeform::sim {
+
+std::string_view to_string(Perception perception) {
+  return perception == Perception::Lidar ? "lidar" : "oracle";
+}
 
 void SimulationSpec::validate() const {
   const auto fail = [&](std::string_view what) {
@@ -25,6 +31,14 @@ void SimulationSpec::validate() const {
   if (!(team.robot_radius_m > 0.0)) fail("robot radius must be > 0");
   if (!(team.max_speed_mps > 0.0)) fail("max speed must be > 0");
   if (!(sensing_range_m > 0.0)) fail("sensing_range_m must be > 0");
+  if (perception == Perception::Lidar) {
+    try {
+      lidar.validate();
+      tracker.validate();
+    } catch (const Error& e) {
+      fail(e.what());
+    }
+  }
   if (trace_robot < -1 || trace_robot >= team.size()) {
     fail(fmt::format("trace_robot {} is not a robot of the team (0..{})", trace_robot,
                      team.size() - 1));
@@ -42,6 +56,46 @@ std::string_view to_string(StopReason reason) {
   }
   return "unknown";
 }
+
+namespace {
+
+// Ground-truth errors of one lidar estimate against what the beams can hit (the obstacles and the
+// other robots' discs): how far its outline reaches outside all of them, and, for a moving
+// estimate, its velocity error against the nearest of them.
+void score_estimate(const perception::EstimatedObstacle& e,
+                    const std::vector<geometry::Polygon>& shapes,
+                    const std::vector<Vec2>& velocities, const std::vector<geometry::Disc>& robots,
+                    const std::vector<Vec2>& robot_velocities, RunRecord& record) {
+  const auto nearest = [&](const Vec2& p) {
+    double best = std::numeric_limits<double>::infinity();
+    Vec2 velocity = Vec2::Zero();
+    for (std::size_t o = 0; o < shapes.size(); ++o) {
+      const double d = geometry::signed_distance(shapes[o], p).distance_m;
+      if (d < best) {
+        best = d;
+        velocity = velocities[o];
+      }
+    }
+    for (std::size_t r = 0; r < robots.size(); ++r) {
+      const double d = (p - robots[r].center_m).norm() - robots[r].radius_m;
+      if (d < best) {
+        best = d;
+        velocity = robot_velocities[r];
+      }
+    }
+    return std::pair{best, velocity};
+  };
+  Vec2 centre = Vec2::Zero();
+  for (const Vec2& v : e.polygon.vertices()) {
+    record.max_outline_error_m = std::max(record.max_outline_error_m, nearest(v).first);
+    centre += v / static_cast<double>(e.polygon.size());
+  }
+  if (e.velocity_mps == Vec2::Zero()) return;
+  record.max_velocity_error_mps =
+      std::max(record.max_velocity_error_mps, (e.velocity_mps - nearest(centre).second).norm());
+}
+
+}  // namespace
 
 Vec2 formation_centre(const std::vector<RobotSample>& robots) {
   Vec2 sum = Vec2::Zero();
@@ -74,6 +128,21 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
   std::vector<geometry::Polygon> shapes;
   std::vector<Vec2> obstacle_velocities;
   std::vector<Vec2> obstacle_accelerations;
+  // Lidar perception: one sensor model, and per robot its own noise stream and tracker.
+  const bool lidar_mode = spec.perception == Perception::Lidar;
+  const perception::Lidar lidar(lidar_mode ? spec.lidar : perception::LidarParams{});
+  std::vector<perception::ObstacleTracker> trackers;
+  std::vector<Rng> sensor_rngs;
+  if (lidar_mode) {
+    for (std::size_t i = 0; i < count; ++i) {
+      trackers.emplace_back(spec.tracker, spec.lidar.range_noise_m);
+      sensor_rngs.push_back(Rng::derive(spec.seed, 7000 + i));
+    }
+  }
+  perception::Scan scan;
+  std::vector<geometry::Disc> other_robots;
+  std::vector<Vec2> other_velocities;
+  std::vector<geometry::Disc> teammates;
 
   RunRecord record;
   const int expected_samples = spec.steps + 1;
@@ -101,10 +170,31 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
     std::vector<RobotSample> samples(count);
     for (std::size_t i = 0; i < count; ++i) {
       perceived[i].clear();
-      for (std::size_t o = 0; o < shapes.size(); ++o) {
-        if (geometry::signed_distance(shapes[o], points[i]).distance_m <= spec.sensing_range_m) {
+      if (lidar_mode) {
+        other_robots.clear();
+        other_velocities.clear();
+        for (std::size_t j = 0; j < count; ++j) {
+          if (j == i) continue;
+          other_robots.push_back({poses[j].position_m, spec.team.robot_radius_m});
+          other_velocities.push_back(velocities[j]);
+        }
+        lidar.scan(poses[i], shapes, other_robots, sensor_rngs[i], scan);
+        teammates.clear();
+        for (const control::NeighborMessage& m : net.inbox(static_cast<int>(i))) {
+          teammates.push_back({m.position_m, spec.team.robot_radius_m});
+        }
+        trackers[i].update(scan, teammates, t);
+        for (const perception::EstimatedObstacle& e : trackers[i].estimates()) {
           perceived[i].push_back(
-              {shapes[o], obstacle_velocities[o], obstacle_accelerations[o], 0.0, 1.0});
+              {e.polygon, e.velocity_mps, Vec2::Zero(), e.margin_m, e.confidence});
+          score_estimate(e, shapes, obstacle_velocities, other_robots, other_velocities, record);
+        }
+      } else {
+        for (std::size_t o = 0; o < shapes.size(); ++o) {
+          if (geometry::signed_distance(shapes[o], points[i]).distance_m <= spec.sensing_range_m) {
+            perceived[i].push_back(
+                {shapes[o], obstacle_velocities[o], obstacle_accelerations[o], 0.0, 1.0});
+          }
         }
       }
       sensed_robots[i].clear();

@@ -137,6 +137,45 @@ TEST(Scenario, ComposedReachesTheGoalSafelyOnEveryShippedScenario) {
   }
 }
 
+TEST(Scenario, PerceptionKeys) {
+  const Scenario lidar = parse_scenario(
+      replace(kValid, "steps: 50",
+              "steps: 50\nperception: lidar\nlidar: {beams: 180, range_noise_m: 0.02}"),
+      "test.yaml");
+  EXPECT_EQ(lidar.simulation.perception, sim::Perception::Lidar);
+  EXPECT_EQ(lidar.simulation.lidar.beams, 180);
+  EXPECT_DOUBLE_EQ(lidar.simulation.lidar.range_noise_m, 0.02);
+  EXPECT_EQ(parse_scenario(kValid, "test.yaml").simulation.perception, sim::Perception::Oracle);
+  EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\nperception: sonar")),
+              HasSubstr("perception: unknown perception 'sonar' (allowed: oracle, lidar)"));
+  EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\nlidar: {beams: 0}")),
+              HasSubstr("lidar: lidar parameter beams must be >= 1"));
+  EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\nlidar: {rays: 3}")),
+              HasSubstr("lidar.rays: unknown key"));
+}
+
+// With its own lidar and tracker (σ = 0.01 m, 360 beams) the composed controller keeps clear of
+// narrow_passage's slowly moving corridor walls, and the run is reproducible. (The Table I scenes,
+// with movers faster than the robots, are not yet safe with lidar: docs/results.md.)
+TEST(Scenario, NarrowPassageIsSafeWithLidarPerceptionAndReproducible) {
+  Scenario s = load_scenario(std::string(SAFEFORM_SCENARIO_DIR) + "/narrow_passage.yaml");
+  s.simulation.perception = sim::Perception::Lidar;
+  const sim::RunRecord first = sim::run_simulation(s.simulation, controller_factory(s));
+  const sim::RunRecord second = sim::run_simulation(s.simulation, controller_factory(s));
+  const metrics::RunMetrics m = metrics::compute_metrics(s.simulation, first, "composed");
+  EXPECT_EQ(m.perception, "lidar");
+  EXPECT_EQ(m.collisions, 0);
+  EXPECT_GE(m.min_robot_obstacle_distance_m, 0.0);
+  EXPECT_TRUE(m.time_to_goal_s.has_value());
+  ASSERT_TRUE(m.max_outline_error_m.has_value());
+  ASSERT_EQ(first.samples.size(), second.samples.size());
+  for (std::size_t k = 0; k < first.samples.size(); ++k) {
+    for (std::size_t i = 0; i < first.samples[k].size(); ++i) {
+      ASSERT_EQ(first.samples[k][i].pose.position_m, second.samples[k][i].pose.position_m) << k;
+    }
+  }
+}
+
 TEST(Scenario, NarrowPassageHasNoRobotRobotCollision) {
   const Scenario s = load_scenario(std::string(SAFEFORM_SCENARIO_DIR) + "/narrow_passage.yaml");
   const sim::RunRecord record =

@@ -15,9 +15,15 @@ namespace safeform::metrics {
 
 /// Table I figures of one run; the fields are the keys of metrics.json.
 struct RunMetrics {
-  std::string scenario;                        ///< scenario name
-  std::string controller;                      ///< controller name
-  std::string perception = "oracle";           ///< how robots saw obstacles
+  std::string scenario;               ///< scenario name
+  std::string controller;             ///< controller name
+  std::string perception = "oracle";  ///< how robots saw obstacles: oracle or lidar
+  /// Lidar only: the sensor (beams, field of view, range, noise σ, dropout probability).
+  std::optional<perception::LidarParams> sensor;
+  /// Lidar only: the largest distance an estimated obstacle piece reached outside the truth [m].
+  std::optional<double> max_outline_error_m;
+  /// Lidar only: the largest velocity error of a moving estimate [m/s].
+  std::optional<double> max_velocity_error_mps;
   int robots = 0;                              ///< team size
   int obstacles = 0;                           ///< obstacles in the world
   int steps = 0;                               ///< control steps executed

@@ -4,7 +4,9 @@
 /// predicted centroid, gated), each track's centroid of returns runs a constant-velocity α–β
 /// filter (a change of viewpoint shifts that centroid, so static/moving uses hysteresis), and
 /// static tracks remember what earlier scans saw of them (with decay), so partly observed
-/// geometry builds up as the robot moves.
+/// geometry builds up as the robot moves. A remembered point that a current beam passes through
+/// (free space where the point was) is forgotten at once, so an obstacle that moves away leaves
+/// no phantom behind.
 
 #include <span>
 #include <vector>
@@ -18,14 +20,16 @@ namespace safeform::perception {
 
 /// Parameters of the tracker.
 struct TrackerParams {
-  ClusterParams clusters;           ///< clustering and outline building
-  double association_gate_m = 0.3;  ///< a cluster farther than this from a track starts a new one
-  double alpha = 0.5;               ///< α of the α–β filter, in (0, 1]
-  double beta = 0.2;                ///< β of the α–β filter, in (0, 2)
-  double static_speed_mps = 0.05;   ///< moving above 2× this, static again below it [m/s]
-  int min_updates_moving = 3;       ///< updates before a track may be classified moving, ≥ 1
-  double memory_s = 3.0;            ///< remembered points of static tracks fade over this [s]
-  double memory_cell_m = 0.03;      ///< remembered points are kept one per cell of this size [m]
+  ClusterParams clusters;  ///< clustering and outline building
+  double association_gate_m =
+      0.15;  ///< clusters farther than this from a track's prediction start a new track [m]
+  double max_speed_mps = 0.6;      ///< estimated velocities are limited to this speed [m/s], > 0
+  double alpha = 0.5;              ///< α of the α–β filter, in (0, 1]
+  double beta = 0.2;               ///< β of the α–β filter, in (0, 2)
+  double static_speed_mps = 0.05;  ///< moving above 2× this, static again below it [m/s]
+  int min_updates_moving = 3;      ///< updates before a track may be classified moving, ≥ 1
+  double memory_s = 3.0;           ///< remembered points of static tracks fade over this [s]
+  double memory_cell_m = 0.03;     ///< remembered points are kept one per cell of this size [m]
 
   /// @throws safeform::Error naming the first field out of range.
   void validate() const;

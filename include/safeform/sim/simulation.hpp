@@ -12,9 +12,20 @@
 
 #include "safeform/comm/network.hpp"
 #include "safeform/control/controller.hpp"
+#include "safeform/perception/lidar.hpp"
+#include "safeform/perception/tracker.hpp"
 #include "safeform/sim/world.hpp"
 
 namespace safeform::sim {
+
+/// How robots perceive obstacles.
+enum class Perception : std::uint8_t {
+  Oracle,  ///< the true polygons within sensing range, with their true motion
+  Lidar,   ///< each robot's own lidar scans, estimated by its own ObstacleTracker
+};
+
+/// Stable lower-case name: "oracle" or "lidar".
+[[nodiscard]] std::string_view to_string(Perception perception);
 
 /// Everything one run needs.
 struct SimulationSpec {
@@ -27,7 +38,11 @@ struct SimulationSpec {
   std::vector<Pose2> starts;                       ///< start pose of each robot (world frame)
   control::TeamSpec team;                          ///< formation, goal, radius, speed limit, R_c
   std::vector<MovingObstacle> obstacles;           ///< ground-truth obstacles
-  double sensing_range_m = 1.5;      ///< R_s: obstacles closer than this are perceived [m], > 0
+  double sensing_range_m =
+      1.5;  ///< R_s: obstacles (oracle) and robots closer than this are perceived [m], > 0
+  Perception perception = Perception::Oracle;  ///< how obstacles are perceived
+  perception::LidarParams lidar;               ///< the sensor, with Perception::Lidar
+  perception::TrackerParams tracker;           ///< the estimator, with Perception::Lidar
   comm::NetworkParams network;       ///< network model (range defaults to team R_c if infinite)
   bool stop_at_goal = false;         ///< end the run when the goal is reached
   double goal_tolerance_m = 0.05;    ///< goal reached: formation centre this close [m], > 0
@@ -66,6 +81,12 @@ struct RunRecord {
   long messages_lost = 0;       ///< dropped or out of range
   /// Controller internals of spec.trace_robot, one per step (trace[k] belongs to time_s[k]).
   std::vector<control::StepTrace> trace;
+  /// Lidar only: the largest distance by which an estimated obstacle piece reached outside every
+  /// true obstacle (a phantom or a stale memory) [m].
+  double max_outline_error_m = 0.0;
+  /// Lidar only: the largest error of a moving estimate's velocity against the true obstacle
+  /// nearest to it [m/s].
+  double max_velocity_error_mps = 0.0;
 };
 
 /// Builds one robot's controller: (robot index, team) → controller.
@@ -75,9 +96,11 @@ using ControllerFactory =
 /// Called after each step with (steps done, step limit).
 using ProgressCallback = std::function<void(int, int)>;
 
-/// Runs the loop with perception `oracle`: each robot receives the true polygons within
-/// sensing range, with their true velocities, and the true controlled points of the other robots
-/// within sensing range.
+/// Runs the loop. With Perception::Oracle each robot receives the true polygons within sensing
+/// range, with their true velocities and accelerations; with Perception::Lidar it receives what
+/// its own tracker estimated from its own scans (other robots' discs block the beams; returns of
+/// its graph neighbours, at the positions their messages give, are ignored). Either way it senses
+/// the true controlled points of the other robots within sensing range.
 /// @throws safeform::Error if the spec is invalid.
 [[nodiscard]] RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& make,
                                        const ProgressCallback& progress = {});
