@@ -29,6 +29,8 @@ void TrackerParams::validate() const {
   clusters.validate();
   require(association_gate_m > 0.0, "association_gate_m", "> 0");
   require(max_speed_mps > 0.0, "max_speed_mps", "> 0");
+  require(residual_gate_m > 0.0, "residual_gate_m", "> 0");
+  require(static_confirm_s >= 0.0, "static_confirm_s", ">= 0");
   require(alpha > 0.0 && alpha <= 1.0, "alpha", "in (0, 1]");
   require(beta > 0.0 && beta < 2.0, "beta", "in (0, 2)");
   require(static_speed_mps >= 0.0, "static_speed_mps", ">= 0");
@@ -80,7 +82,7 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
   for (std::size_t c = 0; c < clusters.size(); ++c) {
     if (cluster_state[c] < 0) {  // a new track
       TrackState fresh;
-      fresh.track = {next_id_++, centres[c], Vec2::Zero(), 1, time_s, false};
+      fresh.track = {next_id_++, centres[c], Vec2::Zero(), 1, time_s, false, time_s};
       cluster_state[c] = static_cast<int>(states_.size());
       states_.push_back(std::move(fresh));
       continue;
@@ -90,7 +92,9 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     const Vec2 predicted = t.centroid_m + dt * t.velocity_mps;
     const Vec2 residual = centres[c] - predicted;
     t.centroid_m = predicted + params_.alpha * residual;
-    if (dt > 0.0) t.velocity_mps += (params_.beta / dt) * residual;
+    if (dt > 0.0 && residual.norm() <= params_.residual_gate_m) {
+      t.velocity_mps += (params_.beta / dt) * residual;
+    }
     if (const double speed = t.velocity_mps.norm(); speed > params_.max_speed_mps) {
       t.velocity_mps *= params_.max_speed_mps / speed;
     }
@@ -101,6 +105,7 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     t.moving =
         t.updates >= params_.min_updates_moving &&
         (t.moving ? speed > params_.static_speed_mps : speed > 2.0 * params_.static_speed_mps);
+    if (speed >= params_.static_speed_mps) t.slow_since_s = time_s;
   }
   // Memory: static tracks remember their returns (one per cell, newest wins); moving tracks keep
   // only the current scan. Tracks unseen for memory_s are dropped.
@@ -111,6 +116,7 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
       state.memory.clear();
       continue;
     }
+    if (time_s - state.track.slow_since_s < params_.static_confirm_s) continue;  // not yet static
     for (const Vec2& p : clusters[c].points_m) {
       const auto same_cell =
           std::find_if(state.memory.begin(), state.memory.end(), [&](const Remembered& r) {

@@ -19,7 +19,8 @@ const geometry::Polygon kSquare({{-0.1, -0.1}, {0.1, -0.1}, {0.1, 0.1}, {-0.1, 0
 struct Rig {
   LidarParams lidar_params;
   Lidar lidar{lidar_params};
-  ObstacleTracker tracker{TrackerParams{}, lidar_params.range_noise_m};
+  ObstacleTracker tracker;
+  explicit Rig(const TrackerParams& params = {}) : tracker(params, lidar_params.range_noise_m) {}
   Rng rng{1};
   Scan scan;
 
@@ -90,19 +91,23 @@ double cover(const std::vector<EstimatedObstacle>& estimates, const Vec2& p) {
 }
 
 TEST(Tracker, MemoryBuildsUpGeometryAndDecays) {
-  Rig rig;
+  TrackerParams params;
+  params.memory_s = 8.0;  // longer than the quarter circle below
+  Rig rig(params);
   const geometry::Polygon box({{0.0, 0.0}, {0.4, 0.0}, {0.4, 0.4}, {0.0, 0.4}});
   // Seen from the west (only the west face), then from the south-west round to the south (only
-  // the south face at the end), the sensor moving at 0.2 m/s on a circle about the box's centre.
-  for (int k = 0; k < 5; ++k) rig.observe(Pose2{Vec2(-0.6, 0.2), 0.0}, box, 0.1 * k);
+  // the south face at the end), the sensor moving at 0.2 m/s on a quarter circle about the box's
+  // centre (6.3 s).
+  // (A track is remembered once it has stayed slow for static_confirm_s = 1 s.)
+  for (int k = 0; k < 15; ++k) rig.observe(Pose2{Vec2(-0.6, 0.2), 0.0}, box, 0.1 * k);
   const Vec2 west_face(0.0, 0.2);
   EXPECT_LE(cover(rig.tracker.estimates(), west_face), 0.0);
   const Vec2 centre(0.2, 0.2);
-  const int steps = 40;  // a quarter circle of radius 0.8 m at 0.2 m/s is 6.3 s; 40 steps of 0.16 s
+  const int steps = 40;  // 40 scans 0.16 s apart
   for (int k = 0; k <= steps; ++k) {
     const double angle = std::numbers::pi + 0.5 * std::numbers::pi * k / steps;
     rig.observe(Pose2{centre + 0.8 * Vec2(std::cos(angle), std::sin(angle)), 0.0}, box,
-                0.5 + 0.16 * k);
+                1.5 + 0.16 * k);
   }
   // (At grazing incidence a face can split into two clusters, so there may be two tracks.)
   ASSERT_FALSE(rig.tracker.tracks().empty());
@@ -117,13 +122,13 @@ TEST(Tracker, MemoryBuildsUpGeometryAndDecays) {
     }
   }
   EXPECT_LT(remembered_confidence, 1.0);  // faded
-  // Out of sight for longer than memory_s: forgotten.
+  // Out of sight for longer than memory_s (8 s): forgotten.
   LidarParams blind;
   blind.max_range_m = 0.1;
   const Lidar short_lidar(blind);
-  for (int k = 0; k < 40; ++k) {
+  for (int k = 0; k < 90; ++k) {
     short_lidar.scan(Pose2{Vec2(3.0, 3.0), 0.0}, std::span(&box, 1), {}, rig.rng, rig.scan);
-    rig.tracker.update(rig.scan, {}, 7.0 + 0.1 * k);
+    rig.tracker.update(rig.scan, {}, 8.0 + 0.1 * k);
   }
   EXPECT_TRUE(rig.tracker.tracks().empty());
   EXPECT_TRUE(rig.tracker.estimates().empty());

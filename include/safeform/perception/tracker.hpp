@@ -23,7 +23,10 @@ struct TrackerParams {
   ClusterParams clusters;  ///< clustering and outline building
   double association_gate_m =
       0.15;  ///< clusters farther than this from a track's prediction start a new track [m]
-  double max_speed_mps = 0.6;      ///< estimated velocities are limited to this speed [m/s], > 0
+  double max_speed_mps = 0.6;  ///< estimated velocities are limited to this speed [m/s], > 0
+  double residual_gate_m =
+      0.08;  ///< larger centroid jumps (merges, splits) do not update the velocity [m]
+  double static_confirm_s = 1.0;   ///< a track must stay slow this long before it is remembered [s]
   double alpha = 0.5;              ///< α of the α–β filter, in (0, 1]
   double beta = 0.2;               ///< β of the α–β filter, in (0, 2)
   double static_speed_mps = 0.05;  ///< moving above 2× this, static again below it [m/s]
@@ -52,6 +55,7 @@ struct Track {
   int updates = 0;                   ///< scans associated with it
   double last_seen_s = 0.0;          ///< time of the last associated scan [s]
   bool moving = false;               ///< classified moving
+  double slow_since_s = 0.0;         ///< since when it has been slower than static_speed_mps [s]
 };
 
 /// Estimates obstacles from one robot's scans.
