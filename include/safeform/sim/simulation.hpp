@@ -31,24 +31,24 @@ enum class Perception : std::uint8_t {
 struct SimulationSpec {
   std::string name;                                ///< scenario name, for reports
   double dt_s = 0.1;                               ///< control period [s], > 0
-  int steps = 1000;                                ///< step limit, > 0
   std::uint64_t seed = 0;                          ///< seed of every random draw in the run
+  int steps = 1000;                                ///< step limit, > 0
   Dynamics dynamics = Dynamics::SingleIntegrator;  ///< robot model
   UnicycleParams unicycle;                         ///< used when dynamics is Unicycle
   std::vector<Pose2> starts;                       ///< start pose of each robot (world frame)
   control::TeamSpec team;                          ///< formation, goal, radius, speed limit, R_c
   std::vector<MovingObstacle> obstacles;           ///< ground-truth obstacles
-  double sensing_range_m =
-      1.5;  ///< R_s: obstacles (oracle) and robots closer than this are perceived [m], > 0
+  /// R_s: obstacles (oracle) and robots closer than this are perceived [m], > 0
+  double sensing_range_m = 1.5;
+  perception::LidarParams lidar;      ///< the sensor, with Perception::Lidar
+  perception::TrackerParams tracker;  ///< the estimator, with Perception::Lidar
+  comm::NetworkParams network;        ///< network model (range defaults to team R_c if infinite)
+  double goal_tolerance_m = 0.05;     ///< goal reached: formation centre this close [m], > 0
+  double deadlock_speed_mps = 1e-3;   ///< deadlock: every robot slower than this ...
+  double deadlock_duration_s = 5.0;   ///< ... for this long, goal not reached [s], > 0
+  int trace_robot = -1;               ///< robot whose controller internals are recorded, or −1
   Perception perception = Perception::Oracle;  ///< how obstacles are perceived
-  perception::LidarParams lidar;               ///< the sensor, with Perception::Lidar
-  perception::TrackerParams tracker;           ///< the estimator, with Perception::Lidar
-  comm::NetworkParams network;       ///< network model (range defaults to team R_c if infinite)
-  bool stop_at_goal = false;         ///< end the run when the goal is reached
-  double goal_tolerance_m = 0.05;    ///< goal reached: formation centre this close [m], > 0
-  double deadlock_speed_mps = 1e-3;  ///< deadlock: every robot slower than this ...
-  double deadlock_duration_s = 5.0;  ///< ... for this long, goal not reached [s], > 0
-  int trace_robot = -1;              ///< robot whose controller internals are recorded, or −1
+  bool stop_at_goal = false;                   ///< end the run when the goal is reached
 
   /// @throws safeform::Error naming the first inconsistent field.
   void validate() const;
