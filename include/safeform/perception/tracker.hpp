@@ -4,9 +4,7 @@
 /// predicted centroid, gated), each track's centroid of returns runs a constant-velocity α–β
 /// filter (a change of viewpoint shifts that centroid, so static/moving uses hysteresis), and
 /// static tracks remember what earlier scans saw of them (with decay), so partly observed
-/// geometry builds up as the robot moves. A remembered point that a current beam passes through
-/// (free space where the point was) is forgotten at once, so an obstacle that moves away leaves
-/// no phantom behind.
+/// geometry builds up as the robot moves.
 
 #include <span>
 #include <vector>
