@@ -20,8 +20,7 @@ safeform_add_module(barrier
 
 safeform_add_module(perception
   SOURCES perception/lidar.cpp perception/clustering.cpp perception/tracker.cpp
-  PUBLIC_DEPS safeform::geometry
-  PRIVATE_DEPS fmt::fmt)
+  PUBLIC_DEPS safeform::geometry)
 
 find_package(tinyxml2 REQUIRED)
 safeform_add_module(behavior

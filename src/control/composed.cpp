@@ -29,10 +29,6 @@ constexpr double kDetourTangentBias = 1.5;  // tangential / goal-ward ratio roun
                                             // // rows gated below this are dropped
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
-void require(bool ok, std::string_view field, std::string_view rule) {
-  if (!ok) throw Error(fmt::format("composed parameter {} must be {}", field, rule));
-}
-
 }  // namespace
 
 std::string_view to_string(RowLevel level) {
@@ -47,33 +43,35 @@ std::string_view to_string(RowLevel level) {
 }
 
 void ComposedParams::validate() const {
-  require(robot_distance_m > 0.0, "robot_distance_m", "> 0");
-  require(robot_gain > 0.0, "robot_gain", "> 0");
-  require(obstacle_margin_m >= 0.0, "obstacle_margin_m", ">= 0");
-  require(static_obstacle_gain > 0.0, "static_obstacle_gain", "> 0");
-  require(dynamic_obstacle_gain > 0.0, "dynamic_obstacle_gain", "> 0");
-  require(dynamic_lookahead_s >= 0.0, "dynamic_lookahead_s", ">= 0");
-  require(connectivity_margin_m >= 0.0, "connectivity_margin_m", ">= 0");
-  require(connectivity_gain > 0.0, "connectivity_gain", "> 0");
-  require(tolerance_nominal_m > 0.0, "tolerance_nominal_m", "> 0");
-  require(tolerance_max_m >= tolerance_nominal_m, "tolerance_max_m", ">= tolerance_nominal_m");
-  require(formation_gain > 0.0, "formation_gain", "> 0");
-  require(formation_recovery_gain > 0.0, "formation_recovery_gain", "> 0");
-  require(clf_slack_weight > 0.0, "clf_slack_weight", "> 0");
-  require(formation_slack_weight > clf_slack_weight, "formation_slack_weight",
-          "> clf_slack_weight (κ₁ ≪ … ≪ κ_L: formation outranks the goal)");
-  require(connectivity_slack_weight > formation_slack_weight, "connectivity_slack_weight",
-          "> formation_slack_weight (connectivity outranks formation)");
-  require(nominal_gain > 0.0, "nominal_gain", "> 0");
-  require(nominal_speed_mps > 0.0, "nominal_speed_mps", "> 0");
-  require(sharpness_per_m > 0.0, "sharpness_per_m", "> 0");
-  require(sigmoid_steepness_per_m > 0.0, "sigmoid_steepness_per_m", "> 0");
-  require(gate_lower < 0.0, "gate_lower", "< 0");
-  require(gate_upper > 0.0 && gate_upper < 1.0, "gate_upper", "in (0, 1)");
-  require(progress_m > 0.0, "progress_m", "> 0");
-  require(detour_time_s > 0.0, "detour_time_s", "> 0");
-  require(neighbor_timeout_s > 0.0, "neighbor_timeout_s", "> 0");
-  require(reserved_rows >= 0, "reserved_rows", ">= 0");
+  require_parameter(robot_distance_m > 0.0, "composed", "robot_distance_m", "> 0");
+  require_parameter(robot_gain > 0.0, "composed", "robot_gain", "> 0");
+  require_parameter(obstacle_margin_m >= 0.0, "composed", "obstacle_margin_m", ">= 0");
+  require_parameter(static_obstacle_gain > 0.0, "composed", "static_obstacle_gain", "> 0");
+  require_parameter(dynamic_obstacle_gain > 0.0, "composed", "dynamic_obstacle_gain", "> 0");
+  require_parameter(dynamic_lookahead_s >= 0.0, "composed", "dynamic_lookahead_s", ">= 0");
+  require_parameter(connectivity_margin_m >= 0.0, "composed", "connectivity_margin_m", ">= 0");
+  require_parameter(connectivity_gain > 0.0, "composed", "connectivity_gain", "> 0");
+  require_parameter(tolerance_nominal_m > 0.0, "composed", "tolerance_nominal_m", "> 0");
+  require_parameter(tolerance_max_m >= tolerance_nominal_m, "composed", "tolerance_max_m",
+                    ">= tolerance_nominal_m");
+  require_parameter(formation_gain > 0.0, "composed", "formation_gain", "> 0");
+  require_parameter(formation_recovery_gain > 0.0, "composed", "formation_recovery_gain", "> 0");
+  require_parameter(clf_slack_weight > 0.0, "composed", "clf_slack_weight", "> 0");
+  require_parameter(formation_slack_weight > clf_slack_weight, "composed", "formation_slack_weight",
+                    "> clf_slack_weight (κ₁ ≪ … ≪ κ_L: formation outranks the goal)");
+  require_parameter(connectivity_slack_weight > formation_slack_weight, "composed",
+                    "connectivity_slack_weight",
+                    "> formation_slack_weight (connectivity outranks formation)");
+  require_parameter(nominal_gain > 0.0, "composed", "nominal_gain", "> 0");
+  require_parameter(nominal_speed_mps > 0.0, "composed", "nominal_speed_mps", "> 0");
+  require_parameter(sharpness_per_m > 0.0, "composed", "sharpness_per_m", "> 0");
+  require_parameter(sigmoid_steepness_per_m > 0.0, "composed", "sigmoid_steepness_per_m", "> 0");
+  require_parameter(gate_lower < 0.0, "composed", "gate_lower", "< 0");
+  require_parameter(gate_upper > 0.0 && gate_upper < 1.0, "composed", "gate_upper", "in (0, 1)");
+  require_parameter(progress_m > 0.0, "composed", "progress_m", "> 0");
+  require_parameter(detour_time_s > 0.0, "composed", "detour_time_s", "> 0");
+  require_parameter(neighbor_timeout_s > 0.0, "composed", "neighbor_timeout_s", "> 0");
+  require_parameter(reserved_rows >= 0, "composed", "reserved_rows", ">= 0");
 }
 
 /// A formation edge as this robot keeps it.

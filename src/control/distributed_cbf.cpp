@@ -13,20 +13,16 @@ namespace {
 
 constexpr int kSpeedRows = 8;  // octagon inscribed in ‖u‖ ≤ v_max
 
-void require(bool ok, std::string_view field, std::string_view rule) {
-  if (!ok) throw Error(fmt::format("distributed_cbf parameter {} must be {}", field, rule));
-}
-
 }  // namespace
 
 void DistributedCbfParams::validate() const {
-  require(pair_gain > 0.0, "pair_gain", "> 0");
-  require(pair_distance_m > 0.0, "pair_distance_m", "> 0");
-  require(obstacle_gain > 0.0, "obstacle_gain", "> 0");
-  require(obstacle_margin_m >= 0.0, "obstacle_margin_m", ">= 0");
-  require(nominal_gain > 0.0, "nominal_gain", "> 0");
-  require(nominal_speed_mps > 0.0, "nominal_speed_mps", "> 0");
-  require(reserved_rows >= 0, "reserved_rows", ">= 0");
+  require_parameter(pair_gain > 0.0, "distributed_cbf", "pair_gain", "> 0");
+  require_parameter(pair_distance_m > 0.0, "distributed_cbf", "pair_distance_m", "> 0");
+  require_parameter(obstacle_gain > 0.0, "distributed_cbf", "obstacle_gain", "> 0");
+  require_parameter(obstacle_margin_m >= 0.0, "distributed_cbf", "obstacle_margin_m", ">= 0");
+  require_parameter(nominal_gain > 0.0, "distributed_cbf", "nominal_gain", "> 0");
+  require_parameter(nominal_speed_mps > 0.0, "distributed_cbf", "nominal_speed_mps", "> 0");
+  require_parameter(reserved_rows >= 0, "distributed_cbf", "reserved_rows", ">= 0");
 }
 
 DistributedCbf::DistributedCbf(int robot, TeamSpec team, DistributedCbfParams params)

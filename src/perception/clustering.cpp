@@ -1,7 +1,5 @@
 #include "safeform/perception/clustering.hpp"
 
-#include <fmt/format.h>
-
 #include <algorithm>
 #include <cmath>
 
@@ -10,10 +8,6 @@
 
 namespace safeform::perception {
 namespace {
-
-void require(bool ok, std::string_view field, std::string_view rule) {
-  if (!ok) throw Error(fmt::format("perception parameter {} must be {}", field, rule));
-}
 
 /// Distance from p to the line through a and b (to a when a == b).
 double distance_to_chord(const Vec2& p, const Vec2& a, const Vec2& b) {
@@ -67,14 +61,14 @@ geometry::Polygon piece(std::span<const Vec2> points, std::span<const Vec2> view
 }  // namespace
 
 void ClusterParams::validate() const {
-  require(jump_m >= 0.0, "jump_m", ">= 0");
-  require(jump_spacings >= 0.0, "jump_spacings", ">= 0");
-  require(max_gap_beams >= 0, "max_gap_beams", ">= 0");
-  require(min_points >= 1, "min_points", ">= 1");
-  require(teammate_margin_m >= 0.0, "teammate_margin_m", ">= 0");
-  require(split_tolerance_m > 0.0, "split_tolerance_m", "> 0");
-  require(thickness_m > 0.0, "thickness_m", "> 0");
-  require(noise_sigmas >= 0.0, "noise_sigmas", ">= 0");
+  require_parameter(jump_m >= 0.0, "perception", "jump_m", ">= 0");
+  require_parameter(jump_spacings >= 0.0, "perception", "jump_spacings", ">= 0");
+  require_parameter(max_gap_beams >= 0, "perception", "max_gap_beams", ">= 0");
+  require_parameter(min_points >= 1, "perception", "min_points", ">= 1");
+  require_parameter(teammate_margin_m >= 0.0, "perception", "teammate_margin_m", ">= 0");
+  require_parameter(split_tolerance_m > 0.0, "perception", "split_tolerance_m", "> 0");
+  require_parameter(thickness_m > 0.0, "perception", "thickness_m", "> 0");
+  require_parameter(noise_sigmas >= 0.0, "perception", "noise_sigmas", ">= 0");
 }
 
 std::vector<Cluster> cluster_scan(const Scan& scan, std::span<const geometry::Disc> teammates,

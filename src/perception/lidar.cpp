@@ -1,7 +1,5 @@
 #include "safeform/perception/lidar.hpp"
 
-#include <fmt/format.h>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -13,10 +11,6 @@
 
 namespace safeform::perception {
 namespace {
-
-void require(bool ok, std::string_view field, std::string_view rule) {
-  if (!ok) throw Error(fmt::format("lidar parameter {} must be {}", field, rule));
-}
 
 /// Beam indices [first, last] (possibly wrapping past the end for a full circle) whose angles lie
 /// in the arc [centre − half_width, centre + half_width], angles relative to the sensor heading
@@ -45,14 +39,17 @@ BeamRange beams_in_arc(double centre_rad, double half_width_rad, const Scan& sca
 }  // namespace
 
 void LidarParams::validate() const {
-  require(beams >= 1, "beams", ">= 1");
-  require(field_of_view_rad > 0.0 && field_of_view_rad <= 2.0 * std::numbers::pi + 1e-12,
-          "field_of_view_rad", "in (0, 2π]");
-  require(max_range_m > 0.0 && std::isfinite(max_range_m), "max_range_m", "> 0 and finite");
-  require(mount_offset_m.allFinite() && std::isfinite(mount_yaw_rad), "mount pose", "finite");
-  require(range_noise_m >= 0.0 && std::isfinite(range_noise_m), "range_noise_m", ">= 0");
-  require(dropout_probability >= 0.0 && dropout_probability < 1.0, "dropout_probability",
-          "in [0, 1)");
+  require_parameter(beams >= 1, "lidar", "beams", ">= 1");
+  require_parameter(field_of_view_rad > 0.0 && field_of_view_rad <= 2.0 * std::numbers::pi + 1e-12,
+                    "lidar", "field_of_view_rad", "in (0, 2π]");
+  require_parameter(max_range_m > 0.0 && std::isfinite(max_range_m), "lidar", "max_range_m",
+                    "> 0 and finite");
+  require_parameter(mount_offset_m.allFinite() && std::isfinite(mount_yaw_rad), "lidar",
+                    "mount pose", "finite");
+  require_parameter(range_noise_m >= 0.0 && std::isfinite(range_noise_m), "lidar", "range_noise_m",
+                    ">= 0");
+  require_parameter(dropout_probability >= 0.0 && dropout_probability < 1.0, "lidar",
+                    "dropout_probability", "in [0, 1)");
 }
 
 Vec2 Scan::point_m(std::size_t k) const {

@@ -1,7 +1,5 @@
 #include "safeform/perception/tracker.hpp"
 
-#include <fmt/format.h>
-
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -10,10 +8,6 @@
 
 namespace safeform::perception {
 namespace {
-
-void require(bool ok, std::string_view field, std::string_view rule) {
-  if (!ok) throw Error(fmt::format("perception parameter {} must be {}", field, rule));
-}
 
 /// Mean of the returns. It shifts when the viewpoint changes how densely the beams sample each
 /// face, so static/moving is decided with hysteresis and velocity bounds are stated loosely.
@@ -27,16 +21,16 @@ Vec2 centroid(const std::vector<Vec2>& points) {
 
 void TrackerParams::validate() const {
   clusters.validate();
-  require(association_gate_m > 0.0, "association_gate_m", "> 0");
-  require(max_speed_mps > 0.0, "max_speed_mps", "> 0");
-  require(residual_gate_m > 0.0, "residual_gate_m", "> 0");
-  require(static_confirm_s >= 0.0, "static_confirm_s", ">= 0");
-  require(alpha > 0.0 && alpha <= 1.0, "alpha", "in (0, 1]");
-  require(beta > 0.0 && beta < 2.0, "beta", "in (0, 2)");
-  require(static_speed_mps >= 0.0, "static_speed_mps", ">= 0");
-  require(min_updates_moving >= 1, "min_updates_moving", ">= 1");
-  require(memory_s > 0.0, "memory_s", "> 0");
-  require(memory_cell_m > 0.0, "memory_cell_m", "> 0");
+  require_parameter(association_gate_m > 0.0, "perception", "association_gate_m", "> 0");
+  require_parameter(max_speed_mps > 0.0, "perception", "max_speed_mps", "> 0");
+  require_parameter(residual_gate_m > 0.0, "perception", "residual_gate_m", "> 0");
+  require_parameter(static_confirm_s >= 0.0, "perception", "static_confirm_s", ">= 0");
+  require_parameter(alpha > 0.0 && alpha <= 1.0, "perception", "alpha", "in (0, 1]");
+  require_parameter(beta > 0.0 && beta < 2.0, "perception", "beta", "in (0, 2)");
+  require_parameter(static_speed_mps >= 0.0, "perception", "static_speed_mps", ">= 0");
+  require_parameter(min_updates_moving >= 1, "perception", "min_updates_moving", ">= 1");
+  require_parameter(memory_s > 0.0, "perception", "memory_s", "> 0");
+  require_parameter(memory_cell_m > 0.0, "perception", "memory_cell_m", "> 0");
 }
 
 ObstacleTracker::ObstacleTracker(const TrackerParams& params, double range_noise_m)

@@ -3,6 +3,8 @@
 /// The exception type of safeform. See docs/conventions.md for when the library throws.
 
 #include <stdexcept>
+#include <string>
+#include <string_view>
 
 namespace safeform {
 
@@ -13,5 +15,15 @@ class Error : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+/// Parameter validation: throws Error("<owner> parameter <field> must be <rule>") unless `ok`,
+/// e.g. require_parameter(gain > 0.0, "composed", "robot_gain", "> 0").
+inline void require_parameter(bool ok, std::string_view owner, std::string_view field,
+                              std::string_view rule) {
+  if (!ok) {
+    throw Error(std::string(owner) + " parameter " + std::string(field) + " must be " +
+                std::string(rule));
+  }
+}
 
 }  // namespace safeform
