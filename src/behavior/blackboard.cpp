@@ -23,24 +23,23 @@ PortType type_of(const PortValue& value) {
   return static_cast<PortType>(value.index());  // the variant lists the types in PortType order
 }
 
+namespace {
+
+/// The whole of `text` as a number of type T, or nullopt.
+template <class T>
+std::optional<PortValue> parse_number(std::string_view text) {
+  T value{};
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (error != std::errc() || end != text.data() + text.size() || text.empty()) return std::nullopt;
+  return value;
+}
+
+}  // namespace
+
 std::optional<PortValue> parse_port_value(PortType type, std::string_view text) {
   switch (type) {
-    case PortType::Double: {
-      double value = 0.0;
-      const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
-      if (error != std::errc() || end != text.data() + text.size() || text.empty()) {
-        return std::nullopt;
-      }
-      return value;
-    }
-    case PortType::Int: {
-      int value = 0;
-      const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
-      if (error != std::errc() || end != text.data() + text.size() || text.empty()) {
-        return std::nullopt;
-      }
-      return value;
-    }
+    case PortType::Double: return parse_number<double>(text);
+    case PortType::Int: return parse_number<int>(text);
     case PortType::Bool:
       if (text == "true" || text == "True" || text == "TRUE" || text == "1") return true;
       if (text == "false" || text == "False" || text == "FALSE" || text == "0") return false;

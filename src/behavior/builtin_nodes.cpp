@@ -8,26 +8,34 @@
 namespace safeform::behavior {
 namespace {
 
-/// Ticks children in order; resumes at a Running child; Failure resets and fails.
-class Sequence final : public ControlNode {
+/// The status that is not `status` of Success / Failure.
+constexpr NodeStatus opposite(NodeStatus status) {
+  return status == NodeStatus::Success ? NodeStatus::Failure : NodeStatus::Success;
+}
+
+/// Sequence (Stop = Failure) and Fallback (Stop = Success): ticks children in order, resumes at a
+/// Running child; the first child that returns Stop resets the node and returns Stop; when every
+/// child returned the opposite, the node resets and returns that.
+template <NodeStatus Stop>
+class OrderedControl final : public ControlNode {
  public:
   using ControlNode::ControlNode;
 
  private:
   NodeStatus tick() override {
     while (current_ < children().size()) {
-      switch (children()[current_]->execute_tick()) {
-        case NodeStatus::Running: return NodeStatus::Running;
-        case NodeStatus::Failure:
-          reset_children();
-          current_ = 0;
-          return NodeStatus::Failure;
-        default: ++current_;
+      const NodeStatus status = children()[current_]->execute_tick();
+      if (status == NodeStatus::Running) return status;
+      if (status == Stop) {
+        reset_children();
+        current_ = 0;
+        return Stop;
       }
+      ++current_;
     }
     reset_children();
     current_ = 0;
-    return NodeStatus::Success;
+    return opposite(Stop);
   }
   void halt() override {
     current_ = 0;
@@ -64,78 +72,32 @@ class SequenceWithMemory final : public ControlNode {
   std::size_t current_ = 0;
 };
 
-/// Ticks children in order until one succeeds; resumes at a Running child.
-class Fallback final : public ControlNode {
- public:
-  using ControlNode::ControlNode;
-
- private:
-  NodeStatus tick() override {
-    while (current_ < children().size()) {
-      switch (children()[current_]->execute_tick()) {
-        case NodeStatus::Running: return NodeStatus::Running;
-        case NodeStatus::Success:
-          reset_children();
-          current_ = 0;
-          return NodeStatus::Success;
-        default: ++current_;
-      }
-    }
-    reset_children();
-    current_ = 0;
-    return NodeStatus::Failure;
-  }
-  void halt() override {
-    current_ = 0;
-    ControlNode::halt();
-  }
-  std::size_t current_ = 0;
-};
-
-/// Ticks every child from the first on each tick; a Running child halts all the others.
-class ReactiveSequence final : public ControlNode {
+/// ReactiveSequence (Stop = Failure) and ReactiveFallback (Stop = Success): ticks every child from
+/// the first on each tick; a Running child halts all the others; Stop resets the children (halting
+/// a lower-priority Running one) and returns Stop; when every child returned the opposite, so does
+/// the node.
+template <NodeStatus Stop>
+class ReactiveControl final : public ControlNode {
  public:
   using ControlNode::ControlNode;
 
  private:
   NodeStatus tick() override {
     for (std::size_t i = 0; i < children().size(); ++i) {
-      switch (children()[i]->execute_tick()) {
-        case NodeStatus::Running:
-          for (std::size_t j = 0; j < children().size(); ++j) {
-            if (j != i) halt_child(j);
-          }
-          return NodeStatus::Running;
-        case NodeStatus::Failure: reset_children(); return NodeStatus::Failure;
-        default: break;
+      const NodeStatus status = children()[i]->execute_tick();
+      if (status == NodeStatus::Running) {
+        for (std::size_t j = 0; j < children().size(); ++j) {
+          if (j != i) halt_child(j);
+        }
+        return status;
+      }
+      if (status == Stop) {
+        reset_children();
+        return Stop;
       }
     }
     reset_children();
-    return NodeStatus::Success;
-  }
-};
-
-/// Ticks every child from the first on each tick until one succeeds; a Running child halts all
-/// the others, and a success halts a lower-priority Running child.
-class ReactiveFallback final : public ControlNode {
- public:
-  using ControlNode::ControlNode;
-
- private:
-  NodeStatus tick() override {
-    for (std::size_t i = 0; i < children().size(); ++i) {
-      switch (children()[i]->execute_tick()) {
-        case NodeStatus::Running:
-          for (std::size_t j = 0; j < children().size(); ++j) {
-            if (j != i) halt_child(j);
-          }
-          return NodeStatus::Running;
-        case NodeStatus::Success: reset_children(); return NodeStatus::Success;
-        default: break;
-      }
-    }
-    reset_children();
-    return NodeStatus::Failure;
+    return opposite(Stop);
   }
 };
 
@@ -174,11 +136,13 @@ void register_builtin(Factory& factory, const std::string& id, NodeKind kind) {
 }  // namespace
 
 void register_builtin_nodes(Factory& factory) {
-  register_builtin<Sequence>(factory, "Sequence", NodeKind::Control);
+  register_builtin<OrderedControl<NodeStatus::Failure>>(factory, "Sequence", NodeKind::Control);
   register_builtin<SequenceWithMemory>(factory, "SequenceWithMemory", NodeKind::Control);
-  register_builtin<Fallback>(factory, "Fallback", NodeKind::Control);
-  register_builtin<ReactiveSequence>(factory, "ReactiveSequence", NodeKind::Control);
-  register_builtin<ReactiveFallback>(factory, "ReactiveFallback", NodeKind::Control);
+  register_builtin<OrderedControl<NodeStatus::Success>>(factory, "Fallback", NodeKind::Control);
+  register_builtin<ReactiveControl<NodeStatus::Failure>>(factory, "ReactiveSequence",
+                                                         NodeKind::Control);
+  register_builtin<ReactiveControl<NodeStatus::Success>>(factory, "ReactiveFallback",
+                                                         NodeKind::Control);
   register_builtin<MappingDecorator<NodeStatus::Failure, NodeStatus::Success>>(factory, "Inverter",
                                                                                NodeKind::Decorator);
   register_builtin<MappingDecorator<NodeStatus::Success, NodeStatus::Success>>(
