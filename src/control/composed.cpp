@@ -230,6 +230,14 @@ void ComposedController::update_tolerances(double dt_s) {
   context_.tolerance_excess_m = excess;
 }
 
+const ComposedController::Primitive* ComposedController::most_constraining() const {
+  const auto nearest =
+      std::min_element(safety_.begin(), safety_.end(), [](const Primitive& a, const Primitive& b) {
+        return a.value.h / a.scale < b.value.h / b.scale;
+      });
+  return nearest == safety_.end() ? nullptr : &*nearest;
+}
+
 barrier::BarrierValue ComposedController::compose(const std::vector<Primitive>& level) {
   scratch_.clear();
   for (const Primitive& primitive : level) {
@@ -250,11 +258,8 @@ void ComposedController::plan_nominal() {
   if (!context_.decision.detour_allowed || !detour_active_) return;
   if (detour_tangent_) {
     // Along the tangent of the most constraining safety barrier, on the side fixed at the start.
-    if (safety_.empty()) return;
-    const auto nearest = std::min_element(safety_.begin(), safety_.end(),
-                                          [](const Primitive& a, const Primitive& b) {
-                                            return a.value.h / a.scale < b.value.h / b.scale;
-                                          });
+    const Primitive* nearest = most_constraining();
+    if (nearest == nullptr) return;
     const Vec2 normal = nearest->value.gradient.normalized();
     const Vec2 goal_direction =
         nominal_.norm() > 1e-9 ? Vec2(nominal_.normalized()) : Vec2(perp(normal));
@@ -291,7 +296,8 @@ void ComposedController::add_row(const barrier::CbfRow& row, int slack_column, d
   ++row_count_;
 }
 
-void ComposedController::add_level_rows(const std::vector<Primitive>& level, int slack_column,
+void ComposedController::add_level_rows(const std::vector<Primitive>& level,
+                                        const barrier::BarrierValue& composed, int slack_column,
                                         double gate, double composed_gain) {
   if (level.empty()) return;
   if (!params_.compose_rows) {
@@ -302,7 +308,6 @@ void ComposedController::add_level_rows(const std::vector<Primitive>& level, int
   }
   // One composed row: H = LSE-AND of the primitives in metres. Pair-type primitives are owned by
   // both robots, so the row keeps their split share.
-  const barrier::BarrierValue composed = compose(level);
   RowInfo info = level.front().info;
   info.index = -1;
   info.h = composed.h;
@@ -312,15 +317,16 @@ void ComposedController::add_level_rows(const std::vector<Primitive>& level, int
 void ComposedController::build_rows() {
   row_count_ = 0;
   row_info_.clear();
-  add_level_rows(safety_, -1, 1.0, params_.static_obstacle_gain);
+  add_level_rows(safety_, levels_[0], -1, 1.0, params_.static_obstacle_gain);
   const double gate_1 = gates_[0];
   if (context_.decision.connectivity_level) {
-    add_level_rows(connectivity_, kConnectivitySlack, gate_1, params_.connectivity_gain);
+    add_level_rows(connectivity_, levels_[1], kConnectivitySlack, gate_1,
+                   params_.connectivity_gain);
   }
   if (context_.decision.formation_level) {
     const double gain =
         context_.decision.recovery_gain ? params_.formation_recovery_gain : params_.formation_gain;
-    add_level_rows(formation_, kFormationSlack, gate_1 * gates_[1], gain);
+    add_level_rows(formation_, levels_[2], kFormationSlack, gate_1 * gates_[1], gain);
   }
   if (context_.decision.clf) {
     const barrier::LyapunovValue clf = barrier::goal_clf(position_, clf_target_);
@@ -497,14 +503,14 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
     connectivity_.push_back(p);
   }
   context_.links = link_states_;
-  level_h_[0] = compose(safety_).h;
-  level_h_[1] = compose(connectivity_).h;
+  levels_[0] = compose(safety_);
+  levels_[1] = compose(connectivity_);
   auto gate_of = [&](double h) {
     return barrier::smoothstep_gate(barrier::sigmoid_scale(h, params_.sigmoid_steepness_per_m),
                                     params_.gate_lower, params_.gate_upper);
   };
-  gates_[0] = gate_of(level_h_[0]);
-  gates_[1] = gate_of(level_h_[1]);
+  gates_[0] = gate_of(levels_[0].h);
+  gates_[1] = gate_of(levels_[1].h);
 
   // Progress toward the slot goal, for the deadlock predicate. During a detour the clock is
   // frozen so that the detour mode persists; when it ends the clock restarts.
@@ -526,12 +532,9 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
     // Blocked by a moving obstacle: follow its tangent on the side the goal leans to (it clears
     // itself, and its sweep changes side as it turns). Blocked by anything still: a waypoint on
     // the freer side.
-    const auto nearest = std::min_element(safety_.begin(), safety_.end(),
-                                          [](const Primitive& a, const Primitive& b) {
-                                            return a.value.h / a.scale < b.value.h / b.scale;
-                                          });
+    const Primitive* nearest = most_constraining();
     detour_tangent_ =
-        nearest != safety_.end() && !nearest->info.robot &&
+        nearest != nullptr && !nearest->info.robot &&
         in.obstacles[static_cast<std::size_t>(nearest->info.index)].velocity_mps.squaredNorm() >
             0.0;
     if (detour_tangent_) {
@@ -592,7 +595,7 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
                             {RowLevel::Formation, link.neighbor, upper, false, value.h, 1.0}});
     }
   }
-  level_h_[2] = compose(formation_).h;
+  levels_[2] = compose(formation_);
 
   plan_nominal();
   build_rows();
@@ -633,9 +636,9 @@ void ComposedController::write_outbox(AgentOutput& out) const {
 
 void ComposedController::trace(StepTrace& out) const {
   auto value = [&](std::string name, double v) { out.values.emplace_back(std::move(name), v); };
-  value("H1", level_h_[0]);
-  value("H2", level_h_[1]);
-  value("H3", level_h_[2]);
+  value("H1", levels_[0].h);
+  value("H2", levels_[1].h);
+  value("H3", levels_[2].h);
   value("gate_H2", gates_[0]);
   value("gate_H3", gates_[0] * gates_[1]);
   value("slack_connectivity", solution_[kConnectivitySlack]);

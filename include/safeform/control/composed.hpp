@@ -147,7 +147,9 @@ class ComposedController final : public Controller {
   /// The nominal velocity of the last step [m/s].
   [[nodiscard]] const Vec2& nominal_mps() const { return nominal_; }
   /// Composed level values H₁, H₂, H₃ of the last step (+∞ for an empty level) [m].
-  [[nodiscard]] const std::array<double, 3>& level_values() const { return level_h_; }
+  [[nodiscard]] std::array<double, 3> level_values() const {
+    return {levels_[0].h, levels_[1].h, levels_[2].h};
+  }
   /// Current tolerance ε of the edge to graph neighbour `neighbor` [m].
   /// @throws safeform::Error if `neighbor` is not a graph neighbour.
   [[nodiscard]] double tolerance_m(int neighbor) const;
@@ -167,8 +169,10 @@ class ComposedController final : public Controller {
   void read_inbox(const AgentInput& in);
   void update_tolerances(double dt_s);
   void build_rows();
-  void add_level_rows(const std::vector<Primitive>& level, int slack_column, double gate,
-                      double composed_gain);
+  void add_level_rows(const std::vector<Primitive>& level, const barrier::BarrierValue& composed,
+                      int slack_column, double gate, double composed_gain);
+  /// The safety primitive with the smallest h in metres (null when there is none).
+  [[nodiscard]] const Primitive* most_constraining() const;
   void add_row(const barrier::CbfRow& row, int slack_column, double gate, const RowInfo& info);
   void plan_nominal();
   [[nodiscard]] Vec2 detour_heading(const AgentInput& in);
@@ -202,7 +206,7 @@ class ComposedController final : public Controller {
   Vec2 position_ = Vec2::Zero();
   Vec2 nominal_ = Vec2::Zero();
   Vec2 clf_target_ = Vec2::Zero();
-  std::array<double, 3> level_h_{};
+  std::array<barrier::BarrierValue, 3> levels_{};  // H₁, H₂, H₃ of the last step
   std::array<double, 2> gates_{};
   double last_time_s_ = -1.0;
   double best_goal_distance_m_ = 0.0;
