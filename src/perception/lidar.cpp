@@ -88,25 +88,21 @@ void Lidar::scan(const Pose2& body_pose, std::span<const geometry::Polygon> poly
   // Each shape only meets the beams inside its angular interval (relative to the heading). A
   // field of view short of a full circle is tested at the arc and at the arc ±2π, since the arc
   // may straddle ±π.
+  const auto cast_range = [&](BeamRange range, const auto& intersect) {
+    for (long i = range.first; i <= range.last; ++i) {
+      const auto k = static_cast<std::size_t>(((i % beams) + beams) % beams);
+      const double limit = std::min(out.ranges_m[k], max_range);
+      if (const auto d = intersect(out.direction(k), limit)) out.ranges_m[k] = *d;
+    }
+  };
   const auto cast_arc = [&](double centre_rad, double half_width_rad, const auto& intersect) {
     for (const double shift : {0.0, -2.0 * std::numbers::pi, 2.0 * std::numbers::pi}) {
       if (full_circle && shift != 0.0) break;
       const double centre = full_circle ? centre_rad : wrap_angle(centre_rad) + shift;
-      const BeamRange range = beams_in_arc(centre, half_width_rad, out, beams, full_circle);
-      for (long i = range.first; i <= range.last; ++i) {
-        const auto k = static_cast<std::size_t>(((i % beams) + beams) % beams);
-        const double limit = std::min(out.ranges_m[k], max_range);
-        if (const auto d = intersect(out.direction(k), limit)) out.ranges_m[k] = *d;
-      }
+      cast_range(beams_in_arc(centre, half_width_rad, out, beams, full_circle), intersect);
     }
   };
-  const auto cast_all = [&](const auto& intersect) {
-    for (int k = 0; k < beams; ++k) {
-      const auto beam = static_cast<std::size_t>(k);
-      const double limit = std::min(out.ranges_m[beam], max_range);
-      if (const auto d = intersect(out.direction(beam), limit)) out.ranges_m[beam] = *d;
-    }
-  };
+  const auto cast_all = [&](const auto& intersect) { cast_range({0, beams - 1}, intersect); };
   for (const geometry::Polygon& polygon : polygons) {
     const geometry::Aabb& box = polygon.bounds();
     const Vec2 nearest = origin.cwiseMax(box.min_m).cwiseMin(box.max_m);
