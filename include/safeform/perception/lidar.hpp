@@ -45,7 +45,6 @@ struct Scan {
   Pose2 sensor_pose;             ///< sensor pose in the world frame when the scan was taken
   double first_angle_rad = 0.0;  ///< angle of beam 0 relative to the sensor heading [rad]
   double angle_step_rad = 0.0;   ///< angle between consecutive beams [rad]
-  double max_range_m = 0.0;      ///< the sensor's range: no return means nothing closer [m]
   std::vector<double> ranges_m;  ///< one per beam [m]; +∞ for no return
   std::vector<Vec2> directions;  ///< world unit direction of each beam
 
