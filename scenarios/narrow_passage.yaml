@@ -33,6 +33,7 @@ obstacles:
   - name: corridor_bottom
     vertices_m: [[0.6, -0.5], [1.0, -0.5], [1.0, -0.3], [0.6, -0.3]]
     motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.15, period_s: 20.0, phase_rad: 3.14159}
+perception: lidar  # the paper's setting; `--perception oracle` for the ablation
 controller: composed
 controllers:
   composed:

@@ -30,6 +30,7 @@ obstacles:
   - name: mover_1
     vertices_m: [[0.5, -0.1], [0.7, -0.1], [0.7, 0.1], [0.5, 0.1]]
     motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 18, phase_rad: 1.1}
+perception: lidar  # the paper's setting; `--perception oracle` for the ablation
 controller: composed
 controllers:
   composed:

@@ -36,6 +36,7 @@ obstacles:
   - name: mover_3
     vertices_m: [[0.9, -0.1], [1.1, -0.1], [1.1, 0.1], [0.9, 0.1]]
     motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 22, phase_rad: 3.3}
+perception: lidar  # the paper's setting; `--perception oracle` for the ablation
 controller: composed
 controllers:
   composed:

@@ -42,6 +42,7 @@ obstacles:
   - name: mover_5
     vertices_m: [[1.1, -0.1], [1.3, -0.1], [1.3, 0.1], [1.1, 0.1]]
     motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 26, phase_rad: 5.5}
+perception: lidar  # the paper's setting; `--perception oracle` for the ablation
 controller: composed
 controllers:
   composed:

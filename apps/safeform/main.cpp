@@ -41,6 +41,8 @@ int run_cli(int argc, char** argv) {
   run_cmd->add_option("--out", run.out_dir, "Output folder (default out/<scenario name>)");
   run_cmd->add_option("--steps", run.steps, "Step limit (overrides the file)");
   run_cmd->add_option("--seed", run.seed, "Seed (overrides the file)");
+  run_cmd->add_option("--perception", run.perception,
+                      "Perception mode, oracle or lidar (overrides the file)");
   run_cmd->add_option("--trace", run.trace_robot,
                       "Write this robot's per-step controller internals to trace_robot<N>.jsonl");
 

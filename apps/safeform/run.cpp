@@ -101,6 +101,14 @@ int run_scenario(const RunOptions& options) {
     s.simulation.seed = static_cast<std::uint64_t>(*options.seed);
   }
   if (options.trace_robot) s.simulation.trace_robot = *options.trace_robot;
+  if (options.perception) {
+    const std::optional<sim::Perception> perception = sim::parse_perception(*options.perception);
+    if (!perception) {
+      throw Error(fmt::format("--perception: unknown mode '{}' (allowed: oracle, lidar)",
+                              *options.perception));
+    }
+    s.simulation.perception = *perception;
+  }
   s.simulation.validate();
   const sim::ControllerFactory make = scenario::controller_factory(s);
   const bool terminal = isatty(fileno(stderr)) != 0;

@@ -15,6 +15,7 @@ struct RunOptions {
   std::optional<int> steps;               ///< overrides the scenario's step limit
   std::optional<long long> seed;          ///< overrides the scenario's seed
   std::optional<int> trace_robot;         ///< write this robot's controller internals
+  std::optional<std::string> perception;  ///< overrides the scenario's perception mode
 };
 
 /// Runs a scenario, prints the Table I summary and writes metrics.json, trajectory.csv and

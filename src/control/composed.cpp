@@ -343,10 +343,11 @@ void ComposedController::build_rows() {
 }
 
 bool ComposedController::solve_fallback(AgentOutput& out) {
-  // Least-violating safe command over x = (u, δ₁): the speed octagon stays hard; the obstacle rows
-  // share one slack δ₁ ≥ 0 of weight 1e6. Teammate rows stay hard in the first attempt (u = 0
-  // satisfies every pair row whose h ≥ 0, so that attempt is feasible unless a pair is already
-  // violated), and share δ₁ in the second.
+  // Least-violating safe command over x = (u, δ₁): the speed octagon stays hard, and safety rows
+  // are softened in three steps, sharing one slack δ₁ ≥ 0 of weight 1e6: first only the swept
+  // rows of moving obstacles, then every obstacle row, then the teammate rows too. (u = 0 satisfies
+  // every pair row whose h ≥ 0, so the second attempt is feasible unless a pair is already
+  // violated.)
   int safety_rows = 0;
   for (const RowInfo& info : row_info_) {
     safety_rows += info.level == RowLevel::Safety || info.level == RowLevel::Speed ? 1 : 0;
@@ -359,14 +360,15 @@ bool ComposedController::solve_fallback(AgentOutput& out) {
   const double v = team_.max_speed_mps;
   const Eigen::Vector3d lo(-v, -v, 0.0);
   const Eigen::Vector3d hi(v, v, kInfinity);
-  for (const bool relax_robots : {false, true}) {
+  for (int attempt = 0; attempt < 3; ++attempt) {
     int m = 0;
     for (int r = 0; r < row_count_; ++r) {
       const RowInfo& info = row_info_[static_cast<std::size_t>(r)];
       if (info.level != RowLevel::Safety && info.level != RowLevel::Speed) continue;
       a(m, 0) = rows_(r, 0);
       a(m, 1) = rows_(r, 1);
-      a(m, 2) = info.level == RowLevel::Safety && (relax_robots || !info.robot) ? 1.0 : 0.0;
+      const bool soft = attempt == 0 ? info.swept : attempt == 1 ? !info.robot : true;
+      a(m, 2) = info.level == RowLevel::Safety && soft ? 1.0 : 0.0;
       b[m] = rhs_[r];
       ++m;
     }
@@ -447,22 +449,34 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   context_.neighbor_pressed = false;
   context_.self_pressed = false;
   context_.decision = ModeDecision{};
+  // A moving obstacle gives two rows: its barrier now (eq. 9), and the swept barrier that
+  // anticipates it over dynamic_lookahead_s. The first still holds when the robot is already
+  // inside the sweep, where the second only limits how fast it sinks.
+  const auto add_obstacle = [&](std::size_t o, const barrier::BarrierValue& value, double gain,
+                                bool swept) {
+    Primitive p{value,
+                1.0,
+                gain,
+                1.0,
+                {RowLevel::Safety, static_cast<int>(o), false, false, value.h, 1.0, swept}};
+    context_.obstacle_clearance_m = std::min(context_.obstacle_clearance_m, value.h);
+    safety_.push_back(p);
+  };
   for (std::size_t o = 0; o < in.obstacles.size(); ++o) {
     const ObstacleEstimate& obstacle = in.obstacles[o];
     const bool moving = obstacle.velocity_mps.squaredNorm() > 0.0;
     const double clearance = radius + params_.obstacle_margin_m + obstacle.margin_m;
-    Primitive p{moving ? barrier::swept_obstacle_barrier(obstacle.polygon, obstacle.velocity_mps,
-                                                         obstacle.acceleration_mps2, position_,
-                                                         clearance, params_.dynamic_lookahead_s)
-                       : barrier::obstacle_barrier(obstacle.polygon, obstacle.velocity_mps,
-                                                   position_, clearance),
-                1.0,
-                moving ? params_.dynamic_obstacle_gain : params_.static_obstacle_gain,
-                1.0,
-                {RowLevel::Safety, static_cast<int>(o), false, false, 0.0, 1.0}};
-    p.info.h = p.value.h;
-    context_.obstacle_clearance_m = std::min(context_.obstacle_clearance_m, p.value.h);
-    safety_.push_back(p);
+    const double gain = moving ? params_.dynamic_obstacle_gain : params_.static_obstacle_gain;
+    add_obstacle(
+        o, barrier::obstacle_barrier(obstacle.polygon, obstacle.velocity_mps, position_, clearance),
+        gain, false);
+    if (moving) {
+      add_obstacle(o,
+                   barrier::swept_obstacle_barrier(obstacle.polygon, obstacle.velocity_mps,
+                                                   obstacle.acceleration_mps2, position_, clearance,
+                                                   params_.dynamic_lookahead_s),
+                   gain, true);
+    }
   }
   const double d_min = params_.robot_distance_m;
   const double range = team_.communication_range_m;
@@ -656,7 +670,9 @@ void ComposedController::trace(StepTrace& out) const {
   for (int r = 0; r < row_count_; ++r) {
     const RowInfo& info = row_info_[static_cast<std::size_t>(r)];
     std::string label(to_string(info.level));
-    if (info.level == RowLevel::Safety) label += info.robot ? " robot" : " obstacle";
+    if (info.level == RowLevel::Safety) {
+      label += info.robot ? " robot" : info.swept ? " obstacle sweep" : " obstacle";
+    }
     if (info.level == RowLevel::Formation) label += info.upper ? " upper" : " lower";
     if (info.index >= 0) label += fmt::format(" {}", info.index);
     const double multiplier =

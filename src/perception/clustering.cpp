@@ -18,7 +18,7 @@ double distance_to_chord(const Vec2& p, const Vec2& a, const Vec2& b) {
 }
 
 /// Appends to `cuts` the split points of points[first..last] (Douglas–Peucker).
-void split(const std::vector<Vec2>& points, std::size_t first, std::size_t last, double tolerance,
+void split(std::span<const Vec2> points, std::size_t first, std::size_t last, double tolerance,
            std::vector<std::size_t>& cuts) {
   if (last <= first + 1) return;
   std::size_t worst = first;
@@ -126,6 +126,18 @@ std::vector<Cluster> cluster_scan(const Scan& scan, std::span<const geometry::Di
   return clusters;
 }
 
+std::vector<BoundaryRun> boundary_runs(std::span<const Vec2> points_m, double tolerance_m) {
+  std::vector<BoundaryRun> runs;
+  if (points_m.empty()) return runs;
+  std::vector<std::size_t> cuts{0};
+  split(points_m, 0, points_m.size() - 1, tolerance_m, cuts);
+  cuts.push_back(points_m.size() - 1);
+  for (std::size_t c = 0; c + 1 < cuts.size(); ++c) {
+    runs.push_back({cuts[c], cuts[c + 1] - cuts[c] + 1});
+  }
+  return runs;
+}
+
 std::vector<geometry::Polygon> boundary_pieces(std::span<const Vec2> points,
                                                std::span<const Vec2> viewpoints,
                                                const ClusterParams& params) {
@@ -133,16 +145,9 @@ std::vector<geometry::Polygon> boundary_pieces(std::span<const Vec2> points,
     throw Error("boundary_pieces: one viewpoint per point is required");
   }
   std::vector<geometry::Polygon> pieces;
-  if (points.empty()) return pieces;
-  const std::vector<Vec2> ordered(points.begin(), points.end());
-  std::vector<std::size_t> cuts{0};
-  split(ordered, 0, ordered.size() - 1, params.split_tolerance_m, cuts);
-  cuts.push_back(ordered.size() - 1);
-  for (std::size_t c = 0; c + 1 < cuts.size(); ++c) {
-    const std::size_t first = cuts[c];
-    const std::size_t count = cuts[c + 1] - first + 1;
-    pieces.push_back(
-        piece(points.subspan(first, count), viewpoints.subspan(first, count), params.thickness_m));
+  for (const BoundaryRun& run : boundary_runs(points, params.split_tolerance_m)) {
+    pieces.push_back(piece(points.subspan(run.first, run.count),
+                           viewpoints.subspan(run.first, run.count), params.thickness_m));
   }
   return pieces;
 }

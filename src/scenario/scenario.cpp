@@ -240,11 +240,9 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
   if (auto v = top.find("sensing_range_m")) sim.sensing_range_m = v->positive();
   if (auto v = top.find("perception")) {
     const std::string mode = v->text();
-    if (mode == "lidar") {
-      sim.perception = sim::Perception::Lidar;
-    } else if (mode != "oracle") {
-      v->fail(fmt::format("unknown perception '{}' (allowed: oracle, lidar)", mode));
-    }
+    const std::optional<sim::Perception> perception = sim::parse_perception(mode);
+    if (!perception) v->fail(fmt::format("unknown perception '{}' (allowed: oracle, lidar)", mode));
+    sim.perception = *perception;
   }
   if (auto v = top.find("lidar")) read_params(*v, sim.lidar);
 

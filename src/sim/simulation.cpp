@@ -18,6 +18,12 @@ std::string_view to_string(Perception perception) {
   return perception == Perception::Lidar ? "lidar" : "oracle";
 }
 
+std::optional<Perception> parse_perception(std::string_view name) {
+  if (name == "oracle") return Perception::Oracle;
+  if (name == "lidar") return Perception::Lidar;
+  return std::nullopt;
+}
+
 void SimulationSpec::validate() const {
   const auto fail = [&](std::string_view what) {
     throw Error(fmt::format("simulation '{}': {}", name, what));
@@ -186,7 +192,7 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
         trackers[i].update(scan, teammates, t);
         for (const perception::EstimatedObstacle& e : trackers[i].estimates()) {
           perceived[i].push_back(
-              {e.polygon, e.velocity_mps, Vec2::Zero(), e.margin_m, e.confidence});
+              {e.polygon, e.velocity_mps, e.acceleration_mps2, e.margin_m, e.confidence});
           score_estimate(e, shapes, obstacle_velocities, other_robots, other_velocities, record);
         }
       } else {

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 
@@ -43,30 +44,81 @@ TEST(Tracker, ConstantVelocityIsEstimatedWithinABoundAfterTenScans) {
       worst_late = std::max(worst_late, (rig.tracker.tracks()[0].velocity_mps - velocity).norm());
     }
   }
-  // σ = 0.01 m, 0.1 s scans. Measured 0.061 m/s: the mean of the returns shifts as the faces in
-  // view change (south + west, then south + east); the stated bound is 0.08 m/s after 10 scans.
-  EXPECT_LT(worst_late, 0.08);
+  // σ = 0.01 m, 0.1 s scans; the south face and one side face in view. Measured 0.037 m/s; the
+  // stated bound is 0.05 m/s after 10 scans.
+  std::printf("constant velocity: worst error after 10 scans %.4f m/s\n", worst_late);
+  EXPECT_LT(worst_late, 0.05);
   EXPECT_TRUE(rig.tracker.tracks()[0].moving);
   EXPECT_EQ(rig.tracker.estimates().front().velocity_mps, rig.tracker.tracks()[0].velocity_mps);
 }
 
-TEST(Tracker, OscillationIsFollowedWithBoundedLag) {
+/// Worst errors after 2 s of a square oscillating along `axis` (peak speed 0.236 m/s, peak
+/// acceleration 0.093 m/s²), seen from (−1, 0) with a 2 m range.
+struct OscillationErrors {
+  double velocity_mps = 0.0;                  ///< of the velocity
+  double velocity_along_axis_mps = 0.0;       ///< of its component along the axis
+  double acceleration_along_axis_mps2 = 0.0;  ///< of the acceleration's component along the axis
+};
+OscillationErrors oscillation_errors(const Vec2& axis) {
   Rig rig;
+  rig.lidar_params.max_range_m = 2.0;
+  rig.lidar = Lidar(rig.lidar_params);
   const double amplitude = 0.6;
   const double omega = 2.0 * std::numbers::pi / 16.0;
-  double worst = 0.0;
+  OscillationErrors worst;
   for (int k = 0; k < 200; ++k) {
     const double t = 0.1 * k;
-    const Vec2 offset(0.0, amplitude * std::sin(omega * t));
+    const Vec2 offset = amplitude * std::sin(omega * t) * axis;
     rig.observe(Pose2{Vec2(-1.0, 0.0), 0.0}, kSquare.transformed(Pose2{offset, 0.0}), t);
-    if (k >= 20) {
-      const Vec2 truth(0.0, amplitude * omega * std::cos(omega * t));
-      worst = std::max(worst, (rig.tracker.tracks()[0].velocity_mps - truth).norm());
-    }
+    if (k < 20) continue;
+    const Track& track = rig.tracker.tracks()[0];
+    const Vec2 velocity = amplitude * omega * std::cos(omega * t) * axis;
+    const Vec2 acceleration = -amplitude * omega * omega * std::sin(omega * t) * axis;
+    worst.velocity_mps = std::max(worst.velocity_mps, (track.velocity_mps - velocity).norm());
+    worst.velocity_along_axis_mps =
+        std::max(worst.velocity_along_axis_mps, std::abs(axis.dot(track.velocity_mps - velocity)));
+    worst.acceleration_along_axis_mps2 =
+        std::max(worst.acceleration_along_axis_mps2,
+                 std::abs(axis.dot(track.acceleration_mps2 - acceleration)));
   }
-  // Peak speed 0.236 m/s, peak acceleration 0.093 m/s²: the α–β filter lags; measured 0.081 m/s,
-  // stated bound 0.1 m/s after 2 s.
-  EXPECT_LT(worst, 0.1);
+  return worst;
+}
+
+TEST(Tracker, OscillationTowardTheSensorIsFollowedClosely) {
+  // Motion along the normal of the face in view: the component the obstacle barriers use.
+  const OscillationErrors e = oscillation_errors(Vec2::UnitX());
+  std::printf(
+      "oscillation along the face normal: worst errors after 2 s: %.4f m/s (%.4f along it), "
+      "acceleration %.4f m/s²\n",
+      e.velocity_mps, e.velocity_along_axis_mps, e.acceleration_along_axis_mps2);
+  EXPECT_LT(e.velocity_along_axis_mps, 0.06);
+  EXPECT_LT(e.acceleration_along_axis_mps2, 0.1);
+  // Sideways, only the face's two ends and the centroid measure it.
+  EXPECT_LT(e.velocity_mps, 0.15);
+}
+
+TEST(Tracker, OscillationAlongTheFaceInViewIsFollowedWithBoundedLag) {
+  // Motion along the face in view: only its two ends (corners) and the centroid measure it.
+  const OscillationErrors e = oscillation_errors(Vec2::UnitY());
+  std::printf(
+      "oscillation along the face: worst errors after 2 s: %.4f m/s, acceleration %.4f "
+      "m/s²\n",
+      e.velocity_mps, e.acceleration_along_axis_mps2);
+  EXPECT_LT(e.velocity_mps, 0.1);
+}
+
+TEST(Tracker, MotionAlongAFaceWithoutVisibleEndsIsNotInvented) {
+  // A 4 m wall slides along itself at 0.2 m/s past a sensor 0.5 m away whose 1.5 m range never
+  // reaches its ends: that motion is unobservable, and the estimate must not make one up.
+  Rig rig;
+  const geometry::Polygon wall({{-2.0, 0.0}, {2.0, 0.0}, {2.0, 0.1}, {-2.0, 0.1}});
+  for (int k = 0; k < 40; ++k) {
+    const double t = 0.1 * k;
+    rig.observe(Pose2{Vec2(0.0, -0.5), 0.0}, wall.transformed(Pose2{Vec2(0.2 * t - 0.4, 0.0), 0.0}),
+                t);
+    ASSERT_EQ(rig.tracker.tracks().size(), 1U);
+    EXPECT_LT(rig.tracker.tracks()[0].velocity_mps.norm(), 0.1) << t;
+  }
 }
 
 TEST(Tracker, StaticObstacleSeenFromAPassingRobotStaysStatic) {
@@ -136,8 +188,11 @@ TEST(Tracker, MemoryBuildsUpGeometryAndDecays) {
 
 TEST(Tracker, RejectsInvalidParameters) {
   TrackerParams params;
-  params.alpha = 0.0;
+  params.jerk_density = 0.0;
   EXPECT_THROW(ObstacleTracker{params}, Error);
+  params = TrackerParams{};
+  params.clusters.split_tolerance_m = 0.02;  // below 3σ = 0.03 m
+  EXPECT_THROW(ObstacleTracker(params, 0.01), Error);
   params = TrackerParams{};
   params.memory_s = 0.0;
   EXPECT_THROW(ObstacleTracker{params}, Error);

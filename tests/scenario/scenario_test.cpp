@@ -119,11 +119,15 @@ TEST(Scenario, EveryShippedScenarioLoadsAndRunsToCompletion) {
   EXPECT_GE(count, 6);
 }
 
-// The composed controller's invariants (issue 4) on every shipped scenario, oracle perception.
-TEST(Scenario, ComposedReachesTheGoalSafelyOnEveryShippedScenario) {
+// The composed controller's invariants on every shipped scenario, with lidar perception (issue 5:
+// what the robots see) and with the true polygons (the ablation).
+void expect_composed_invariants(sim::Perception perception) {
+  int count = 0;
   for (const auto& entry : std::filesystem::directory_iterator(SAFEFORM_SCENARIO_DIR)) {
     if (entry.path().extension() != ".yaml") continue;
-    const Scenario s = load_scenario(entry.path());
+    ++count;
+    Scenario s = load_scenario(entry.path());
+    s.simulation.perception = perception;
     const sim::RunRecord record =
         sim::run_simulation(s.simulation, controller_factory(s, "composed"));
     const metrics::RunMetrics m = metrics::compute_metrics(s.simulation, record, "composed");
@@ -133,8 +137,23 @@ TEST(Scenario, ComposedReachesTheGoalSafelyOnEveryShippedScenario) {
     EXPECT_GT(m.min_robot_robot_distance_m, 0.0) << name;
     EXPECT_TRUE(m.time_to_goal_s.has_value()) << name << ": goal not reached";
     EXPECT_FALSE(m.deadlock) << name;
-    EXPECT_LE(m.final_formation_error_m, 0.05) << name;
+    // With the true polygons the formation ends within the paper's Table I final errors
+    // (0.149–0.191 m for N = 4 and 8). With lidar, teammates that are not formation neighbours
+    // are obstacles (their returns are not known to be robots), which the formation dodges; its
+    // final error is reported in docs/results.md, not bounded here.
+    if (perception == sim::Perception::Oracle) {
+      EXPECT_LE(m.final_formation_error_m, 0.15) << name;
+    }
   }
+  EXPECT_GE(count, 8);
+}
+
+TEST(Scenario, ComposedReachesTheGoalSafelyOnEveryShippedScenarioWithLidar) {
+  expect_composed_invariants(sim::Perception::Lidar);
+}
+
+TEST(Scenario, ComposedReachesTheGoalSafelyOnEveryShippedScenarioWithTheTruePolygons) {
+  expect_composed_invariants(sim::Perception::Oracle);
 }
 
 TEST(Scenario, PerceptionKeys) {

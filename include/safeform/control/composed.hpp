@@ -41,7 +41,7 @@ struct ComposedParams {
   double robot_gain = 2.0;             ///< γ_col of eq. 13 [1/s], > 0
   double obstacle_margin_m = 0.08;     ///< d_safe kept between footprint and obstacle [m], ≥ 0
   double static_obstacle_gain = 2.0;   ///< γ_stat of eq. 8 [1/s], > 0
-  double dynamic_obstacle_gain = 1.0;  ///< γ_dyn of eq. 11 [1/s], > 0
+  double dynamic_obstacle_gain = 2.0;  ///< γ_dyn of eq. 11 [1/s], > 0
   /// Moving obstacles are kept clear of the region they sweep over this horizon
   /// (barrier::swept_obstacle_barrier); 0 gives the paper's eq. 9 exactly [s], ≥ 0.
   double dynamic_lookahead_s = 1.5;
@@ -117,6 +117,7 @@ struct RowInfo {
   bool robot = false;  ///< safety rows: a teammate (index into sensed robots), not an obstacle
   double h = 0.0;      ///< the primitive's (or composition's) value
   double gate = 1.0;   ///< Π Φ applied to the row
+  bool swept = false;  ///< safety rows: the swept (anticipating) barrier of a moving obstacle
 };
 
 /// The composed CBF-CLF-QP controller of one robot.

@@ -21,9 +21,11 @@ struct ClusterParams {
   int min_points = 2;          ///< smaller clusters are dropped (noise), ≥ 1
   double teammate_margin_m =
       0.03;  ///< returns this close to a teammate's disc are dropped [m], ≥ 0
-  double split_tolerance_m = 0.02;  ///< a piece's points stay this close to its chord [m], > 0
-  double thickness_m = 0.05;        ///< depth given to a piece behind its visible face [m], > 0
-  double noise_sigmas = 3.0;        ///< the margin's noise bound is this many σ, ≥ 0
+  double split_tolerance_m = 0.05;  ///< a piece's points stay this close to its chord [m]; above
+                                    ///< noise_sigmas·σ, or a noisy flat face breaks into slivers
+
+  double thickness_m = 0.05;  ///< depth given to a piece behind its visible face [m], > 0
+  double noise_sigmas = 3.0;  ///< the margin's noise bound is this many σ, ≥ 0
 
   /// Calls v(name, field) for every field (scenario files).
   template <class Visitor>
@@ -56,6 +58,17 @@ struct Cluster {
 [[nodiscard]] std::vector<Cluster> cluster_scan(const Scan& scan,
                                                 std::span<const geometry::Disc> teammates,
                                                 const ClusterParams& params);
+
+/// One run of an ordered boundary: points [first, first + count).
+struct BoundaryRun {
+  std::size_t first = 0;  ///< index of its first point
+  std::size_t count = 0;  ///< number of points, ≥ 1
+};
+
+/// Splits an ordered run of boundary points into runs that stay within `tolerance_m` of their
+/// chords (Douglas–Peucker); consecutive runs share their end point.
+[[nodiscard]] std::vector<BoundaryRun> boundary_runs(std::span<const Vec2> points_m,
+                                                     double tolerance_m);
 
 /// Convex pieces that follow a cluster's visible boundary: the ordered points are split
 /// recursively where they leave the chord by more than split_tolerance_m, and each piece is the

@@ -1,11 +1,16 @@
 #pragma once
 /// @file
-/// One robot's obstacle estimator: clusters of each scan are associated with tracks (nearest
-/// predicted centroid, gated), each track's centroid of returns runs a constant-velocity α–β
-/// filter (a change of viewpoint shifts that centroid, so static/moving uses hysteresis), and
-/// static tracks remember what earlier scans saw of them (with decay), so partly observed
-/// geometry builds up as the robot moves.
+/// One robot's obstacle estimator. Clusters of each scan are associated with tracks (nearest
+/// predicted centroid, gated). Each track keeps a model of its surface in its own frame, built up
+/// from every scan it was seen in (returns with local normals, one per cell, with decay). Each scan
+/// is registered against that model (point-to-line ICP), which measures the track's position
+/// without the bias a change of viewpoint gives a centroid; along a flat face seen without its ends
+/// the motion is unobservable and the prediction stands. A constant-acceleration Kalman filter in
+/// information form turns the positions into velocity and acceleration. Static tracks also
+/// remember, in the world frame, what earlier scans saw of them, so partly observed geometry is
+/// reported as it builds up.
 
+#include <Eigen/Core>
 #include <span>
 #include <vector>
 
@@ -21,13 +26,22 @@ struct TrackerParams {
   ClusterParams clusters;  ///< clustering and outline building
   double association_gate_m =
       0.15;  ///< clusters farther than this from a track's prediction start a new track [m]
-  double max_speed_mps = 0.6;  ///< estimated velocities are limited to this speed [m/s], > 0
-  double residual_gate_m =
-      0.08;  ///< larger centroid jumps (merges, splits) do not update the velocity [m]
+  double max_speed_mps = 0.6;         ///< estimated velocities are limited to this speed [m/s], > 0
+  double registration_gate_m = 0.05;  ///< returns farther than this from the surface model (at the
+                                      ///< predicted position) do not measure it [m], > 0
+  double normal_radius_m = 0.08;    ///< local normals fit the returns within this distance [m], > 0
+  int min_registration_points = 5;  ///< with fewer matched returns the position is predicted, ≥ 1
+  double centroid_sigma_m =
+      0.02;  ///< noise of a centroid shift between scans, as a motion measurement [m], > 0
+  double centroid_gate_m =
+      0.08;  ///< larger centroid jumps (merges, splits) are not motion measurements [m], > 0
+  double model_cell_m = 0.02;   ///< the surface model keeps one return per cell of this size [m]
+  double jerk_density = 0.003;  ///< white-jerk process noise density of the filter [m²/s⁵], > 0
+  double initial_velocity_sigma_mps = 0.3;  ///< velocity standard deviation of a new track, > 0
+  double initial_acceleration_sigma_mps2 =
+      0.2;                         ///< acceleration standard deviation of a new track, > 0
   double static_confirm_s = 1.0;   ///< a track must stay slow this long before it is remembered [s]
-  double alpha = 0.5;              ///< α of the α–β filter, in (0, 1]
-  double beta = 0.2;               ///< β of the α–β filter, in (0, 2)
-  double static_speed_mps = 0.05;  ///< moving above 2× this, static again below it [m/s]
+  double static_speed_mps = 0.03;  ///< moving above 2× this, static again below it [m/s]
   int min_updates_moving = 3;      ///< updates before a track may be classified moving, ≥ 1
   double memory_s = 3.0;           ///< remembered points of static tracks fade over this [s]
   double memory_cell_m = 0.03;     ///< remembered points are kept one per cell of this size [m]
@@ -38,22 +52,24 @@ struct TrackerParams {
 
 /// One estimated obstacle piece, as the controllers read it (converted to ObstacleEstimate).
 struct EstimatedObstacle {
-  geometry::Polygon polygon;         ///< convex piece of the estimated outline (world frame)
-  Vec2 velocity_mps = Vec2::Zero();  ///< the track's velocity (zero for a static track)
-  double margin_m = 0.0;             ///< uncertainty inflation [m]
-  double confidence = 1.0;           ///< in (0, 1]: returned fraction, times memory decay
-  int track = -1;                    ///< id of the track it belongs to
+  geometry::Polygon polygon;              ///< convex piece of the estimated outline (world frame)
+  Vec2 velocity_mps = Vec2::Zero();       ///< the track's velocity (zero for a static track) [m/s]
+  Vec2 acceleration_mps2 = Vec2::Zero();  ///< its acceleration (zero for a static track) [m/s²]
+  double margin_m = 0.0;                  ///< uncertainty inflation [m]
+  double confidence = 1.0;                ///< in (0, 1]: returned fraction, times memory decay
+  int track = -1;                         ///< id of the track it belongs to
 };
 
 /// A tracked obstacle.
 struct Track {
-  int id = -1;                       ///< unique, increasing
-  Vec2 centroid_m = Vec2::Zero();    ///< filtered centroid of the current returns [m]
-  Vec2 velocity_mps = Vec2::Zero();  ///< filtered velocity [m/s]
-  int updates = 0;                   ///< scans associated with it
-  double last_seen_s = 0.0;          ///< time of the last associated scan [s]
-  bool moving = false;               ///< classified moving
-  double slow_since_s = 0.0;         ///< since when it has been slower than static_speed_mps [s]
+  int id = -1;                            ///< unique, increasing
+  Vec2 centroid_m = Vec2::Zero();         ///< centroid of the last associated returns [m]
+  Vec2 velocity_mps = Vec2::Zero();       ///< filtered velocity [m/s]
+  Vec2 acceleration_mps2 = Vec2::Zero();  ///< filtered acceleration [m/s²]
+  int updates = 0;                        ///< scans associated with it
+  double last_seen_s = 0.0;               ///< time of the last associated scan [s]
+  bool moving = false;                    ///< classified moving
+  double slow_since_s = 0.0;  ///< since when it has been slower than static_speed_mps [s]
 };
 
 /// Estimates obstacles from one robot's scans.
@@ -76,10 +92,37 @@ class ObstacleTracker {
     Vec2 viewpoint_m;  // where it was seen from: the obstacle lies beyond it
     double seen_s;
   };
+  struct Surfel {  // a return with its local surface normal
+    Vec2 point_m;
+    Vec2 normal;
+    double seen_s;
+  };
+  using Matrix6d = Eigen::Matrix<double, 6, 6>;
+  using Vector6d = Eigen::Matrix<double, 6, 1>;
   struct TrackState {
     Track track;
+    Vector6d state;             // position of the model frame, velocity, acceleration
+    Matrix6d covariance;        // of state
+    std::vector<Surfel> model;  // surface model, in the model frame
     std::vector<Remembered> memory;
   };
+
+  /// The returns of one cluster with their local normals (the end returns are left out).
+  [[nodiscard]] std::vector<Surfel> surfels(const std::vector<Vec2>& points, double time_s) const;
+  void predict(TrackState& state, double dt_s) const;
+  enum class Registration {
+    Measured,    // the position was measured and the filter updated
+    Unmeasured,  // too few returns, or no direction constrained: the prediction stands
+    Mismatch,    // the returns do not fit the model
+  };
+  /// Registers the returns against the model and updates the filter with that and with the
+  /// centroid's shift over the last dt_s.
+  [[nodiscard]] Registration correct(TrackState& state, const std::vector<Vec2>& points,
+                                     const Vec2& centroid_shift_m, double dt_s) const;
+  /// Starts the model frame at `centroid_m`, at rest with the initial uncertainty, with `seen`.
+  void restart(TrackState& state, const Vec2& centroid_m, const std::vector<Surfel>& seen,
+               double time_s) const;
+  void remember_surface(TrackState& state, const std::vector<Surfel>& seen, double time_s) const;
 
   TrackerParams params_;
   double range_noise_m_;

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -26,6 +27,8 @@ enum class Perception : std::uint8_t {
 
 /// Stable lower-case name: "oracle" or "lidar".
 [[nodiscard]] std::string_view to_string(Perception perception);
+/// The perception mode named `name` ("oracle" or "lidar"); nullopt for any other name.
+[[nodiscard]] std::optional<Perception> parse_perception(std::string_view name);
 
 /// Everything one run needs.
 struct SimulationSpec {
