@@ -36,6 +36,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
 configure_file(control/default_tree.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_tree.cpp @ONLY)
 safeform_add_module(control
   SOURCES control/agent_io.cpp control/registry.cpp control/distributed_cbf.cpp
+          control/rigid_elastic.cpp control/distributed_mpc.cpp
           control/composed.cpp control/composed_nodes.cpp ${CMAKE_CURRENT_BINARY_DIR}/default_tree.cpp
   PUBLIC_DEPS safeform::geometry safeform::qp safeform::barrier safeform::behavior
   PRIVATE_DEPS fmt::fmt)

@@ -7,6 +7,7 @@
 #include "demo.hpp"
 #include "run.hpp"
 #include "safeform/core/error.hpp"
+#include "table1.hpp"
 #include "tree.hpp"
 
 namespace {
@@ -46,6 +47,18 @@ int run_cli(int argc, char** argv) {
   run_cmd->add_option("--trace", run.trace_robot,
                       "Write this robot's per-step controller internals to trace_robot<N>.jsonl");
 
+  safeform::app::Table1Options table1;
+  CLI::App* table1_cmd =
+      app.add_subcommand("table1", "Regenerate the paper's Table I: 5 scenarios x 4 controllers");
+  table1_cmd->add_option("--out", table1.out_dir, "Output folder (default out/table1)");
+  table1_cmd->add_option("--jobs", table1.jobs, "Parallel runs (default: one per hardware thread)");
+  table1_cmd
+      ->add_option("--controllers", table1.controllers,
+                   "Controllers to run, comma-separated (default: all four)")
+      ->delimiter(',');
+  table1_cmd->add_option("--scenarios", table1.scenario_dir,
+                         "Folder with the table1_*.yaml files (default scenarios)");
+
   std::string validate_path;
   CLI::App* validate_cmd =
       app.add_subcommand("validate", "Check a scenario file without running it");
@@ -62,6 +75,7 @@ int run_cli(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (demo_cmd->parsed()) return safeform::app::run_demo(demo);
   if (run_cmd->parsed()) return safeform::app::run_scenario(run);
+  if (table1_cmd->parsed()) return safeform::app::run_table1(table1);
   if (validate_cmd->parsed()) return safeform::app::validate_scenario(validate_path);
   if (tree_cmd->parsed()) {
     return tree_models ? safeform::app::print_tree_models() : safeform::app::check_tree(tree_path);

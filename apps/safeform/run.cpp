@@ -15,13 +15,23 @@
 #include "svg.hpp"
 
 namespace safeform::app {
-namespace {
 
 void write_file(const std::filesystem::path& path, const std::string& text) {
   std::ofstream out(path);
   out << text;
   if (!out) throw Error(fmt::format("{}: cannot write", path.string()));
 }
+
+void create_folder(const std::filesystem::path& path) {
+  std::error_code ec;
+  std::filesystem::create_directories(path, ec);
+  if (ec) {
+    throw Error(
+        fmt::format("{}: cannot create the output folder: {}", path.string(), ec.message()));
+  }
+}
+
+namespace {
 
 std::string trajectory_csv(const sim::RunRecord& record) {
   std::string csv = "t_s,robot,x_m,y_m,theta_rad,ux_mps,uy_mps,mode\n";
@@ -126,11 +136,7 @@ int run_scenario(const RunOptions& options) {
   const std::filesystem::path out = options.out_dir.empty()
                                         ? std::filesystem::path("out") / s.simulation.name
                                         : std::filesystem::path(options.out_dir);
-  std::error_code ec;
-  std::filesystem::create_directories(out, ec);
-  if (ec) {
-    throw Error(fmt::format("{}: cannot create the output folder: {}", out.string(), ec.message()));
-  }
+  create_folder(out);
   write_file(out / "metrics.json", metrics::to_json(m));
   write_file(out / "trajectory.csv", trajectory_csv(record));
   write_file(

@@ -2,6 +2,7 @@
 /// @file
 /// `safeform run` and `safeform validate`.
 
+#include <filesystem>
 #include <optional>
 #include <string>
 
@@ -17,6 +18,12 @@ struct RunOptions {
   std::optional<int> trace_robot;         ///< write this robot's controller internals
   std::optional<std::string> perception;  ///< overrides the scenario's perception mode
 };
+
+/// Writes `text` to `path`. @throws safeform::Error naming the file if it cannot be written.
+void write_file(const std::filesystem::path& path, const std::string& text);
+
+/// Creates `path` and its parents. @throws safeform::Error naming the folder on failure.
+void create_folder(const std::filesystem::path& path);
 
 /// Runs a scenario, prints the Table I summary and writes metrics.json, trajectory.csv and
 /// trajectory.svg (and trace_robot<N>.jsonl with a trace robot).

@@ -9,6 +9,12 @@
 #include "safeform/geometry/signed_distance.hpp"
 
 namespace safeform::metrics {
+namespace {
+
+/// A safety slack below this counts as none (solver round-off) [m].
+constexpr double kSlackThresholdM = 1e-6;
+
+}  // namespace
 
 double formation_error(const control::TeamSpec& team, const std::vector<sim::RobotSample>& robots) {
   if (team.formation_edges.empty()) return 0.0;
@@ -81,6 +87,8 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
       solve_max_s = std::max(solve_max_s, r.solve_time_s);
       ++solve_count;
       m.qp_fallbacks += r.status == control::StepStatus::SafeFallback ? 1 : 0;
+      m.slack_steps += r.safety_slack_m > kSlackThresholdM ? 1 : 0;
+      m.max_safety_slack_m = std::max(m.max_safety_slack_m, r.safety_slack_m);
       ++mode_steps[std::string(r.mode)];
     }
   }
@@ -94,6 +102,13 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
     m.avg_step_solve_time_ms = 1e3 * solve_sum_s / static_cast<double>(m.steps);
   }
   m.max_solve_time_ms = 1e3 * solve_max_s;
+  m.messages_sent = record.messages_sent;
+  m.messages_lost = record.messages_lost;
+  m.max_message_bytes = record.max_message_bytes;
+  if (record.messages_sent > 0) {
+    m.avg_message_bytes =
+        static_cast<double>(record.message_bytes_sent) / static_cast<double>(record.messages_sent);
+  }
   return m;
 }
 
@@ -136,6 +151,12 @@ std::string to_json(const RunMetrics& m) {
   j["max_solve_time_ms"] = m.max_solve_time_ms;
   j["avg_step_solve_time_ms"] = m.avg_step_solve_time_ms;
   j["qp_fallbacks"] = m.qp_fallbacks;
+  j["slack_steps"] = m.slack_steps;
+  j["max_safety_slack_m"] = m.max_safety_slack_m;
+  j["messages"] = {{"sent", m.messages_sent},
+                   {"lost", m.messages_lost},
+                   {"avg_bytes", m.avg_message_bytes},
+                   {"max_bytes", m.max_message_bytes}};
   nlohmann::ordered_json modes = nlohmann::ordered_json::object();
   for (const auto& [mode, fraction] : m.mode_time_fraction) modes[mode] = fraction;
   j["mode_time_fraction"] = modes;

@@ -331,8 +331,9 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
           fmt::format("unknown controller '{}' (valid: {})", s.controller, fmt::join(names, ", ")));
     }
   }
+  s.controllers.distributed_mpc.step_s = sim.dt_s;  // its prediction step is dt unless set
   if (auto blocks = top.find("controllers")) {
-    blocks->expect_map({"composed", "distributed_cbf"});
+    blocks->expect_map({"composed", "distributed_cbf", "distributed_mpc", "rigid_elastic"});
     if (auto b = blocks->find("composed")) {
       read_params(*b, s.controllers.composed);
       // A relative tree file is relative to the scenario file.
@@ -342,6 +343,8 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
       }
     }
     if (auto b = blocks->find("distributed_cbf")) read_params(*b, s.controllers.distributed_cbf);
+    if (auto b = blocks->find("rigid_elastic")) read_params(*b, s.controllers.rigid_elastic);
+    if (auto b = blocks->find("distributed_mpc")) read_params(*b, s.controllers.distributed_mpc);
   }
 
   // Starting states: no robot inside an obstacle or overlapping another.

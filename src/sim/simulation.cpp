@@ -37,13 +37,11 @@ void SimulationSpec::validate() const {
   if (!(team.robot_radius_m > 0.0)) fail("robot radius must be > 0");
   if (!(team.max_speed_mps > 0.0)) fail("max speed must be > 0");
   if (!(sensing_range_m > 0.0)) fail("sensing_range_m must be > 0");
-  if (perception == Perception::Lidar) {
-    try {
-      lidar.validate();
-      tracker.validate();
-    } catch (const Error& e) {
-      fail(e.what());
-    }
+  try {
+    lidar.validate();  // every robot scans, in both modes
+    if (perception == Perception::Lidar) tracker.validate();
+  } catch (const Error& e) {
+    fail(e.what());
   }
   if (trace_robot < -1 || trace_robot >= team.size()) {
     fail(fmt::format("trace_robot {} is not a robot of the team (0..{})", trace_robot,
@@ -64,6 +62,9 @@ std::string_view to_string(StopReason reason) {
 }
 
 namespace {
+
+/// A message's fixed part: sender (4 bytes), stamp, position and velocity (8 each per number).
+constexpr std::size_t kMessageHeaderBytes = 4 + 8 + 16 + 16;
 
 // Ground-truth errors of one lidar estimate against what the beams can hit (the obstacles and the
 // other robots' discs): how far its outline reaches outside all of them, and, for a moving
@@ -136,14 +137,13 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
   std::vector<Vec2> obstacle_accelerations;
   // Lidar perception: one sensor model, and per robot its own noise stream and tracker.
   const bool lidar_mode = spec.perception == Perception::Lidar;
-  const perception::Lidar lidar(lidar_mode ? spec.lidar : perception::LidarParams{});
+  const perception::Lidar lidar(spec.lidar);
   std::vector<perception::ObstacleTracker> trackers;
   std::vector<Rng> sensor_rngs;
-  if (lidar_mode) {
-    for (std::size_t i = 0; i < count; ++i) {
-      trackers.emplace_back(spec.tracker, spec.lidar.range_noise_m);
-      sensor_rngs.push_back(Rng::derive(spec.seed, 7000 + i));
-    }
+  std::vector<std::vector<Vec2>> scan_points(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    if (lidar_mode) trackers.emplace_back(spec.tracker, spec.lidar.range_noise_m);
+    sensor_rngs.push_back(Rng::derive(spec.seed, 7000 + i));
   }
   perception::Scan scan;
   std::vector<geometry::Disc> other_robots;
@@ -163,6 +163,10 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
       messages[i].position_m = points[i];
       messages[i].velocity_mps = velocities[i];
       messages[i].payload = outputs[i].outbox.payload;
+      const auto bytes = static_cast<long>(kMessageHeaderBytes + 8 * messages[i].payload.size());
+      record.message_bytes_sent += bytes;
+      record.max_message_bytes = std::max(record.max_message_bytes, bytes);
+      ++record.messages_sent;
     }
     net.exchange(k, messages, points);
     shapes.clear();
@@ -176,15 +180,20 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
     std::vector<RobotSample> samples(count);
     for (std::size_t i = 0; i < count; ++i) {
       perceived[i].clear();
+      // Every robot scans in both modes: the raw points go to controllers that use them.
+      other_robots.clear();
+      other_velocities.clear();
+      for (std::size_t j = 0; j < count; ++j) {
+        if (j == i) continue;
+        other_robots.push_back({poses[j].position_m, spec.team.robot_radius_m});
+        other_velocities.push_back(velocities[j]);
+      }
+      lidar.scan(poses[i], shapes, other_robots, sensor_rngs[i], scan);
+      scan_points[i].clear();
+      for (std::size_t b = 0; b < scan.ranges_m.size(); ++b) {
+        if (scan.hit(b)) scan_points[i].push_back(scan.point_m(b));
+      }
       if (lidar_mode) {
-        other_robots.clear();
-        other_velocities.clear();
-        for (std::size_t j = 0; j < count; ++j) {
-          if (j == i) continue;
-          other_robots.push_back({poses[j].position_m, spec.team.robot_radius_m});
-          other_velocities.push_back(velocities[j]);
-        }
-        lidar.scan(poses[i], shapes, other_robots, sensor_rngs[i], scan);
         teammates.clear();
         for (const control::NeighborMessage& m : net.inbox(static_cast<int>(i))) {
           teammates.push_back({m.position_m, spec.team.robot_radius_m});
@@ -216,6 +225,7 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
       in.obstacles = perceived[i];
       in.inbox = net.inbox(static_cast<int>(i));
       in.sensed_robots_m = sensed_robots[i];
+      in.scan_points_m = scan_points[i];
       const auto start = std::chrono::steady_clock::now();
       const control::StepStatus status = controllers[i]->step(in, outputs[i]);
       const auto stop = std::chrono::steady_clock::now();
@@ -225,7 +235,8 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
                     Vec2::Zero(),
                     status,
                     outputs[i].mode,
-                    std::chrono::duration<double>(stop - start).count()};
+                    std::chrono::duration<double>(stop - start).count(),
+                    outputs[i].safety_slack_m};
       if (static_cast<int>(i) == spec.trace_robot) {
         controllers[i]->trace(record.trace.emplace_back());
       }

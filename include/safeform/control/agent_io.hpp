@@ -69,6 +69,10 @@ struct AgentInput {
   /// the perception issue lands). Collision avoidance reads these, not the inbox: a teammate that
   /// is not a graph neighbour must still be avoided.
   std::span<const Vec2> sensed_robots_m;
+  /// Hit points of the robot's own range scan this step, obstacles and teammates alike (world
+  /// frame) [m]: the raw points for controllers that work on them (rigid_elastic). Filled in both
+  /// perception modes.
+  std::span<const Vec2> scan_points_m;
 };
 
 /// What a controller step returns besides its status.
@@ -79,6 +83,8 @@ struct AgentOutput {
   qp::QpStatus qp_status = qp::QpStatus::NotRun;  ///< outcome of this step's QP
   int qp_iterations = 0;                          ///< active-set changes of this step's QP
   int qp_rows = 0;                                ///< rows in this step's QP
+  /// Largest slack this step's QP put on a safety constraint it softened (0: none) [m].
+  double safety_slack_m = 0.0;
 };
 
 /// Outcome of one controller step.

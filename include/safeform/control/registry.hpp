@@ -10,6 +10,8 @@
 #include "safeform/control/composed.hpp"
 #include "safeform/control/controller.hpp"
 #include "safeform/control/distributed_cbf.hpp"
+#include "safeform/control/distributed_mpc.hpp"
+#include "safeform/control/rigid_elastic.hpp"
 
 namespace safeform::control {
 
@@ -17,6 +19,8 @@ namespace safeform::control {
 struct ControllerConfig {
   ComposedParams composed;               ///< parameters of "composed" (the paper's controller)
   DistributedCbfParams distributed_cbf;  ///< parameters of "distributed_cbf"
+  DistributedMpcParams distributed_mpc;  ///< parameters of "distributed_mpc"
+  RigidElasticParams rigid_elastic;      ///< parameters of "rigid_elastic"
 };
 
 /// Names accepted by make_controller, sorted.

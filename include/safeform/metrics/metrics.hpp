@@ -40,6 +40,12 @@ struct RunMetrics {
   double max_solve_time_ms = 0.0;  ///< largest controller step wall time [ms]
   double avg_step_solve_time_ms = 0.0;  ///< mean over steps of the robots' summed step times [ms]
   int qp_fallbacks = 0;                 ///< controller steps that returned SafeFallback
+  int slack_steps = 0;                  ///< controller steps that softened a safety constraint
+  double max_safety_slack_m = 0.0;      ///< the largest such slack [m]
+  long messages_sent = 0;               ///< messages the robots sent
+  long messages_lost = 0;               ///< of those, dropped or out of range
+  double avg_message_bytes = 0.0;       ///< mean message size [bytes]
+  long max_message_bytes = 0;           ///< largest message [bytes]
   /// Fraction of robot-steps spent in each controller mode (trajectory.csv's mode), by name,
   /// sorted; the fractions sum to 1.
   std::vector<std::pair<std::string, double>> mode_time_fraction;

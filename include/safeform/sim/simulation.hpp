@@ -72,6 +72,7 @@ struct RobotSample {
   control::StepStatus status = control::StepStatus::Ok;  ///< controller outcome
   std::string_view mode;                                 ///< controller mode (static string)
   double solve_time_s = 0.0;                             ///< wall time of the controller step [s]
+  double safety_slack_m = 0.0;  ///< slack the controller put on a safety constraint [m]
 };
 
 /// The recorded run: samples[k][i] is robot i at time_s[k]. The last instant is the final state,
@@ -82,6 +83,11 @@ struct RunRecord {
   StopReason stop = StopReason::StepLimit;
   long messages_delivered = 0;  ///< by the network
   long messages_lost = 0;       ///< dropped or out of range
+  /// Bytes of every message sent (44-byte header: sender, stamp, position, velocity; then 8 bytes
+  /// per payload value), summed, and the largest.
+  long long message_bytes_sent = 0;
+  long messages_sent = 0;      ///< messages the robots sent (one per robot per step)
+  long max_message_bytes = 0;  ///< largest message [bytes]
   /// Controller internals of spec.trace_robot, one per step (trace[k] belongs to time_s[k]).
   std::vector<control::StepTrace> trace;
   /// Lidar only: the largest distance by which an estimated obstacle piece reached outside every
