@@ -33,7 +33,8 @@ safeform_add_test(behavior_test behavior behavior/sequence_test.cpp behavior/fal
                   behavior/force_success_test.cpp behavior/force_failure_test.cpp
                   behavior/leaves_test.cpp behavior/xml_loader_test.cpp)
 target_link_libraries(behavior_test PRIVATE GTest::gmock)
-safeform_add_test(control_test control control/distributed_cbf_test.cpp control/composed_test.cpp)
+safeform_add_test(control_test control control/distributed_cbf_test.cpp control/composed_test.cpp
+                  control/rigid_elastic_test.cpp control/distributed_mpc_test.cpp)
 target_link_libraries(control_test PRIVATE GTest::gmock)
 safeform_add_test(comm_test comm comm/network_test.cpp)
 safeform_add_test(sim_test sim sim/world_test.cpp sim/simulation_test.cpp)
@@ -52,6 +53,14 @@ if(SAFEFORM_BUILD_APPS)
                    --out ${CMAKE_CURRENT_BINARY_DIR}/cli_run --trace 0)
   set_tests_properties(cli_run_narrow_passage PROPERTIES LABELS cli
                        PASS_REGULAR_EXPRESSION "narrow_passage / composed.*collisions 0, qp_fallbacks")
+  add_test(NAME cli_table1_baselines
+           COMMAND safeform_cli table1 --controllers rigid_elastic,distributed_cbf --jobs 2
+                   --scenarios ${PROJECT_SOURCE_DIR}/scenarios --out ${CMAKE_CURRENT_BINARY_DIR}/cli_table1)
+  set_tests_properties(cli_table1_baselines PROPERTIES LABELS cli
+                       PASS_REGULAR_EXPRESSION "O=2, N=20 \\| Rigid/Elastic CBF-QP \\[4\\]")
+  add_test(NAME cli_table1_unknown_controller COMMAND safeform_cli table1 --controllers nope
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/cli_table1_bad)
+  set_tests_properties(cli_table1_unknown_controller PROPERTIES LABELS cli WILL_FAIL TRUE)
   add_test(NAME cli_tree COMMAND safeform_cli tree ${PROJECT_SOURCE_DIR}/trees/formation.xml)
   set_tests_properties(cli_tree PROPERTIES LABELS cli
                        PASS_REGULAR_EXPRESSION "valid: 1 tree.*IsObstacleTooClose \"ObstacleTooClose\\?\"")

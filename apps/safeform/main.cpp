@@ -56,6 +56,8 @@ int run_cli(int argc, char** argv) {
       ->add_option("--controllers", table1.controllers,
                    "Controllers to run, comma-separated (default: all four)")
       ->delimiter(',');
+  table1_cmd->add_option("--perception", table1.perception,
+                         "Perception mode, oracle or lidar (default: as each file sets it, lidar)");
   table1_cmd->add_option("--scenarios", table1.scenario_dir,
                          "Folder with the table1_*.yaml files (default scenarios)");
 

@@ -13,6 +13,7 @@ struct Table1Options {
   std::string scenario_dir = "scenarios";  ///< folder holding the table1_*.yaml files
   int jobs = 0;                            ///< parallel runs; 0: one per hardware thread
   std::vector<std::string> controllers;    ///< empty: all four, in the paper's order
+  std::string perception;                  ///< empty: as each file sets it; else oracle or lidar
 };
 
 /// Runs every Table I scenario with every chosen controller (in parallel), prints the table in the

@@ -63,6 +63,9 @@ std::string_view to_string(StopReason reason) {
 
 namespace {
 
+/// Relative excess over v_max below which a command is applied as it is (round-off).
+constexpr double kSpeedRoundOff = 1e-9;
+
 /// A message's fixed part: sender (4 bytes), stamp, position and velocity (8 each per number).
 constexpr std::size_t kMessageHeaderBytes = 4 + 8 + 16 + 16;
 
@@ -243,8 +246,14 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
     }
     bool all_slow = true;
     for (std::size_t i = 0; i < count; ++i) {
-      velocities[i] =
-          advance(spec.dynamics, spec.unicycle, spec.dt_s, outputs[i].command_mps, poses[i]);
+      // The robot saturates its speed at v_max, whatever the controller asks (a box-limited
+      // command can exceed it diagonally); round-off above it is not worth a rescale.
+      Vec2 applied = outputs[i].command_mps;
+      if (const double speed = applied.norm();
+          speed > spec.team.max_speed_mps * (1.0 + kSpeedRoundOff)) {
+        applied *= spec.team.max_speed_mps / speed;
+      }
+      velocities[i] = advance(spec.dynamics, spec.unicycle, spec.dt_s, applied, poses[i]);
       samples[i].velocity_mps = velocities[i];
       all_slow = all_slow && velocities[i].norm() < spec.deadlock_speed_mps;
     }

@@ -108,6 +108,13 @@ TEST(Metrics, JsonHasExactlyTheDocumentedKeys) {
                                       "max_solve_time_ms",
                                       "avg_step_solve_time_ms",
                                       "qp_fallbacks",
+                                      "slack_steps",
+                                      "max_safety_slack_m",
+                                      "messages",
+                                      "sent",
+                                      "lost",
+                                      "avg_bytes",
+                                      "max_bytes",
                                       "mode_time_fraction",
                                       "nominal",
                                       "slack"};

@@ -101,9 +101,9 @@ TEST(Scenario, EachProblemNamesFileLineAndField) {
       error_of(replace(kValid, "offsets_m: [[-0.15, 0], [0.15, 0]]", "offsets_m: [[0, 0]]")),
       HasSubstr("formation.offsets_m: 1 offsets for 2 robots"));
   EXPECT_THAT(error_of("name: [unclosed"), HasSubstr("test.yaml:1: YAML syntax error"));
-  EXPECT_THAT(
-      error_of(replace(kValid, "steps: 50", "steps: 50\ncontroller: magic")),
-      HasSubstr("controller: unknown controller 'magic' (valid: composed, distributed_cbf)"));
+  EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\ncontroller: magic")),
+              HasSubstr("controller: unknown controller 'magic' (valid: composed, distributed_cbf, "
+                        "distributed_mpc, rigid_elastic)"));
 }
 
 TEST(Scenario, EveryShippedScenarioLoadsAndRunsToCompletion) {
@@ -154,6 +154,33 @@ TEST(Scenario, ComposedReachesTheGoalSafelyOnEveryShippedScenarioWithLidar) {
 
 TEST(Scenario, ComposedReachesTheGoalSafelyOnEveryShippedScenarioWithTheTruePolygons) {
   expect_composed_invariants(sim::Perception::Oracle);
+}
+
+// Every registered controller runs a short stretch of a shipped scenario in both perception modes:
+// finite commands, a status for every step, and the raw scan points reach the controllers.
+TEST(Scenario, EveryControllerRunsAShortScenario) {
+  for (const std::string& controller : control::controller_names()) {
+    for (const sim::Perception perception : {sim::Perception::Oracle, sim::Perception::Lidar}) {
+      Scenario s =
+          load_scenario(std::filesystem::path(SAFEFORM_SCENARIO_DIR) / "table1_o2_n4.yaml");
+      s.simulation.steps = 60;
+      s.simulation.perception = perception;
+      s.controller = controller;
+      const sim::RunRecord record = sim::run_simulation(s.simulation, controller_factory(s));
+      ASSERT_EQ(record.samples.size(), 61U) << controller;
+      for (std::size_t k = 0; k + 1 < record.samples.size(); ++k) {
+        for (const sim::RobotSample& r : record.samples[k]) {
+          ASSERT_TRUE(r.command_mps.allFinite()) << controller;
+          ASSERT_LE(r.velocity_mps.norm(), s.simulation.team.max_speed_mps * (1.0 + 1e-9))
+              << controller;
+          ASSERT_NE(r.status, control::StepStatus::InvalidInput) << controller;
+        }
+      }
+      const metrics::RunMetrics m = metrics::compute_metrics(s.simulation, record, controller);
+      EXPECT_EQ(m.controller, controller);
+      EXPECT_GT(m.avg_message_bytes, 0.0);
+    }
+  }
 }
 
 TEST(Scenario, PerceptionKeys) {
