@@ -1,4 +1,5 @@
-// One controller step of one robot, and whole closed-loop runs.
+// One controller step of one robot, and whole closed-loop runs, for every controller (oracle
+// perception; every robot also scans, for rigid_elastic's raw points).
 //
 //   build/release/bin/controller_bench
 #include <benchmark/benchmark.h>
@@ -69,6 +70,14 @@ BENCHMARK_CAPTURE(bm_run, distributed_cbf, std::string("distributed_cbf"))
     ->Arg(20)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(bm_run, composed, std::string("composed"))
+    ->Arg(4)
+    ->Arg(20)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(bm_run, rigid_elastic, std::string("rigid_elastic"))
+    ->Arg(4)
+    ->Arg(20)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(bm_run, distributed_mpc, std::string("distributed_mpc"))
     ->Arg(4)
     ->Arg(20)
     ->Unit(benchmark::kMillisecond);
