@@ -53,7 +53,7 @@ constexpr double kNotReached = -1.0;
 
 /// Table I of the paper, [scenario][controller] in the orders above.
 PaperRow paper_row(std::size_t scenario, std::size_t controller) {
-  static const std::array<std::array<PaperRow, 4>, 5> kPaper{{
+  static const std::array<std::array<PaperRow, 4>, 5> paper{{
       {{{62.2, {0, 0.269, 0, 0.036, 440.6, 772.7}},
         {62.0, {0.004, 0.191, -0.116, 0.118, 35.0, 73.8}},
         {57.0, {0.153, 0.464, 0, 0.076, 51.5, 181.5}},
@@ -75,7 +75,7 @@ PaperRow paper_row(std::size_t scenario, std::size_t controller) {
         {98.0, {1.721, 1.941, 0, 0, 538.7, 770.2}},
         {std::nullopt, {}}}},
   }};
-  return kPaper.at(scenario).at(controller);
+  return paper.at(scenario).at(controller);
 }
 
 struct Job {

@@ -65,7 +65,7 @@ DistributedMpc::DistributedMpc(int robot, TeamSpec team, DistributedMpcParams pa
         fmt::format("distributed_mpc: robot {} is not in a team of {}", robot, team_.size()));
   }
   if (!(team_.max_speed_mps > 0.0)) throw Error("distributed_mpc: team max_speed_mps must be > 0");
-  const int n = 2 * horizon_ + 2;  // U, then the robot and the obstacle slacks
+  const Eigen::Index n = 2 * horizon_ + 2;  // U, then the robot and the obstacle slacks
   hessian_ = Eigen::MatrixXd::Zero(n, n);
   linear_ = Eigen::VectorXd::Zero(n);
   lower_ = Eigen::VectorXd::Constant(n, -team_.max_speed_mps);
@@ -86,29 +86,29 @@ void DistributedMpc::reset() {
   slack_ = 0.0;
 }
 
-void DistributedMpc::ensure_rows(int rows) {
+void DistributedMpc::ensure_rows(Eigen::Index rows) {
   if (rows <= rows_.rows()) return;
-  const int n = 2 * horizon_ + 2;
+  const Eigen::Index n = 2 * horizon_ + 2;
   rows_.resize(rows, n);
   rhs_.resize(rows);
-  solver_ = qp::DenseQpSolver(n, rows);
+  solver_ = qp::DenseQpSolver(static_cast<int>(n), static_cast<int>(rows));
 }
 
 Eigen::VectorXd DistributedMpc::rollout(const Vec2& start, const Eigen::VectorXd& inputs) const {
   Eigen::VectorXd positions(2 * horizon_);
   Vec2 p = start;
-  for (int k = 0; k < horizon_; ++k) {
+  for (Eigen::Index k = 0; k < horizon_; ++k) {
     p += params_.step_s * inputs.segment<2>(2 * k);
     positions.segment<2>(2 * k) = p;
   }
   return positions;
 }
 
-void DistributedMpc::add_position_row(int k, const Vec2& a, double b, int slack) {
+void DistributedMpc::add_position_row(Eigen::Index k, const Vec2& a, double b, Eigen::Index slack) {
   // aᵀp_k = aᵀp_0 + Ts Σ_{l<k} aᵀu_l ≥ b − s.
   const int m = row_count_++;
   rows_.row(m).setZero();
-  for (int l = 0; l < k; ++l) rows_.block<1, 2>(m, 2 * l) = params_.step_s * a.transpose();
+  for (Eigen::Index l = 0; l < k; ++l) rows_.block<1, 2>(m, 2 * l) = params_.step_s * a.transpose();
   if (slack >= 0) rows_(m, slack) = 1.0;
   rhs_[m] = b - a.dot(start_);
 }
@@ -123,9 +123,9 @@ StepStatus DistributedMpc::step(const AgentInput& in, AgentOutput& out) {
     return StepStatus::InvalidInput;
   }
   start_ = p0;
-  const int n = 2 * horizon_ + 2;
-  const int robot_slack = n - 2;
-  const int obstacle_slack = n - 1;
+  const Eigen::Index n = 2 * horizon_ + 2;
+  const Eigen::Index robot_slack = n - 2;
+  const Eigen::Index obstacle_slack = n - 1;
   const double ts = params_.step_s;
   const double v_max = team_.max_speed_mps;
   // Linearisation point: the previous plan shifted one step, from where the robot is now.
@@ -136,7 +136,7 @@ StepStatus DistributedMpc::step(const AgentInput& in, AgentOutput& out) {
     shifted_.setZero();
   }
   const Eigen::VectorXd assumed = rollout(p0, shifted_);
-  const auto assumed_at = [&](int k) -> Vec2 {  // p̄_k, k = 0..N
+  const auto assumed_at = [&](Eigen::Index k) -> Vec2 {  // p̄_k, k = 0..N
     return k == 0 ? p0 : Vec2(assumed.segment<2>(2 * (k - 1)));
   };
 
@@ -154,7 +154,7 @@ StepStatus DistributedMpc::step(const AgentInput& in, AgentOutput& out) {
   const Vec2 slot = team_.slot_goal(robot_);
   std::vector<double> weight(static_cast<std::size_t>(horizon_ + 1), 0.0);
   std::vector<Vec2> target(static_cast<std::size_t>(horizon_ + 1), Vec2::Zero());
-  for (int k = 1; k <= horizon_; ++k) {
+  for (Eigen::Index k = 1; k <= horizon_; ++k) {
     const double q = params_.tracking_weight + (k == horizon_ ? params_.terminal_weight : 0.0);
     double w = q;
     Vec2 weighted = q * slot;
@@ -162,7 +162,8 @@ StepStatus DistributedMpc::step(const AgentInput& in, AgentOutput& out) {
       if (m.sender < 0 || m.sender >= team_.size() || m.sender == robot_) continue;
       const Vec2 offset = team_.formation_offsets_m[static_cast<std::size_t>(robot_)] -
                           team_.formation_offsets_m[static_cast<std::size_t>(m.sender)];
-      const Vec2 other = assumed_position(plan_of(m), ts, in.time_s + k * ts, m.position_m);
+      const Vec2 other =
+          assumed_position(plan_of(m), ts, in.time_s + static_cast<double>(k) * ts, m.position_m);
       w += params_.formation_weight;
       weighted += params_.formation_weight * (other + offset);
     }
@@ -175,20 +176,20 @@ StepStatus DistributedMpc::step(const AgentInput& in, AgentOutput& out) {
   // (p_0 − T_k) (p_k − T_k = Ts Σ_{l<k} u_l + p_0 − T_k).
   double suffix_weight = 0.0;
   Vec2 suffix_offset = Vec2::Zero();
-  for (int l = horizon_ - 1; l >= 0; --l) {
+  for (Eigen::Index l = horizon_ - 1; l >= 0; --l) {
     const auto k = static_cast<std::size_t>(l + 1);
     suffix_weight += weight[k];
     suffix_offset += weight[k] * (p0 - target[k]);
-    for (int j = 0; j <= l; ++j) {
+    for (Eigen::Index j = 0; j <= l; ++j) {
       const double h = 2.0 * ts * ts * suffix_weight;
       hessian_(2 * l, 2 * j) = hessian_(2 * j, 2 * l) = h;
       hessian_(2 * l + 1, 2 * j + 1) = hessian_(2 * j + 1, 2 * l + 1) = h;
     }
     linear_.segment<2>(2 * l) = 2.0 * ts * suffix_offset;
   }
-  for (int k = 0; k < horizon_; ++k) {
+  for (Eigen::Index k = 0; k < horizon_; ++k) {
     for (int c = 0; c < 2; ++c) {
-      const int i = 2 * k + c;
+      const Eigen::Index i = 2 * k + c;
       hessian_(i, i) += 2.0 * params_.input_weight + 2.0 * params_.rate_weight;
       if (k + 1 < horizon_) hessian_(i, i) += 2.0 * params_.rate_weight;
       if (k > 0) {
@@ -198,7 +199,7 @@ StepStatus DistributedMpc::step(const AgentInput& in, AgentOutput& out) {
     }
   }
   linear_.head<2>() -= 2.0 * params_.rate_weight * Eigen::Vector2d(last_command_);
-  for (const int s : {robot_slack, obstacle_slack}) {
+  for (const Eigen::Index s : {robot_slack, obstacle_slack}) {
     hessian_(s, s) = 2.0 * params_.slack_weight;
     linear_[s] = params_.slack_linear_weight;
   }
@@ -215,9 +216,9 @@ StepStatus DistributedMpc::step(const AgentInput& in, AgentOutput& out) {
   const double clearance_base = team_.robot_radius_m + params_.obstacle_margin_m;
   ensure_rows(kSpeedRows * horizon_ + 4 * horizon_ +
               horizon_ * (robot_count + static_cast<int>(in.obstacles.size())));
-  for (int k = 0; k < horizon_; ++k) {
-    for (int j = 0; j < kSpeedRows; ++j) {  // −a_jᵀu_k ≥ −v_max cos(π/8)
-      const double angle = 2.0 * std::numbers::pi * j / kSpeedRows;
+  for (Eigen::Index k = 0; k < horizon_; ++k) {
+    for (Eigen::Index j = 0; j < kSpeedRows; ++j) {  // −a_jᵀu_k ≥ −v_max cos(π/8)
+      const double angle = 2.0 * std::numbers::pi * static_cast<double>(j) / kSpeedRows;
       const int m = row_count_++;
       rows_.row(m).setZero();
       rows_(m, 2 * k) = -std::cos(angle);
@@ -226,7 +227,7 @@ StepStatus DistributedMpc::step(const AgentInput& in, AgentOutput& out) {
     }
   }
   if (params_.compatibility_m > 0.0 && has_plan_) {
-    for (int k = 1; k <= horizon_; ++k) {
+    for (Eigen::Index k = 1; k <= horizon_; ++k) {
       const Vec2 a = assumed_at(k);
       for (const Vec2& axis : {Vec2(Vec2::UnitX()), Vec2(Vec2::UnitY())}) {
         add_position_row(k, axis, axis.dot(a) - params_.compatibility_m, -1);
@@ -243,9 +244,10 @@ StepStatus DistributedMpc::step(const AgentInput& in, AgentOutput& out) {
     for (const NeighborMessage& m : in.inbox) {
       if ((m.position_m - other).norm() < team_.robot_radius_m) plan = plan_of(m);
     }
-    for (int k = 1; k <= horizon_; ++k) {
+    for (Eigen::Index k = 1; k <= horizon_; ++k) {
       const Vec2 mine = assumed_at(k);
-      const Vec2 theirs = assumed_position(plan, ts, in.time_s + k * ts, other);
+      const Vec2 theirs =
+          assumed_position(plan, ts, in.time_s + static_cast<double>(k) * ts, other);
       const Vec2 gap = mine - theirs;
       const Vec2 normal = gap.norm() > 1e-9 ? Vec2(gap.normalized()) : Vec2(Vec2::UnitX());
       add_position_row(k, normal,
@@ -259,12 +261,12 @@ StepStatus DistributedMpc::step(const AgentInput& in, AgentOutput& out) {
         static_cast<double>(horizon_) * ts * (v_max + obstacle.velocity_mps.norm());
     if (geometry::signed_distance(obstacle.polygon, p0).distance_m - clearance > reach) continue;
     // The obstacle predicted at step k, linearised at p̄_k: sd + nᵀ(p − p̄) (exact for convex).
-    const auto linearised = [&](int k) {
-      const Vec2 shift = k * ts * obstacle.velocity_mps;
+    const auto linearised = [&](Eigen::Index k) {
+      const Vec2 shift = static_cast<double>(k) * ts * obstacle.velocity_mps;
       return geometry::signed_distance(obstacle.polygon, assumed_at(k) - shift);
     };
     if (!params_.discrete_cbf) {
-      for (int k = 1; k <= horizon_; ++k) {
+      for (Eigen::Index k = 1; k <= horizon_; ++k) {
         const geometry::SignedDistance sd = linearised(k);
         add_position_row(k, sd.gradient, clearance - sd.distance_m + sd.gradient.dot(assumed_at(k)),
                          obstacle_slack);
@@ -274,7 +276,7 @@ StepStatus DistributedMpc::step(const AgentInput& in, AgentOutput& out) {
     // h_{k+1} − (1 − g) h_k ≥ −s with h_k = sd_k + n_kᵀ(p_k − p̄_k) − clearance; h_0 is known.
     const double keep = 1.0 - params_.cbf_decay;
     geometry::SignedDistance previous = linearised(0);
-    for (int k = 1; k <= horizon_; ++k) {
+    for (Eigen::Index k = 1; k <= horizon_; ++k) {
       const geometry::SignedDistance sd = linearised(k);
       add_position_row(
           k, sd.gradient,
@@ -283,7 +285,7 @@ StepStatus DistributedMpc::step(const AgentInput& in, AgentOutput& out) {
           obstacle_slack);
       // The −(1 − g) n_{k−1}ᵀ p_{k−1} term, p_{k−1} = p_0 + Ts Σ_{l<k−1} u_l.
       const int m = row_count_ - 1;
-      for (int l = 0; l < k - 1; ++l) {
+      for (Eigen::Index l = 0; l < k - 1; ++l) {
         rows_.block<1, 2>(m, 2 * l) -= keep * ts * previous.gradient.transpose();
       }
       rhs_[m] += keep * previous.gradient.dot(start_);

@@ -116,8 +116,8 @@ void ObstacleTracker::predict(TrackState& state, double dt_s) const {
   block << t3 * t2 / 20.0, t2 * t2 / 8.0, t3 / 6.0, t2 * t2 / 8.0, t3 / 3.0, t2 / 2.0, t3 / 6.0,
       t2 / 2.0, dt_s;
   Matrix6d noise;
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) noise.block<2, 2>(2 * r, 2 * c) = q * block(r, c) * i2;
+  for (Eigen::Index r = 0; r < 3; ++r) {
+    for (Eigen::Index c = 0; c < 3; ++c) noise.block<2, 2>(2 * r, 2 * c) = q * block(r, c) * i2;
   }
   state.state = f * state.state;
   state.covariance = f * state.covariance * f.transpose() + noise;

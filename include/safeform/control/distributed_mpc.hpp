@@ -93,15 +93,15 @@ class DistributedMpc final : public Controller {
  private:
   /// Stacked positions p_1..p_N of inputs `inputs` from `start`.
   [[nodiscard]] Eigen::VectorXd rollout(const Vec2& start, const Eigen::VectorXd& inputs) const;
-  void ensure_rows(int rows);
+  void ensure_rows(Eigen::Index rows);
   /// Adds the row aᵀp_k ≥ b − s over x = (U, s_robots, s_obstacles), p_k = p_0 + Ts Σ_{l<k} u_l
   /// (k ≥ 1), with s the variable in column `slack` (−1: a hard row).
-  void add_position_row(int k, const Vec2& a, double b, int slack);
+  void add_position_row(Eigen::Index k, const Vec2& a, double b, Eigen::Index slack);
 
   int robot_;
   TeamSpec team_;
   DistributedMpcParams params_;
-  int horizon_;
+  Eigen::Index horizon_;
   qp::DenseQpSolver solver_;
   qp::RowMatrix rows_;
   Eigen::VectorXd rhs_;
