@@ -147,11 +147,13 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
     for (const Vec2& point : points) {
       const Vec2 local = point - predicted - correction;
       const Surfel* nearest = nullptr;
-      double nearest_distance = params_.registration_gate_m;
+      double nearest_squared = params_.registration_gate_m * params_.registration_gate_m;
       for (const Surfel& s : state.model) {
-        const double distance = (local - s.point_m).norm();
-        if (distance <= nearest_distance) {
-          nearest_distance = distance;
+        const Vec2 d = local - s.point_m;
+        if (std::abs(d.x()) > params_.registration_gate_m) continue;  // cheap reject first
+        const double squared = d.squaredNorm();
+        if (squared <= nearest_squared) {
+          nearest_squared = squared;
           nearest = &s;
         }
       }
@@ -215,7 +217,7 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
 }
 
 void ObstacleTracker::restart(TrackState& state, const Vec2& centroid_m,
-                              const std::vector<Surfel>& seen, double time_s) const {
+                              const std::vector<Surfel>& seen, double time_s) {
   state.state.setZero();
   state.state.head<2>() = centroid_m;
   const double sv = params_.initial_velocity_sigma_mps;
@@ -228,21 +230,25 @@ void ObstacleTracker::restart(TrackState& state, const Vec2& centroid_m,
 }
 
 void ObstacleTracker::remember_surface(TrackState& state, const std::vector<Surfel>& seen,
-                                       double time_s) const {
+                                       double time_s) {
   const Vec2 origin = state.state.head<2>();
   const double cell = params_.model_cell_m;
   const auto key = [&](const Vec2& p) {
     return std::pair{std::floor(p.x() / cell), std::floor(p.y() / cell)};
   };
+  // The cells of the model, computed once (a surfel replaces the one in its cell).
+  std::vector<std::pair<double, double>>& cells = cell_scratch_;
+  cells.clear();
+  for (const Surfel& m : state.model) cells.push_back(key(m.point_m));
   for (const Surfel& s : seen) {
     const Surfel local{s.point_m - origin, s.normal, s.seen_s};
     const auto k = key(local.point_m);
-    const auto same_cell = std::find_if(state.model.begin(), state.model.end(),
-                                        [&](const Surfel& m) { return key(m.point_m) == k; });
-    if (same_cell != state.model.end()) {
-      *same_cell = local;
+    const auto same_cell = std::find(cells.begin(), cells.end(), k);
+    if (same_cell != cells.end()) {
+      state.model[static_cast<std::size_t>(same_cell - cells.begin())] = local;
     } else {
       state.model.push_back(local);
+      cells.push_back(k);
     }
   }
   std::erase_if(state.model, [&](const Surfel& m) { return time_s - m.seen_s > params_.memory_s; });

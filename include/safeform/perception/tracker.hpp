@@ -121,14 +121,15 @@ class ObstacleTracker {
                                      const Vec2& centroid_shift_m, double dt_s) const;
   /// Starts the model frame at `centroid_m`, at rest with the initial uncertainty, with `seen`.
   void restart(TrackState& state, const Vec2& centroid_m, const std::vector<Surfel>& seen,
-               double time_s) const;
-  void remember_surface(TrackState& state, const std::vector<Surfel>& seen, double time_s) const;
+               double time_s);
+  void remember_surface(TrackState& state, const std::vector<Surfel>& seen, double time_s);
 
   TrackerParams params_;
   double range_noise_m_;
   std::vector<TrackState> states_;
   std::vector<Track> tracks_;
   std::vector<EstimatedObstacle> estimates_;
+  std::vector<std::pair<double, double>> cell_scratch_;  // remember_surface's cell keys
   int next_id_ = 0;
 };
 
