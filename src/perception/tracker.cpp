@@ -387,16 +387,19 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     if (state.track.moving || state.memory.empty()) continue;
     // Remembered points not part of this scan, ordered round the track's centroid, split into
     // runs at gaps, each run into pieces pushed away from where each point was seen.
-    std::vector<const Remembered*> old;
-    for (const Remembered& r : state.memory) {
-      if (r.seen_s < time_s || !seen_now[s]) old.push_back(&r);
-    }
-    if (old.empty()) continue;
     const Vec2 c = state.track.centroid_m;
-    std::sort(old.begin(), old.end(), [&](const Remembered* a, const Remembered* b) {
-      return std::atan2(a->point_m.y() - c.y(), a->point_m.x() - c.x()) <
-             std::atan2(b->point_m.y() - c.y(), b->point_m.x() - c.x());
-    });
+    std::vector<std::pair<double, const Remembered*>> by_angle;  // (bearing from c, point)
+    for (const Remembered& r : state.memory) {
+      if (r.seen_s < time_s || !seen_now[s]) {
+        by_angle.emplace_back(std::atan2(r.point_m.y() - c.y(), r.point_m.x() - c.x()), &r);
+      }
+    }
+    if (by_angle.empty()) continue;
+    std::sort(by_angle.begin(), by_angle.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::vector<const Remembered*> old;
+    old.reserve(by_angle.size());
+    for (const auto& [angle, r] : by_angle) old.push_back(r);
     std::vector<Vec2> points;
     std::vector<Vec2> viewpoints;
     double oldest = time_s;
