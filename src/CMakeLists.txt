@@ -37,6 +37,7 @@ configure_file(control/default_tree.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_t
 safeform_add_module(control
   SOURCES control/agent_io.cpp control/registry.cpp control/distributed_cbf.cpp
           control/rigid_elastic.cpp control/distributed_mpc.cpp
+          control/speed_limit.cpp
           control/composed.cpp control/composed_nodes.cpp ${CMAKE_CURRENT_BINARY_DIR}/default_tree.cpp
   PUBLIC_DEPS safeform::geometry safeform::qp safeform::barrier safeform::behavior
   PRIVATE_DEPS fmt::fmt)

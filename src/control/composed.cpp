@@ -7,6 +7,7 @@
 #include <limits>
 #include <numbers>
 
+#include "safeform/control/speed_limit.hpp"
 #include "safeform/core/error.hpp"
 #include "safeform/geometry/raycast.hpp"
 #include "safeform/geometry/signed_distance.hpp"
@@ -18,7 +19,7 @@ constexpr int kVariables = 5;  // u_x, u_y, δ₂ (connectivity), δ₃ (formati
 constexpr int kConnectivitySlack = 2;
 constexpr int kFormationSlack = 3;
 constexpr int kClfSlack = 4;
-constexpr int kSpeedRows = 8;                    // octagon inscribed in ‖u‖ ≤ v_max
+constexpr int kSpeedRows = kSpeedFaces;          // octagon inscribed in ‖u‖ ≤ v_max
 constexpr double kFallbackWeight = 1e6;          // penalty of the H1 slack in the fallback QP
 constexpr double kToleranceTimeConstantS = 0.5;  // ε approaches its target no faster than this
 constexpr double kToleranceSnapM = 1e-4;         // ε this close to ε_nom / ε_max is there
@@ -334,11 +335,9 @@ void ComposedController::build_rows() {
     add_row({-clf.gradient, context_.decision.clf_rate_per_s * clf.v}, kClfSlack, 1.0,
             {RowLevel::Goal, -1, false, false, clf.v, 1.0});
   }
-  const double face = team_.max_speed_mps * std::cos(std::numbers::pi / kSpeedRows);
-  for (int k = 0; k < kSpeedRows; ++k) {  // −a_kᵀu ≥ −v_max cos(π/8)
-    const double angle = 2.0 * std::numbers::pi * k / kSpeedRows;
-    add_row({Vec2(-std::cos(angle), -std::sin(angle)), -face}, -1, 1.0,
-            {RowLevel::Speed, k, false, false, 0.0, 1.0});
+  for (int k = 0; k < kSpeedRows; ++k) {
+    const SpeedFace face = speed_face(k, team_.max_speed_mps);
+    add_row({face.normal, face.bound}, -1, 1.0, {RowLevel::Speed, k, false, false, 0.0, 1.0});
   }
 }
 

@@ -3,15 +3,15 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <numbers>
 
+#include "safeform/control/speed_limit.hpp"
 #include "safeform/core/error.hpp"
 #include "safeform/geometry/signed_distance.hpp"
 
 namespace safeform::control {
 namespace {
 
-constexpr int kSpeedRows = 8;  // octagon inscribed in ‖u‖ ≤ v_max
+constexpr int kSpeedRows = kSpeedFaces;  // octagon inscribed in ‖u‖ ≤ v_max
 
 }  // namespace
 
@@ -85,12 +85,11 @@ StepStatus DistributedCbf::step(const AgentInput& in, AgentOutput& out) {
     rhs_[m] = -params_.obstacle_gain * h;
     ++m;
   }
-  const double face = team_.max_speed_mps * std::cos(std::numbers::pi / kSpeedRows);
-  for (int k = 0; k < kSpeedRows; ++k) {  // −a_kᵀu ≥ −v_max cos(π/8)
-    const double angle = 2.0 * std::numbers::pi * k / kSpeedRows;
-    rows_(m, 0) = -std::cos(angle);
-    rows_(m, 1) = -std::sin(angle);
-    rhs_[m] = -face;
+  for (int k = 0; k < kSpeedRows; ++k) {
+    const SpeedFace face = speed_face(k, team_.max_speed_mps);
+    rows_(m, 0) = face.normal.x();
+    rows_(m, 1) = face.normal.y();
+    rhs_[m] = face.bound;
     ++m;
   }
   linear_ = -2.0 * Eigen::Vector2d(nominal_);

@@ -5,9 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numbers>
 #include <span>
 
+#include "safeform/control/speed_limit.hpp"
 #include "safeform/core/error.hpp"
 #include "safeform/geometry/signed_distance.hpp"
 
@@ -15,7 +15,7 @@ namespace safeform::control {
 namespace {
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
-constexpr int kSpeedRows = 8;  // octagon inscribed in ‖u‖ ≤ v_max, per step
+constexpr int kSpeedRows = kSpeedFaces;  // octagon inscribed in ‖u‖ ≤ v_max, per step
 
 /// A neighbour's plan as received: positions from `plan_time_s` + Ts on, or none.
 struct ReceivedPlan {
@@ -206,7 +206,6 @@ StepStatus DistributedMpc::step(const AgentInput& in, AgentOutput& out) {
 
   // Rows.
   row_count_ = 0;
-  const double face = v_max * std::cos(std::numbers::pi / kSpeedRows);
   const auto reach_robots = static_cast<double>(horizon_) * ts * 2.0 * v_max;
   int robot_count = 0;
   for (const Vec2& other : in.sensed_robots_m) {
@@ -217,13 +216,13 @@ StepStatus DistributedMpc::step(const AgentInput& in, AgentOutput& out) {
   ensure_rows(kSpeedRows * horizon_ + 4 * horizon_ +
               horizon_ * (robot_count + static_cast<int>(in.obstacles.size())));
   for (Eigen::Index k = 0; k < horizon_; ++k) {
-    for (Eigen::Index j = 0; j < kSpeedRows; ++j) {  // −a_jᵀu_k ≥ −v_max cos(π/8)
-      const double angle = 2.0 * std::numbers::pi * static_cast<double>(j) / kSpeedRows;
+    for (int j = 0; j < kSpeedRows; ++j) {
+      const SpeedFace face = speed_face(j, v_max);
       const int m = row_count_++;
       rows_.row(m).setZero();
-      rows_(m, 2 * k) = -std::cos(angle);
-      rows_(m, 2 * k + 1) = -std::sin(angle);
-      rhs_[m] = -face;
+      rows_(m, 2 * k) = face.normal.x();
+      rows_(m, 2 * k + 1) = face.normal.y();
+      rhs_[m] = face.bound;
     }
   }
   if (params_.compatibility_m > 0.0 && has_plan_) {
