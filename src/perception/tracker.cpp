@@ -28,6 +28,27 @@ constexpr double kMinMatchedFraction = 0.3;
 /// as much as the best-constrained direction.
 constexpr double kMinRelativeSupport = 0.1;
 
+using Cell = std::pair<double, double>;
+
+/// The cell holding `point_m` in a grid of `cell_m` squares.
+Cell cell_of(const Vec2& point_m, double cell_m) {
+  return {std::floor(point_m.x() / cell_m), std::floor(point_m.y() / cell_m)};
+}
+
+/// Adds `item` (in `cell`) to `items`, replacing the item already in that cell: one item per cell,
+/// the newest kept. `cells` holds the cell of each of `items` and is kept in step.
+template <class Item>
+void keep_newest_in_cell(std::vector<Item>& items, std::vector<Cell>& cells, const Item& item,
+                         const Cell& cell) {
+  const auto same = std::find(cells.begin(), cells.end(), cell);
+  if (same != cells.end()) {
+    items[static_cast<std::size_t>(same - cells.begin())] = item;
+  } else {
+    items.push_back(item);
+    cells.push_back(cell);
+  }
+}
+
 /// Mean of the returns: where a track is looked for in the next scan.
 Vec2 centroid(const std::vector<Vec2>& points) {
   Vec2 mean = Vec2::Zero();
@@ -233,23 +254,11 @@ void ObstacleTracker::remember_surface(TrackState& state, const std::vector<Surf
                                        double time_s) {
   const Vec2 origin = state.state.head<2>();
   const double cell = params_.model_cell_m;
-  const auto key = [&](const Vec2& p) {
-    return std::pair{std::floor(p.x() / cell), std::floor(p.y() / cell)};
-  };
-  // The cells of the model, computed once (a surfel replaces the one in its cell).
-  std::vector<std::pair<double, double>>& cells = cell_scratch_;
-  cells.clear();
-  for (const Surfel& m : state.model) cells.push_back(key(m.point_m));
+  cell_scratch_.clear();
+  for (const Surfel& m : state.model) cell_scratch_.push_back(cell_of(m.point_m, cell));
   for (const Surfel& s : seen) {
     const Surfel local{s.point_m - origin, s.normal, s.seen_s};
-    const auto k = key(local.point_m);
-    const auto same_cell = std::find(cells.begin(), cells.end(), k);
-    if (same_cell != cells.end()) {
-      state.model[static_cast<std::size_t>(same_cell - cells.begin())] = local;
-    } else {
-      state.model.push_back(local);
-      cells.push_back(k);
-    }
+    keep_newest_in_cell(state.model, cell_scratch_, local, cell_of(local.point_m, cell));
   }
   std::erase_if(state.model, [&](const Surfel& m) { return time_s - m.seen_s > params_.memory_s; });
 }
@@ -334,17 +343,11 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
       continue;
     }
     if (time_s - state.track.slow_since_s < params_.static_confirm_s) continue;  // not yet static
+    cell_scratch_.clear();
+    for (const Remembered& r : state.memory) cell_scratch_.push_back(cell_of(r.point_m, cell));
     for (const Vec2& p : clusters[c].points_m) {
-      const auto same_cell =
-          std::find_if(state.memory.begin(), state.memory.end(), [&](const Remembered& r) {
-            return std::floor(r.point_m.x() / cell) == std::floor(p.x() / cell) &&
-                   std::floor(r.point_m.y() / cell) == std::floor(p.y() / cell);
-          });
-      if (same_cell != state.memory.end()) {
-        *same_cell = {p, sensor, time_s};
-      } else {
-        state.memory.push_back({p, sensor, time_s});
-      }
+      keep_newest_in_cell(state.memory, cell_scratch_, Remembered{p, sensor, time_s},
+                          cell_of(p, cell));
     }
   }
   for (TrackState& state : states_) {
@@ -397,9 +400,6 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     if (by_angle.empty()) continue;
     std::sort(by_angle.begin(), by_angle.end(),
               [](const auto& a, const auto& b) { return a.first < b.first; });
-    std::vector<const Remembered*> old;
-    old.reserve(by_angle.size());
-    for (const auto& [angle, r] : by_angle) old.push_back(r);
     std::vector<Vec2> points;
     std::vector<Vec2> viewpoints;
     double oldest = time_s;
@@ -415,14 +415,15 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
       viewpoints.clear();
       oldest = time_s;
     };
-    for (std::size_t i = 0; i < old.size(); ++i) {
-      if (i > 0 &&
-          (old[i]->point_m - old[i - 1]->point_m).norm() > 4.0 * cell + params_.clusters.jump_m) {
+    for (std::size_t i = 0; i < by_angle.size(); ++i) {
+      const Remembered& r = *by_angle[i].second;
+      if (i > 0 && (r.point_m - by_angle[i - 1].second->point_m).norm() >
+                       4.0 * cell + params_.clusters.jump_m) {
         flush();
       }
-      points.push_back(old[i]->point_m);
-      viewpoints.push_back(old[i]->viewpoint_m);
-      oldest = std::min(oldest, old[i]->seen_s);
+      points.push_back(r.point_m);
+      viewpoints.push_back(r.viewpoint_m);
+      oldest = std::min(oldest, r.seen_s);
     }
     flush();
   }

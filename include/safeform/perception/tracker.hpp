@@ -129,7 +129,7 @@ class ObstacleTracker {
   std::vector<TrackState> states_;
   std::vector<Track> tracks_;
   std::vector<EstimatedObstacle> estimates_;
-  std::vector<std::pair<double, double>> cell_scratch_;  // remember_surface's cell keys
+  std::vector<std::pair<double, double>> cell_scratch_;  // cells of a model or memory being updated
   int next_id_ = 0;
 };
 
