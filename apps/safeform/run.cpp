@@ -31,6 +31,14 @@ void create_folder(const std::filesystem::path& path) {
   }
 }
 
+sim::Perception perception_option(const std::string& name) {
+  const std::optional<sim::Perception> perception = sim::parse_perception(name);
+  if (!perception) {
+    throw Error(fmt::format("--perception: unknown mode '{}' (allowed: oracle, lidar)", name));
+  }
+  return *perception;
+}
+
 namespace {
 
 std::string trajectory_csv(const sim::RunRecord& record) {
@@ -111,14 +119,7 @@ int run_scenario(const RunOptions& options) {
     s.simulation.seed = static_cast<std::uint64_t>(*options.seed);
   }
   if (options.trace_robot) s.simulation.trace_robot = *options.trace_robot;
-  if (options.perception) {
-    const std::optional<sim::Perception> perception = sim::parse_perception(*options.perception);
-    if (!perception) {
-      throw Error(fmt::format("--perception: unknown mode '{}' (allowed: oracle, lidar)",
-                              *options.perception));
-    }
-    s.simulation.perception = *perception;
-  }
+  if (options.perception) s.simulation.perception = perception_option(*options.perception);
   s.simulation.validate();
   const sim::ControllerFactory make = scenario::controller_factory(s);
   const bool terminal = isatty(fileno(stderr)) != 0;

@@ -13,7 +13,6 @@
 #include <thread>
 
 #include "run.hpp"
-#include "safeform/control/registry.hpp"
 #include "safeform/core/error.hpp"
 #include "safeform/metrics/metrics.hpp"
 #include "safeform/scenario/scenario.hpp"
@@ -122,13 +121,14 @@ std::array<std::string, 7> paper_cells(const PaperRow& row) {
 int run_table1(const Table1Options& options) {
   // Controllers, in the paper's order.
   std::vector<std::size_t> chosen;
-  const std::vector<std::string> valid = control::controller_names();
   for (const std::string& name : options.controllers) {
     const auto it = std::find_if(kControllers.begin(), kControllers.end(),
                                  [&](const auto& c) { return name == c.first; });
     if (it == kControllers.end()) {
+      std::vector<std::string> names;
+      for (const auto& c : kControllers) names.emplace_back(c.first);
       throw Error(fmt::format("--controllers: unknown controller '{}' (Table I has: {})", name,
-                              "distributed_mpc, distributed_cbf, composed, rigid_elastic"));
+                              fmt::join(names, ", ")));
     }
     const auto index = static_cast<std::size_t>(it - kControllers.begin());
     if (std::find(chosen.begin(), chosen.end(), index) == chosen.end()) chosen.push_back(index);
@@ -137,13 +137,7 @@ int run_table1(const Table1Options& options) {
   std::sort(chosen.begin(), chosen.end());
   if (options.jobs < 0) throw Error("--jobs must be >= 0");
   std::optional<sim::Perception> perception;
-  if (!options.perception.empty()) {
-    perception = sim::parse_perception(options.perception);
-    if (!perception) {
-      throw Error(fmt::format("--perception: unknown mode '{}' (allowed: oracle, lidar)",
-                              options.perception));
-    }
-  }
+  if (!options.perception.empty()) perception = perception_option(options.perception);
 
   // Scenarios, loaded up front so that a bad file fails before any run.
   std::vector<scenario::Scenario> scenarios;

@@ -22,6 +22,12 @@ TeamSpec solo_team() {
 
 constexpr int kSpeedRows = 8;
 
+// A static 0.2 m square 0.3 m ahead (east) of a robot at the origin, known exactly.
+std::vector<ObstacleEstimate> block_ahead() {
+  return {{geometry::Polygon({{0.3, -0.1}, {0.5, -0.1}, {0.5, 0.1}, {0.3, 0.1}}), Vec2::Zero(),
+           Vec2::Zero(), 0.0, 1.0}};
+}
+
 TEST(DistributedMpc, PlansTowardTheGoalWithinTheSpeedLimitAndSendsThePlan) {
   DistributedMpc controller(0, solo_team());
   AgentInput in;
@@ -43,9 +49,7 @@ TEST(DistributedMpc, PlansTowardTheGoalWithinTheSpeedLimitAndSendsThePlan) {
 
 TEST(DistributedMpc, ObstacleRowsAreTheLinearisedSignedDistance) {
   DistributedMpc controller(0, solo_team());
-  const std::vector<ObstacleEstimate> obstacles{
-      {geometry::Polygon({{0.3, -0.1}, {0.5, -0.1}, {0.5, 0.1}, {0.3, 0.1}}), Vec2::Zero(),
-       Vec2::Zero(), 0.0, 1.0}};
+  const std::vector<ObstacleEstimate> obstacles = block_ahead();
   AgentInput in;
   in.self.position_m = Vec2::Zero();
   in.obstacles = obstacles;
@@ -94,9 +98,7 @@ TEST(DistributedMpc, DiscreteCbfRowsChainConsecutiveSteps) {
   params.discrete_cbf = true;
   params.cbf_decay = 0.5;
   DistributedMpc controller(0, solo_team(), params);
-  const std::vector<ObstacleEstimate> obstacles{
-      {geometry::Polygon({{0.3, -0.1}, {0.5, -0.1}, {0.5, 0.1}, {0.3, 0.1}}), Vec2::Zero(),
-       Vec2::Zero(), 0.0, 1.0}};
+  const std::vector<ObstacleEstimate> obstacles = block_ahead();
   AgentInput in;
   in.self.position_m = Vec2::Zero();
   in.obstacles = obstacles;
