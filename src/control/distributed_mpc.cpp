@@ -75,6 +75,9 @@ DistributedMpc::DistributedMpc(int robot, TeamSpec team, DistributedMpcParams pa
   inputs_ = Eigen::VectorXd::Zero(2 * horizon_);
   shifted_ = Eigen::VectorXd::Zero(2 * horizon_);
   plan_ = Eigen::VectorXd::Zero(2 * horizon_);
+  assumed_ = Eigen::VectorXd::Zero(2 * horizon_);
+  weight_.assign(static_cast<std::size_t>(horizon_ + 1), 0.0);
+  target_.assign(static_cast<std::size_t>(horizon_ + 1), Vec2::Zero());
   ensure_rows(kSpeedRows * horizon_ + 64);
 }
 
@@ -94,14 +97,13 @@ void DistributedMpc::ensure_rows(Eigen::Index rows) {
   solver_ = qp::DenseQpSolver(static_cast<int>(n), static_cast<int>(rows));
 }
 
-Eigen::VectorXd DistributedMpc::rollout(const Vec2& start, const Eigen::VectorXd& inputs) const {
-  Eigen::VectorXd positions(2 * horizon_);
+void DistributedMpc::rollout(const Vec2& start, const Eigen::VectorXd& inputs,
+                             Eigen::VectorXd& positions) const {
   Vec2 p = start;
   for (Eigen::Index k = 0; k < horizon_; ++k) {
     p += params_.step_s * inputs.segment<2>(2 * k);
     positions.segment<2>(2 * k) = p;
   }
-  return positions;
 }
 
 void DistributedMpc::add_position_row(Eigen::Index k, const Vec2& a, double b, Eigen::Index slack) {
@@ -135,7 +137,8 @@ StepStatus DistributedMpc::step(const AgentInput& in, AgentOutput& out) {
   } else {
     shifted_.setZero();
   }
-  const Eigen::VectorXd assumed = rollout(p0, shifted_);
+  rollout(p0, shifted_, assumed_);
+  const Eigen::VectorXd& assumed = assumed_;
   const auto assumed_at = [&](Eigen::Index k) -> Vec2 {  // p̄_k, k = 0..N
     return k == 0 ? p0 : Vec2(assumed.segment<2>(2 * (k - 1)));
   };
@@ -152,8 +155,8 @@ StepStatus DistributedMpc::step(const AgentInput& in, AgentOutput& out) {
 
   // Cost: Σ_k W_k ‖p_k − T_k‖² with W_k = q_k + w_f·|heard|, T_k the weighted target.
   const Vec2 slot = team_.slot_goal(robot_);
-  std::vector<double> weight(static_cast<std::size_t>(horizon_ + 1), 0.0);
-  std::vector<Vec2> target(static_cast<std::size_t>(horizon_ + 1), Vec2::Zero());
+  std::vector<double>& weight = weight_;
+  std::vector<Vec2>& target = target_;
   for (Eigen::Index k = 1; k <= horizon_; ++k) {
     const double q = params_.tracking_weight + (k == horizon_ ? params_.terminal_weight : 0.0);
     double w = q;
@@ -327,7 +330,7 @@ StepStatus DistributedMpc::step(const AgentInput& in, AgentOutput& out) {
       has_plan_ = false;
     }
   }
-  plan_ = rollout(p0, inputs_);
+  rollout(p0, inputs_, plan_);
   out.safety_slack_m = slack_;
   out.command_mps = inputs_.head<2>();
   last_command_ = out.command_mps;

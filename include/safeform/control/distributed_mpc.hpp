@@ -91,8 +91,9 @@ class DistributedMpc final : public Controller {
   [[nodiscard]] double slack_m() const { return slack_; }
 
  private:
-  /// Stacked positions p_1..p_N of inputs `inputs` from `start`.
-  [[nodiscard]] Eigen::VectorXd rollout(const Vec2& start, const Eigen::VectorXd& inputs) const;
+  /// Writes the stacked positions p_1..p_N that `inputs` reach from `start` into `positions`
+  /// (sized 2N).
+  void rollout(const Vec2& start, const Eigen::VectorXd& inputs, Eigen::VectorXd& positions) const;
   void ensure_rows(Eigen::Index rows);
   /// Adds the row aᵀp_k ≥ b − s over x = (U, s_robots, s_obstacles), p_k = p_0 + Ts Σ_{l<k} u_l
   /// (k ≥ 1), with s the variable in column `slack` (−1: a hard row).
@@ -109,9 +110,12 @@ class DistributedMpc final : public Controller {
   Eigen::VectorXd linear_;
   Eigen::VectorXd lower_;
   Eigen::VectorXd upper_;
-  Eigen::VectorXd inputs_;   // the plan U
-  Eigen::VectorXd plan_;     // its positions
-  Eigen::VectorXd shifted_;  // the previous plan's inputs shifted one step
+  Eigen::VectorXd inputs_;      // the plan U
+  Eigen::VectorXd plan_;        // its positions
+  Eigen::VectorXd shifted_;     // the previous plan's inputs shifted one step
+  Eigen::VectorXd assumed_;     // their positions: this step's linearisation points p̄_1..p̄_N
+  std::vector<double> weight_;  // W_k of the position cost, k = 0..N
+  std::vector<Vec2> target_;    // its target T_k
   Vec2 start_ = Vec2::Zero();
   Vec2 last_command_ = Vec2::Zero();
   std::vector<qp::QpConstraint> warm_start_;
