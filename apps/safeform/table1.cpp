@@ -126,6 +126,7 @@ int run_table1(const Table1Options& options) {
                                  [&](const auto& c) { return name == c.first; });
     if (it == kControllers.end()) {
       std::vector<std::string> names;
+      names.reserve(kControllers.size());
       for (const auto& c : kControllers) names.emplace_back(c.first);
       throw Error(fmt::format("--controllers: unknown controller '{}' (Table I has: {})", name,
                               fmt::join(names, ", ")));
