@@ -21,15 +21,15 @@ communication:
   range_m: 1.2
 obstacles:
   - name: block_north
-    vertices_m: [[-0.4, 0.75], [-0.1, 0.7], [-0.05, 0.95], [-0.35, 1.0]]
+    vertices_m: [[-0.4, 1.05], [-0.1, 1.0], [-0.05, 1.25], [-0.35, 1.3]]
   - name: block_south
-    vertices_m: [[0.3, -0.95], [0.6, -1.0], [0.65, -0.75], [0.35, -0.7]]
+    vertices_m: [[0.3, -1.25], [0.6, -1.3], [0.65, -1.05], [0.35, -1.0]]
   - name: mover_0
     vertices_m: [[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]]
-    motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 16, phase_rad: 0}
+    motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 26, phase_rad: 0}
   - name: mover_1
     vertices_m: [[0.5, -0.1], [0.7, -0.1], [0.7, 0.1], [0.5, 0.1]]
-    motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 18, phase_rad: 1.1}
+    motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 28, phase_rad: 1.1}
 perception: lidar  # the paper's setting; `--perception oracle` for the ablation
 controller: composed
 controllers:

@@ -1,7 +1,8 @@
 # Table I scenario: O = 6 moving obstacles, N = 4 robots (square, offsets ±0.2 m).
 # Parameters the paper states are kept (d_safe = 0.1 m, d_obs,safe = 0.08 m, goal [1.5, 0],
-# 1000 steps); dt = 0.1 s makes the horizon 100 s. Moving obstacles are 0.2 m squares
-# oscillating across the team's path; two fixed blocks sit beside it.
+# 1000 steps); dt = 0.1 s makes the horizon 100 s. Moving obstacles are 0.2 m squares in three
+# columns across the team's path; each column's two squares oscillate together, leaving a 0.5 m
+# door between them that slides up and down. Two fixed blocks sit beside the path.
 name: table1_o6_n4
 dt_s: 0.1
 steps: 1000
@@ -21,27 +22,27 @@ communication:
   range_m: 1.2
 obstacles:
   - name: block_north
-    vertices_m: [[-0.4, 0.75], [-0.1, 0.7], [-0.05, 0.95], [-0.35, 1.0]]
+    vertices_m: [[-0.4, 1.05], [-0.1, 1.0], [-0.05, 1.25], [-0.35, 1.3]]
   - name: block_south
-    vertices_m: [[0.3, -0.95], [0.6, -1.0], [0.65, -0.75], [0.35, -0.7]]
+    vertices_m: [[0.3, -1.25], [0.6, -1.3], [0.65, -1.05], [0.35, -1.0]]
   - name: mover_0
-    vertices_m: [[-0.4, -0.1], [-0.2, -0.1], [-0.2, 0.1], [-0.4, 0.1]]
-    motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 16, phase_rad: 0}
+    vertices_m: [[-0.45, 0.25], [-0.25, 0.25], [-0.25, 0.45], [-0.45, 0.45]]
+    motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.3, period_s: 16, phase_rad: 0.0}
   - name: mover_1
-    vertices_m: [[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]]
-    motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 18, phase_rad: 1.1}
+    vertices_m: [[-0.45, -0.45], [-0.25, -0.45], [-0.25, -0.25], [-0.45, -0.25]]
+    motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.3, period_s: 16, phase_rad: 0.0}
   - name: mover_2
-    vertices_m: [[0.2, -0.1], [0.4, -0.1], [0.4, 0.1], [0.2, 0.1]]
-    motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 20, phase_rad: 2.2}
+    vertices_m: [[0.15, 0.25], [0.35, 0.25], [0.35, 0.45], [0.15, 0.45]]
+    motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.3, period_s: 18, phase_rad: 2.0}
   - name: mover_3
-    vertices_m: [[0.5, -0.1], [0.7, -0.1], [0.7, 0.1], [0.5, 0.1]]
-    motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 22, phase_rad: 3.3}
+    vertices_m: [[0.15, -0.45], [0.35, -0.45], [0.35, -0.25], [0.15, -0.25]]
+    motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.3, period_s: 18, phase_rad: 2.0}
   - name: mover_4
-    vertices_m: [[0.8, -0.1], [1, -0.1], [1, 0.1], [0.8, 0.1]]
-    motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 24, phase_rad: 4.4}
+    vertices_m: [[0.75, 0.25], [0.95, 0.25], [0.95, 0.45], [0.75, 0.45]]
+    motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.3, period_s: 20, phase_rad: 4.0}
   - name: mover_5
-    vertices_m: [[1.1, -0.1], [1.3, -0.1], [1.3, 0.1], [1.1, 0.1]]
-    motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.6, period_s: 26, phase_rad: 5.5}
+    vertices_m: [[0.75, -0.45], [0.95, -0.45], [0.95, -0.25], [0.75, -0.25]]
+    motion: {type: oscillation, axis: [0, 1], amplitude_m: 0.3, period_s: 20, phase_rad: 4.0}
 perception: lidar  # the paper's setting; `--perception oracle` for the ablation
 controller: composed
 controllers:

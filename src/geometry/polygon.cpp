@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "safeform/core/error.hpp"
+#include "safeform/geometry/convex_hull.hpp"
 
 namespace safeform::geometry {
 namespace {
@@ -141,6 +142,14 @@ Polygon::Polygon(std::vector<Vec2> vertices) : vertices_(std::move(vertices)) {
 Polygon::Polygon(Trusted /*unused*/, std::vector<Vec2> vertices, double area_m2)
     : vertices_(std::move(vertices)), area_m2_(area_m2) {
   compute_derived();
+}
+
+std::optional<Polygon> Polygon::hull_of(std::span<const Vec2> points_m, double min_area_m2) {
+  std::vector<Vec2> hull = convex_hull(points_m);
+  if (hull.size() < 3) return std::nullopt;
+  const double area_m2 = 0.5 * twice_signed_area(hull);
+  if (!(area_m2 > min_area_m2)) return std::nullopt;
+  return Polygon(Trusted{}, std::move(hull), area_m2);
 }
 
 void Polygon::compute_derived() {

@@ -2,9 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "safeform/core/error.hpp"
-#include "safeform/geometry/convex_hull.hpp"
+#include "safeform/geometry/polygon.hpp"
 
 namespace safeform::perception {
 namespace {
@@ -47,9 +48,9 @@ geometry::Polygon piece(std::span<const Vec2> points, std::span<const Vec2> view
     const double n = away.norm();
     cloud.push_back(p + (n > 1e-12 ? Vec2(away / n) : Vec2::UnitX()) * depth);
   }
-  std::vector<Vec2> hull = geometry::convex_hull(cloud);
-  if (hull.size() >= 3 && std::abs(geometry::twice_signed_area(hull)) > 1e-4 * depth * depth) {
-    return geometry::Polygon(std::move(hull));
+  if (std::optional<geometry::Polygon> hull =
+          geometry::Polygon::hull_of(cloud, 0.5e-4 * depth * depth)) {
+    return std::move(*hull);
   }
   Vec2 centre = Vec2::Zero();
   for (const Vec2& p : points) centre += p / static_cast<double>(points.size());

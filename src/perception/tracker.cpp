@@ -35,17 +35,27 @@ Cell cell_of(const Vec2& point_m, double cell_m) {
   return {std::floor(point_m.x() / cell_m), std::floor(point_m.y() / cell_m)};
 }
 
-/// Adds `item` (in `cell`) to `items`, replacing the item already in that cell: one item per cell,
-/// the newest kept. `cells` holds the cell of each of `items` and is kept in step.
-template <class Item>
-void keep_newest_in_cell(std::vector<Item>& items, std::vector<Cell>& cells, const Item& item,
-                         const Cell& cell) {
-  const auto same = std::find(cells.begin(), cells.end(), cell);
-  if (same != cells.end()) {
-    items[static_cast<std::size_t>(same - cells.begin())] = item;
-  } else {
-    items.push_back(item);
-    cells.push_back(cell);
+/// Adds each of `fresh` to `items`, replacing the item already in its cell: one item per cell, the
+/// newest kept, the items' order unchanged and new cells appended in order. `cell_of_item` gives an
+/// item's cell; `cells` is scratch.
+template <class Item, class CellOf>
+void keep_newest_in_cell(std::vector<Item>& items, std::span<const Item> fresh,
+                         const CellOf& cell_of_item,
+                         std::vector<std::pair<Cell, std::size_t>>& cells) {
+  cells.clear();
+  for (std::size_t i = 0; i < items.size(); ++i) cells.emplace_back(cell_of_item(items[i]), i);
+  std::sort(cells.begin(), cells.end());
+  for (const Item& item : fresh) {
+    const Cell cell = cell_of_item(item);
+    const auto at =
+        std::lower_bound(cells.begin(), cells.end(), cell,
+                         [](const auto& entry, const Cell& c) { return entry.first < c; });
+    if (at != cells.end() && at->first == cell) {
+      items[at->second] = item;
+    } else {
+      cells.insert(at, {cell, items.size()});
+      items.push_back(item);
+    }
   }
 }
 
@@ -76,6 +86,7 @@ void TrackerParams::validate() const {
   require_parameter(static_confirm_s >= 0.0, "perception", "static_confirm_s", ">= 0");
   require_parameter(static_speed_mps >= 0.0, "perception", "static_speed_mps", ">= 0");
   require_parameter(min_updates_moving >= 1, "perception", "min_updates_moving", ">= 1");
+  require_parameter(mover_confirm_s >= 0.0, "perception", "mover_confirm_s", ">= 0");
   require_parameter(memory_s > 0.0, "perception", "memory_s", "> 0");
   require_parameter(memory_cell_m > 0.0, "perception", "memory_cell_m", "> 0");
 }
@@ -93,34 +104,42 @@ ObstacleTracker::ObstacleTracker(const TrackerParams& params, double range_noise
   }
 }
 
-std::vector<ObstacleTracker::Surfel> ObstacleTracker::surfels(const std::vector<Vec2>& points,
-                                                              double time_s) const {
+void ObstacleTracker::compute_surfels(const std::vector<Vec2>& points, double time_s) {
   // The normal of each inner return is the minor axis of the returns within normal_radius_m of it
-  // along the boundary.
-  std::vector<Surfel> out;
-  const double radius = params_.normal_radius_m;
-  for (std::size_t j = 1; j + 1 < points.size(); ++j) {
-    std::size_t first = j;
-    while (first > 0 && (points[first - 1] - points[j]).norm() <= radius) --first;
-    std::size_t last = j;
-    while (last + 1 < points.size() && (points[last + 1] - points[j]).norm() <= radius) ++last;
-    if (last - first < 2) continue;
-    Vec2 mean = Vec2::Zero();
-    for (std::size_t i = first; i <= last; ++i) mean += points[i];
-    mean /= static_cast<double>(last - first + 1);
-    double xx = 0.0;
-    double xy = 0.0;
-    double yy = 0.0;
-    for (std::size_t i = first; i <= last; ++i) {
-      const Vec2 d = points[i] - mean;
-      xx += d.x() * d.x();
-      xy += d.x() * d.y();
-      yy += d.y() * d.y();
-    }
-    const double angle = 0.5 * std::atan2(2.0 * xy, xx - yy);  // principal axis
-    out.push_back({points[j], Vec2(-std::sin(angle), std::cos(angle)), time_s});
+  // along the boundary. The windows' moments come from prefix sums, taken relative to the first
+  // return to keep them small.
+  surfels_.clear();
+  if (points.size() < 3) return;
+  const std::size_t n = points.size();
+  prefix_.assign(n + 1, PrefixMoments{});
+  const Vec2 reference = points.front();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec2 q = points[i] - reference;
+    const PrefixMoments& before = prefix_[i];
+    prefix_[i + 1] = {before.sum + q, before.xx + q.x() * q.x(), before.xy + q.x() * q.y(),
+                      before.yy + q.y() * q.y()};
   }
-  return out;
+  const double radius_squared = params_.normal_radius_m * params_.normal_radius_m;
+  for (std::size_t j = 1; j + 1 < n; ++j) {
+    std::size_t first = j;
+    while (first > 0 && (points[first - 1] - points[j]).squaredNorm() <= radius_squared) --first;
+    std::size_t last = j;
+    while (last + 1 < n && (points[last + 1] - points[j]).squaredNorm() <= radius_squared) ++last;
+    if (last - first < 2) continue;
+    const PrefixMoments& lo = prefix_[first];
+    const PrefixMoments& hi = prefix_[last + 1];
+    const auto count = static_cast<double>(last - first + 1);
+    const Vec2 mean = (hi.sum - lo.sum) / count;
+    const double xx = hi.xx - lo.xx - count * mean.x() * mean.x();
+    const double xy = hi.xy - lo.xy - count * mean.x() * mean.y();
+    const double yy = hi.yy - lo.yy - count * mean.y() * mean.y();
+    // The major axis is at half the angle of (xx − yy, 2xy); the normal is perpendicular to it.
+    const double spread = std::sqrt((xx - yy) * (xx - yy) + 4.0 * xy * xy);
+    const double cos_double = spread > 0.0 ? (xx - yy) / spread : 1.0;
+    const double cos_half = std::sqrt(std::max(0.0, 0.5 * (1.0 + cos_double)));
+    const double sin_half = std::copysign(std::sqrt(std::max(0.0, 0.5 * (1.0 - cos_double))), xy);
+    surfels_.push_back({points[j], Vec2(-sin_half, cos_half), time_s});
+  }
 }
 
 void ObstacleTracker::predict(TrackState& state, double dt_s) const {
@@ -146,8 +165,7 @@ void ObstacleTracker::predict(TrackState& state, double dt_s) const {
 
 ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
                                                        const std::vector<Vec2>& points,
-                                                       const Vec2& centroid_shift_m,
-                                                       double dt_s) const {
+                                                       const Vec2& centroid_shift_m, double dt_s) {
   const Vec2 predicted = state.state.head<2>();
   // Each matched return measures the normal offset with the noise of two returns (the scan's and
   // the model's).
@@ -161,17 +179,36 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
   Vec2 b = Vec2::Zero();
   const bool registrable =
       !state.model.empty() && static_cast<int>(points.size()) >= params_.min_registration_points;
+  // Each return's candidates: the surfels within twice the gate of it at the prediction. Every
+  // later match is among them, since the correction stays within the gate.
+  const double gate = params_.registration_gate_m;
+  candidates_.clear();
+  candidates_begin_.clear();
+  if (registrable) {
+    const double reach = 2.0 * gate * (1.0 + 1e-9);  // (the factor covers round-off)
+    for (const Vec2& point : points) {
+      candidates_begin_.push_back(candidates_.size());
+      const Vec2 local = point - predicted;
+      for (std::size_t i = 0; i < state.model.size(); ++i) {
+        const Vec2 d = local - state.model[i].point_m;
+        if (std::abs(d.x()) <= reach && d.squaredNorm() <= reach * reach) candidates_.push_back(i);
+      }
+    }
+    candidates_begin_.push_back(candidates_.size());
+  }
   for (int iteration = 0; registrable && iteration < 3; ++iteration) {
     Eigen::Matrix2d a_next = Eigen::Matrix2d::Zero();
     Vec2 b_next = Vec2::Zero();
     int matched = 0;
-    for (const Vec2& point : points) {
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      const Vec2& point = points[p];
       const Vec2 local = point - predicted - correction;
       const Surfel* nearest = nullptr;
-      double nearest_squared = params_.registration_gate_m * params_.registration_gate_m;
-      for (const Surfel& s : state.model) {
+      double nearest_squared = gate * gate;
+      for (std::size_t k = candidates_begin_[p]; k < candidates_begin_[p + 1]; ++k) {
+        const Surfel& s = state.model[candidates_[k]];
         const Vec2 d = local - s.point_m;
-        if (std::abs(d.x()) > params_.registration_gate_m) continue;  // cheap reject first
+        if (std::abs(d.x()) > gate) continue;  // cheap reject first
         const double squared = d.squaredNorm();
         if (squared <= nearest_squared) {
           nearest_squared = squared;
@@ -191,7 +228,8 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
     }
     // A principal direction constrained far less than the best one is left out: on a flat face
     // it is the face's own direction, which only the normals' noise seems to measure.
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> principal(a_next);
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> principal;
+    principal.computeDirect(a_next);
     const double strongest = principal.eigenvalues()[1];
     a.setZero();
     b.setZero();
@@ -203,37 +241,48 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
       b += e * e.dot(b_next);
     }
     correction = (a / noise_m2 + position_information).ldlt().solve(b / noise_m2);
-    if (correction.norm() > params_.registration_gate_m) return Registration::Mismatch;
+    if (correction.norm() > gate) return Registration::Mismatch;
   }
+  // The filter update, in covariance form with the two measurements stacked: the registered
+  // position (information a/σ², possibly singular) and the centroid's mean velocity (below).
+  Eigen::Matrix<double, 4, 6> h = Eigen::Matrix<double, 4, 6>::Zero();  // measured quantities
+  h.block<2, 2>(0, 0).setIdentity();
+  h.block<2, 2>(2, 2).setIdentity();
+  h.block<2, 2>(2, 4) = -0.5 * dt_s * Eigen::Matrix2d::Identity();
+  Eigen::Matrix4d weight = Eigen::Matrix4d::Zero();    // information of the measurements
+  Eigen::Vector4d weighted = Eigen::Vector4d::Zero();  // weight times the measured values
   const Eigen::Matrix2d registration_information = a / noise_m2;
-  Matrix6d information = state.covariance.inverse();
-  Vector6d information_vector = information * state.state;
-  information.topLeftCorner<2, 2>() += registration_information;
-  information_vector.head<2>() += (a * predicted + b) / noise_m2;
+  weight.topLeftCorner<2, 2>() = registration_information;
+  weighted.head<2>() = (a * predicted + b) / noise_m2;
   // The centroid's shift since the last scan measures the mean velocity v − a·dt/2 in every
   // direction, but coarsely, and biased when what is in view changes. It is weighed in only where
   // the registration is weak (along a flat face, or for a small cluster), each principal
   // direction by c / (c + λ) for the centroid's information c, so that it bounds the drift of
   // directions the surface leaves unobserved. Jumps (merges, splits) are left out.
-  Eigen::Matrix<double, 2, 6> mean_velocity = Eigen::Matrix<double, 2, 6>::Zero();
-  mean_velocity.block<2, 2>(0, 2).setIdentity();
-  mean_velocity.block<2, 2>(0, 4) = -0.5 * dt_s * Eigen::Matrix2d::Identity();
-  const Vec2 predicted_shift = dt_s * (mean_velocity * state.state);
+  const Vec2 predicted_shift = dt_s * (h.bottomRows<2>() * state.state);
   if (dt_s > 0.0 && (centroid_shift_m - predicted_shift).norm() <= params_.centroid_gate_m) {
     const double c = 1.0 / (params_.centroid_sigma_m * params_.centroid_sigma_m);
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> principal(registration_information);
-    Eigen::Matrix2d weight = Eigen::Matrix2d::Zero();  // on the shift [1/m²]
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> principal;
+    principal.computeDirect(registration_information);
+    Eigen::Matrix2d shift_weight = Eigen::Matrix2d::Zero();  // on the shift [1/m²]
     for (int k = 0; k < 2; ++k) {
       const Vec2 e = principal.eigenvectors().col(k);
       const double lambda = std::max(0.0, principal.eigenvalues()[k]);
-      weight += c * c / (c + lambda) * e * e.transpose();
+      shift_weight += c * c / (c + lambda) * e * e.transpose();
     }
-    const Eigen::Matrix2d velocity_weight = dt_s * dt_s * weight;  // on the mean velocity
-    information += mean_velocity.transpose() * velocity_weight * mean_velocity;
-    information_vector += mean_velocity.transpose() * velocity_weight * (centroid_shift_m / dt_s);
+    const Eigen::Matrix2d velocity_weight = dt_s * dt_s * shift_weight;  // on the mean velocity
+    weight.bottomRightCorner<2, 2>() = velocity_weight;
+    weighted.tail<2>() = velocity_weight * (centroid_shift_m / dt_s);
   }
-  state.covariance = information.inverse();
-  state.state = state.covariance * information_vector;
+  // With P the covariance, H the measured quantities and W their information:
+  // P⁺ = (P⁻¹ + HᵀWH)⁻¹ = P − PHᵀS⁻¹WHP and x⁺ = x + PHᵀS⁻¹(w − WHx), S = I + WHPHᵀ,
+  // which holds for a singular W (an unmeasured direction).
+  const Eigen::Matrix<double, 6, 4> p_ht = state.covariance * h.transpose();
+  const Eigen::Matrix4d s = Eigen::Matrix4d::Identity() + weight * (h * p_ht);
+  const Eigen::Matrix<double, 6, 4> gain = p_ht * s.inverse();
+  state.state += gain * (weighted - weight * (h * state.state));
+  state.covariance -= gain * weight * p_ht.transpose();
+  state.covariance = 0.5 * (state.covariance + state.covariance.transpose()).eval();
   return a.isZero() ? Registration::Unmeasured : Registration::Measured;
 }
 
@@ -254,12 +303,11 @@ void ObstacleTracker::remember_surface(TrackState& state, const std::vector<Surf
                                        double time_s) {
   const Vec2 origin = state.state.head<2>();
   const double cell = params_.model_cell_m;
-  cell_scratch_.clear();
-  for (const Surfel& m : state.model) cell_scratch_.push_back(cell_of(m.point_m, cell));
-  for (const Surfel& s : seen) {
-    const Surfel local{s.point_m - origin, s.normal, s.seen_s};
-    keep_newest_in_cell(state.model, cell_scratch_, local, cell_of(local.point_m, cell));
-  }
+  surfel_scratch_.clear();
+  for (const Surfel& s : seen) surfel_scratch_.push_back({s.point_m - origin, s.normal, s.seen_s});
+  keep_newest_in_cell(
+      state.model, std::span<const Surfel>(surfel_scratch_),
+      [cell](const Surfel& m) { return cell_of(m.point_m, cell); }, cell_scratch_);
   std::erase_if(state.model, [&](const Surfel& m) { return time_s - m.seen_s > params_.memory_s; });
 }
 
@@ -299,10 +347,15 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
   const Vec2 sensor = scan.sensor_pose.position_m;
   for (std::size_t c = 0; c < clusters.size(); ++c) {
     const std::vector<Vec2>& points = clusters[c].points_m;
-    const std::vector<Surfel> seen = surfels(points, time_s);
+    compute_surfels(points, time_s);
+    const std::vector<Surfel>& seen = surfels_;
     if (cluster_state[c] < 0) {  // a new track
       TrackState fresh;
-      fresh.track = {next_id_++, centres[c], Vec2::Zero(), Vec2::Zero(), 1, time_s, false, time_s};
+      fresh.track = {.id = next_id_++,
+                     .centroid_m = centres[c],
+                     .updates = 1,
+                     .last_seen_s = time_s,
+                     .slow_since_s = time_s};
       restart(fresh, centres[c], seen, time_s);
       cluster_state[c] = static_cast<int>(states_.size());
       states_.push_back(std::move(fresh));
@@ -328,9 +381,13 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     ++t.updates;
     // Hysteresis: moving above static_speed_mps·2, static again below static_speed_mps.
     const double speed = t.velocity_mps.norm();
+    const bool was_moving = t.moving;
     t.moving =
-        t.updates >= params_.min_updates_moving &&
-        (t.moving ? speed > params_.static_speed_mps : speed > 2.0 * params_.static_speed_mps);
+        t.confirmed_mover ||
+        (t.updates >= params_.min_updates_moving &&
+         (t.moving ? speed > params_.static_speed_mps : speed > 2.0 * params_.static_speed_mps));
+    if (t.moving && !was_moving) t.moving_since_s = time_s;
+    t.confirmed_mover = t.moving && time_s - t.moving_since_s >= params_.mover_confirm_s;
     if (speed >= params_.static_speed_mps) t.slow_since_s = time_s;
   }
   // Memory: static tracks remember their returns (one per cell, newest wins); moving tracks keep
@@ -343,12 +400,11 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
       continue;
     }
     if (time_s - state.track.slow_since_s < params_.static_confirm_s) continue;  // not yet static
-    cell_scratch_.clear();
-    for (const Remembered& r : state.memory) cell_scratch_.push_back(cell_of(r.point_m, cell));
-    for (const Vec2& p : clusters[c].points_m) {
-      keep_newest_in_cell(state.memory, cell_scratch_, Remembered{p, sensor, time_s},
-                          cell_of(p, cell));
-    }
+    memory_scratch_.clear();
+    for (const Vec2& p : clusters[c].points_m) memory_scratch_.push_back({p, sensor, time_s});
+    keep_newest_in_cell(
+        state.memory, std::span<const Remembered>(memory_scratch_),
+        [cell](const Remembered& r) { return cell_of(r.point_m, cell); }, cell_scratch_);
   }
   for (TrackState& state : states_) {
     std::erase_if(state.memory,

@@ -107,6 +107,73 @@ TEST(Tracker, OscillationAlongTheFaceInViewIsFollowedWithBoundedLag) {
   EXPECT_LT(e.velocity_mps, 0.1);
 }
 
+/// Classifications and estimates of a square oscillating toward a sensor at (−1, 0) for 60 s
+/// (amplitude 0.6 m, period 30 s: peak speed 0.126 m/s, slower than static_speed_mps for about 2 s
+/// at each of its four reversals).
+struct ReversalRecord {
+  int moving_steps_after_confirmation = 0;  ///< steps classified moving after first confirmed
+  int steps_after_confirmation = 0;         ///< steps after first confirmed
+  double worst_velocity_error_at_reversal_mps = 0.0;  ///< of the reported estimate, |cos| < 0.2
+};
+ReversalRecord follow_reversals(const TrackerParams& params) {
+  Rig rig(params);
+  rig.lidar_params.max_range_m = 2.0;
+  rig.lidar = Lidar(rig.lidar_params);
+  const double amplitude = 0.6;
+  const double omega = 2.0 * std::numbers::pi / 30.0;
+  ReversalRecord record;
+  bool confirmed = false;
+  for (int k = 0; k < 600; ++k) {
+    const double t = 0.1 * k;
+    const Vec2 offset(amplitude * std::sin(omega * t), 0.0);
+    rig.observe(Pose2{Vec2(-1.0, 0.0), 0.0}, kSquare.transformed(Pose2{offset, 0.0}), t);
+    EXPECT_EQ(rig.tracker.tracks().size(), 1U) << t;
+    const Track& track = rig.tracker.tracks()[0];
+    confirmed = confirmed || track.confirmed_mover;
+    if (!confirmed) continue;
+    ++record.steps_after_confirmation;
+    record.moving_steps_after_confirmation += track.moving ? 1 : 0;
+    if (std::abs(std::cos(omega * t)) < 0.2) {
+      const EstimatedObstacle& e = rig.tracker.estimates().front();
+      const Vec2 velocity(amplitude * omega * std::cos(omega * t), 0.0);
+      record.worst_velocity_error_at_reversal_mps =
+          std::max(record.worst_velocity_error_at_reversal_mps, (e.velocity_mps - velocity).norm());
+    }
+  }
+  return record;
+}
+
+TEST(Tracker, AMoverKeepsItsMotionEstimateThroughItsReversals) {
+  const ReversalRecord r = follow_reversals(TrackerParams{});
+  std::printf(
+      "reversals: moving %d of %d steps after confirmation, worst velocity error %.4f m/s\n",
+      r.moving_steps_after_confirmation, r.steps_after_confirmation,
+      r.worst_velocity_error_at_reversal_mps);
+  EXPECT_GT(r.steps_after_confirmation, 500);
+  EXPECT_EQ(r.moving_steps_after_confirmation, r.steps_after_confirmation);
+  // Measured 0.081 m/s, at the reversal nearest the sensor (0.3 m away), where the estimate lags.
+  EXPECT_LT(r.worst_velocity_error_at_reversal_mps, 0.1);
+
+  // Without the rule (a mover is never confirmed) the slow reversals are reported static, with
+  // no velocity and no acceleration, just as the obstacle turns back toward the sensor.
+  TrackerParams never_confirmed;
+  never_confirmed.mover_confirm_s = 1e9;
+  Rig rig(never_confirmed);
+  rig.lidar_params.max_range_m = 2.0;
+  rig.lidar = Lidar(rig.lidar_params);
+  const double omega = 2.0 * std::numbers::pi / 30.0;
+  int static_steps_after_moving = 0;
+  bool moved = false;
+  for (int k = 0; k < 600; ++k) {
+    const double t = 0.1 * k;
+    rig.observe(Pose2{Vec2(-1.0, 0.0), 0.0},
+                kSquare.transformed(Pose2{Vec2(0.6 * std::sin(omega * t), 0.0), 0.0}), t);
+    moved = moved || rig.tracker.tracks()[0].moving;
+    static_steps_after_moving += moved && !rig.tracker.tracks()[0].moving ? 1 : 0;
+  }
+  EXPECT_GT(static_steps_after_moving, 0);
+}
+
 TEST(Tracker, MotionAlongAFaceWithoutVisibleEndsIsNotInvented) {
   // A 4 m wall slides along itself at 0.2 m/s past a sensor 0.5 m away whose 1.5 m range never
   // reaches its ends: that motion is unobservable, and the estimate must not make one up.

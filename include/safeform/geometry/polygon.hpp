@@ -3,6 +3,8 @@
 /// Simple polygons (convex or not), stored counter-clockwise and validated at construction.
 
 #include <cstddef>
+#include <optional>
+#include <span>
 #include <vector>
 
 #include "safeform/core/types.hpp"
@@ -49,6 +51,13 @@ class Polygon {
 
   /// Bounding box of the vertices [m].
   [[nodiscard]] const Aabb& bounds() const { return bounds_; }
+
+  /// The convex hull of `points_m` as a polygon, or nothing when the hull has fewer than three
+  /// vertices or an area of at most `min_area_m2`. The hull is simple and counter-clockwise by
+  /// construction, so it is not validated again.
+  /// @throws safeform::Error if a point is not finite.
+  [[nodiscard]] static std::optional<Polygon> hull_of(std::span<const Vec2> points_m,
+                                                      double min_area_m2 = 0.0);
 
   /// This polygon's vertices, read in body frame B, mapped to the frame A of `X_AB`.
   /// A rigid transform keeps a polygon simple and counter-clockwise, so it is not validated again.

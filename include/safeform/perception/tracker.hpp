@@ -43,8 +43,11 @@ struct TrackerParams {
   double static_confirm_s = 1.0;   ///< a track must stay slow this long before it is remembered [s]
   double static_speed_mps = 0.03;  ///< moving above 2× this, static again below it [m/s]
   int min_updates_moving = 3;      ///< updates before a track may be classified moving, ≥ 1
-  double memory_s = 3.0;           ///< remembered points of static tracks fade over this [s]
-  double memory_cell_m = 0.03;     ///< remembered points are kept one per cell of this size [m]
+  double mover_confirm_s =
+      1.0;  ///< a track moving this long stays moving for good: a mover that slows to reverse
+            ///< keeps its velocity and acceleration estimate [s], ≥ 0
+  double memory_s = 3.0;        ///< remembered points of static tracks fade over this [s]
+  double memory_cell_m = 0.03;  ///< remembered points are kept one per cell of this size [m]
 
   /// @throws safeform::Error naming the first field out of range.
   void validate() const;
@@ -69,7 +72,9 @@ struct Track {
   int updates = 0;                        ///< scans associated with it
   double last_seen_s = 0.0;               ///< time of the last associated scan [s]
   bool moving = false;                    ///< classified moving
-  double slow_since_s = 0.0;  ///< since when it has been slower than static_speed_mps [s]
+  double moving_since_s = 0.0;            ///< since when it has been classified moving [s]
+  bool confirmed_mover = false;  ///< moved for mover_confirm_s: classified moving from then on
+  double slow_since_s = 0.0;     ///< since when it has been slower than static_speed_mps [s]
 };
 
 /// Estimates obstacles from one robot's scans.
@@ -107,8 +112,9 @@ class ObstacleTracker {
     std::vector<Remembered> memory;
   };
 
-  /// The returns of one cluster with their local normals (the end returns are left out).
-  [[nodiscard]] std::vector<Surfel> surfels(const std::vector<Vec2>& points, double time_s) const;
+  /// Sets surfels_ to the returns of one cluster with their local normals (the end returns are
+  /// left out).
+  void compute_surfels(const std::vector<Vec2>& points, double time_s);
   void predict(TrackState& state, double dt_s) const;
   enum class Registration {
     Measured,    // the position was measured and the filter updated
@@ -118,7 +124,7 @@ class ObstacleTracker {
   /// Registers the returns against the model and updates the filter with that and with the
   /// centroid's shift over the last dt_s.
   [[nodiscard]] Registration correct(TrackState& state, const std::vector<Vec2>& points,
-                                     const Vec2& centroid_shift_m, double dt_s) const;
+                                     const Vec2& centroid_shift_m, double dt_s);
   /// Starts the model frame at `centroid_m`, at rest with the initial uncertainty, with `seen`.
   void restart(TrackState& state, const Vec2& centroid_m, const std::vector<Surfel>& seen,
                double time_s);
@@ -129,7 +135,23 @@ class ObstacleTracker {
   std::vector<TrackState> states_;
   std::vector<Track> tracks_;
   std::vector<EstimatedObstacle> estimates_;
-  std::vector<std::pair<double, double>> cell_scratch_;  // cells of a model or memory being updated
+  struct PrefixMoments {  // sums of q, q.x², q.x·q.y and q.y² over a prefix of a cluster
+    Vec2 sum = Vec2::Zero();
+    double xx = 0.0;
+    double xy = 0.0;
+    double yy = 0.0;
+  };
+  // Scratch of the surfel computation: its result and its prefix sums.
+  std::vector<Surfel> surfels_;
+  std::vector<PrefixMoments> prefix_;
+  // Scratch of the model and memory updates.
+  std::vector<std::pair<std::pair<double, double>, std::size_t>> cell_scratch_;
+  std::vector<Surfel> surfel_scratch_;
+  std::vector<Remembered> memory_scratch_;
+  // Scratch of the registration: each return's candidate surfels, those of return p at
+  // [candidates_begin_[p], candidates_begin_[p + 1]).
+  std::vector<std::size_t> candidates_;
+  std::vector<std::size_t> candidates_begin_;
   int next_id_ = 0;
 };
 
