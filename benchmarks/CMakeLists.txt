@@ -20,3 +20,5 @@ target_link_libraries(controller_bench PRIVATE safeform::safeform safeform_bench
 add_executable(perception_bench perception_bench.cpp)
 target_link_libraries(perception_bench PRIVATE safeform::safeform safeform_bench_support
                       benchmark::benchmark safeform_warnings)
+target_compile_definitions(perception_bench
+                           PRIVATE SAFEFORM_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")

@@ -35,8 +35,17 @@ class PerCallTimer {
     return samples_ns_.empty() ? 0.0 : *std::max_element(samples_ns_.begin(), samples_ns_.end());
   }
 
-  /// Writes median_us, p99_us and max_us counters into the benchmark state.
+  /// Mean of the samples [ns].
+  [[nodiscard]] double mean_ns() const {
+    if (samples_ns_.empty()) return 0.0;
+    double sum = 0.0;
+    for (const double s : samples_ns_) sum += s;
+    return sum / static_cast<double>(samples_ns_.size());
+  }
+
+  /// Writes mean_us, median_us, p99_us and max_us counters into the benchmark state.
   void publish(benchmark::State& state) {
+    state.counters["mean_us"] = mean_ns() * 1e-3;
     state.counters["median_us"] = median_ns() * 1e-3;
     state.counters["p99_us"] = quantile(0.99) * 1e-3;
     state.counters["max_us"] = max_ns() * 1e-3;

@@ -103,6 +103,8 @@ void print_summary(const metrics::RunMetrics& m) {
              m.avg_solve_time_ms, m.max_solve_time_ms);
   fmt::print("collisions {}, qp_fallbacks {}, deadlock {}\n", m.collisions, m.qp_fallbacks,
              m.deadlock ? "yes" : "no");
+  fmt::print("perception (scan and estimation) per robot-step: avg {:.4f} ms, max {:.3f} ms\n",
+             m.avg_perception_time_ms, m.max_perception_time_ms);
 }
 
 }  // namespace

@@ -51,6 +51,7 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
   m.min_robot_robot_distance_m = kInf;
   double formation_sum = 0.0;
   double solve_sum_s = 0.0;
+  double perception_sum_s = 0.0;
   double solve_max_s = 0.0;
   long solve_count = 0;
   std::map<std::string, long> mode_steps;
@@ -85,6 +86,8 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
     for (const sim::RobotSample& r : robots) {
       solve_sum_s += r.solve_time_s;
       solve_max_s = std::max(solve_max_s, r.solve_time_s);
+      perception_sum_s += r.perception_time_s;
+      m.max_perception_time_ms = std::max(m.max_perception_time_ms, 1e3 * r.perception_time_s);
       ++solve_count;
       m.qp_fallbacks += r.status == control::StepStatus::SafeFallback ? 1 : 0;
       m.slack_steps += r.safety_slack_m > kSlackThresholdM ? 1 : 0;
@@ -100,6 +103,7 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
   if (solve_count > 0) {
     m.avg_solve_time_ms = 1e3 * solve_sum_s / static_cast<double>(solve_count);
     m.avg_step_solve_time_ms = 1e3 * solve_sum_s / static_cast<double>(m.steps);
+    m.avg_perception_time_ms = 1e3 * perception_sum_s / static_cast<double>(solve_count);
   }
   m.max_solve_time_ms = 1e3 * solve_max_s;
   m.messages_sent = record.messages_sent;
@@ -150,6 +154,8 @@ std::string to_json(const RunMetrics& m) {
   j["avg_solve_time_ms"] = m.avg_solve_time_ms;
   j["max_solve_time_ms"] = m.max_solve_time_ms;
   j["avg_step_solve_time_ms"] = m.avg_step_solve_time_ms;
+  j["avg_perception_time_ms"] = m.avg_perception_time_ms;
+  j["max_perception_time_ms"] = m.max_perception_time_ms;
   j["qp_fallbacks"] = m.qp_fallbacks;
   j["slack_steps"] = m.slack_steps;
   j["max_safety_slack_m"] = m.max_safety_slack_m;

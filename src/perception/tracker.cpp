@@ -7,6 +7,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include "safeform/core/error.hpp"
 
@@ -21,6 +22,15 @@ constexpr double kRegistrationNoiseFloorM2 = 0.002 * 0.002;
 /// its model is expressed in that frame, so the position is known by construction.
 constexpr double kOriginVarianceM2 = 1e-8;
 
+/// ICP re-matches at most this many times, and stops once the correction moves less than
+/// kIcpConvergedM [m].
+constexpr int kIcpIterations = 3;
+constexpr double kIcpConvergedM = 1e-4;
+
+/// Slack of the registration's candidate surfels beyond the gate [m]: they are gathered again when
+/// the correction moves farther than this.
+constexpr double kCandidateSlackM = 0.01;
+
 /// A scan registers against a track's model only if at least this fraction of its returns match.
 constexpr double kMinMatchedFraction = 0.3;
 
@@ -28,28 +38,39 @@ constexpr double kMinMatchedFraction = 0.3;
 /// as much as the best-constrained direction.
 constexpr double kMinRelativeSupport = 0.1;
 
-using Cell = std::pair<double, double>;
+/// Key of the cell (i, j) of a grid: sorting keys orders cells by i, then j, so the cells (i, j..k)
+/// have consecutive keys. Indices are clamped to ±2³⁰ (cells beyond are merged).
+std::int64_t cell_key(std::int64_t i, std::int64_t j) {
+  constexpr std::int64_t kLimit = std::int64_t{1} << 30;
+  return std::clamp(i, -kLimit, kLimit) * (std::int64_t{1} << 32) +
+         (std::clamp(j, -kLimit, kLimit) + (std::int64_t{1} << 31));
+}
 
-/// The cell holding `point_m` in a grid of `cell_m` squares.
-Cell cell_of(const Vec2& point_m, double cell_m) {
-  return {std::floor(point_m.x() / cell_m), std::floor(point_m.y() / cell_m)};
+/// Index of the grid line at or below `v` in a grid of `cell_m` [m].
+std::int64_t cell_index(double v, double cell_m) {
+  return static_cast<std::int64_t>(std::clamp(std::floor(v / cell_m), -1e18, 1e18));
+}
+
+/// Key of the cell holding `point_m` in a grid of `cell_m` squares.
+std::int64_t cell_of(const Vec2& point_m, double cell_m) {
+  return cell_key(cell_index(point_m.x(), cell_m), cell_index(point_m.y(), cell_m));
 }
 
 /// Adds each of `fresh` to `items`, replacing the item already in its cell: one item per cell, the
 /// newest kept, the items' order unchanged and new cells appended in order. `cell_of_item` gives an
-/// item's cell; `cells` is scratch.
+/// item's cell key; `cells` is scratch.
 template <class Item, class CellOf>
 void keep_newest_in_cell(std::vector<Item>& items, std::span<const Item> fresh,
                          const CellOf& cell_of_item,
-                         std::vector<std::pair<Cell, std::size_t>>& cells) {
+                         std::vector<std::pair<std::int64_t, std::size_t>>& cells) {
   cells.clear();
   for (std::size_t i = 0; i < items.size(); ++i) cells.emplace_back(cell_of_item(items[i]), i);
   std::sort(cells.begin(), cells.end());
   for (const Item& item : fresh) {
-    const Cell cell = cell_of_item(item);
+    const std::int64_t cell = cell_of_item(item);
     const auto at =
         std::lower_bound(cells.begin(), cells.end(), cell,
-                         [](const auto& entry, const Cell& c) { return entry.first < c; });
+                         [](const auto& entry, std::int64_t c) { return entry.first < c; });
     if (at != cells.end() && at->first == cell) {
       items[at->second] = item;
     } else {
@@ -179,24 +200,47 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
   Vec2 b = Vec2::Zero();
   const bool registrable =
       !state.model.empty() && static_cast<int>(points.size()) >= params_.min_registration_points;
-  // Each return's candidates: the surfels within twice the gate of it at the prediction. Every
-  // later match is among them, since the correction stays within the gate.
+  // Each return's candidates: the surfels within gate + kCandidateSlackM of it at the correction
+  // `candidates_at`. Every match at a correction within kCandidateSlackM of that is among them;
+  // they are gathered again when the correction moves farther.
   const double gate = params_.registration_gate_m;
-  candidates_.clear();
-  candidates_begin_.clear();
+  const double reach = gate + kCandidateSlackM;
+  Vec2 candidates_at = Vec2::Zero();
+  // The model on a grid of reach-sized cells, so each return looks only at the 3 × 3 cells
+  // around it.
+  const double grid_cell = reach * (1.0 + 1e-6);
+  model_grid_.clear();
   if (registrable) {
-    const double reach = 2.0 * gate * (1.0 + 1e-9);  // (the factor covers round-off)
+    for (const Surfel& s : state.model) model_grid_.emplace_back(cell_of(s.point_m, grid_cell), &s);
+    std::sort(model_grid_.begin(), model_grid_.end());
+  }
+  const auto gather_candidates = [&] {
+    candidates_.clear();
+    candidates_begin_.clear();
     for (const Vec2& point : points) {
       candidates_begin_.push_back(candidates_.size());
-      const Vec2 local = point - predicted;
-      for (std::size_t i = 0; i < state.model.size(); ++i) {
-        const Vec2 d = local - state.model[i].point_m;
-        if (std::abs(d.x()) <= reach && d.squaredNorm() <= reach * reach) candidates_.push_back(i);
+      const Vec2 local = point - predicted - candidates_at;
+      const std::int64_t i = cell_index(local.x(), grid_cell);
+      const std::int64_t j = cell_index(local.y(), grid_cell);
+      for (std::int64_t column = i - 1; column <= i + 1; ++column) {
+        const auto by_key = [](const auto& entry, std::int64_t key) { return entry.first < key; };
+        auto at = std::lower_bound(model_grid_.begin(), model_grid_.end(),
+                                   cell_key(column, j - 1), by_key);
+        const std::int64_t last = cell_key(column, j + 1);
+        for (; at != model_grid_.end() && at->first <= last; ++at) {
+          const Vec2 d = local - at->second->point_m;
+          if (d.squaredNorm() <= reach * reach) candidates_.push_back(at->second);
+        }
       }
     }
     candidates_begin_.push_back(candidates_.size());
-  }
-  for (int iteration = 0; registrable && iteration < 3; ++iteration) {
+  };
+  if (registrable) gather_candidates();
+  for (int iteration = 0; registrable && iteration < kIcpIterations; ++iteration) {
+    if ((correction - candidates_at).norm() > kCandidateSlackM * (1.0 - 1e-9)) {
+      candidates_at = correction;
+      gather_candidates();
+    }
     Eigen::Matrix2d a_next = Eigen::Matrix2d::Zero();
     Vec2 b_next = Vec2::Zero();
     int matched = 0;
@@ -206,7 +250,7 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
       const Surfel* nearest = nullptr;
       double nearest_squared = gate * gate;
       for (std::size_t k = candidates_begin_[p]; k < candidates_begin_[p + 1]; ++k) {
-        const Surfel& s = state.model[candidates_[k]];
+        const Surfel& s = *candidates_[k];
         const Vec2 d = local - s.point_m;
         if (std::abs(d.x()) > gate) continue;  // cheap reject first
         const double squared = d.squaredNorm();
@@ -240,8 +284,10 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
       a += lambda * e * e.transpose();
       b += e * e.dot(b_next);
     }
+    const Vec2 previous = correction;
     correction = (a / noise_m2 + position_information).ldlt().solve(b / noise_m2);
     if (correction.norm() > gate) return Registration::Mismatch;
+    if ((correction - previous).norm() < kIcpConvergedM) break;  // the matches would not change
   }
   // The filter update, in covariance form with the two measurements stacked: the registered
   // position (information a/σ², possibly singular) and the centroid's mean velocity (below).

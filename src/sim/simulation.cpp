@@ -183,6 +183,7 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
     std::vector<RobotSample> samples(count);
     for (std::size_t i = 0; i < count; ++i) {
       perceived[i].clear();
+      const auto perception_start = std::chrono::steady_clock::now();
       // Every robot scans in both modes: the raw points go to controllers that use them.
       other_robots.clear();
       other_velocities.clear();
@@ -205,7 +206,6 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
         for (const perception::EstimatedObstacle& e : trackers[i].estimates()) {
           perceived[i].push_back(
               {e.polygon, e.velocity_mps, e.acceleration_mps2, e.margin_m, e.confidence});
-          score_estimate(e, shapes, obstacle_velocities, other_robots, other_velocities, record);
         }
       } else {
         for (std::size_t o = 0; o < shapes.size(); ++o) {
@@ -213,6 +213,14 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
             perceived[i].push_back(
                 {shapes[o], obstacle_velocities[o], obstacle_accelerations[o], 0.0, 1.0});
           }
+        }
+      }
+      const double perception_time_s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - perception_start)
+              .count();
+      if (lidar_mode) {  // scored against the truth outside the timed part
+        for (const perception::EstimatedObstacle& e : trackers[i].estimates()) {
+          score_estimate(e, shapes, obstacle_velocities, other_robots, other_velocities, record);
         }
       }
       sensed_robots[i].clear();
@@ -239,6 +247,7 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
                     status,
                     outputs[i].mode,
                     std::chrono::duration<double>(stop - start).count(),
+                    perception_time_s,
                     outputs[i].safety_slack_m};
       if (static_cast<int>(i) == spec.trace_robot) {
         controllers[i]->trace(record.trace.emplace_back());

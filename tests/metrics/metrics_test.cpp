@@ -26,6 +26,7 @@ sim::RobotSample at(double x, double solve_ms,
   s.pose.position_m = Vec2(x, 0.0);
   s.point_m = s.pose.position_m;
   s.solve_time_s = solve_ms * 1e-3;
+  s.perception_time_s = 0.5 * solve_ms * 1e-3;
   s.status = status;
   return s;
 }
@@ -60,6 +61,8 @@ TEST(Metrics, HandComputedRun) {
   EXPECT_NEAR(m.avg_solve_time_ms, 2.0, 1e-12);  // (1 + 3 + 2 + 2) / 4
   EXPECT_NEAR(m.max_solve_time_ms, 3.0, 1e-12);
   EXPECT_NEAR(m.avg_step_solve_time_ms, 4.0, 1e-12);  // (4 + 4) / 2 steps
+  EXPECT_NEAR(m.avg_perception_time_ms, 1.0, 1e-12);  // half of each solve time
+  EXPECT_NEAR(m.max_perception_time_ms, 1.5, 1e-12);
   EXPECT_EQ(m.qp_fallbacks, 1);
   EXPECT_FALSE(m.deadlock);
   // Modes of the 4 robot-steps (the final instant has none): 3 nominal, 1 slack.
@@ -107,6 +110,8 @@ TEST(Metrics, JsonHasExactlyTheDocumentedKeys) {
                                       "avg_solve_time_ms",
                                       "max_solve_time_ms",
                                       "avg_step_solve_time_ms",
+                                      "avg_perception_time_ms",
+                                      "max_perception_time_ms",
                                       "qp_fallbacks",
                                       "slack_steps",
                                       "max_safety_slack_m",

@@ -39,6 +39,9 @@ struct RunMetrics {
   double avg_solve_time_ms = 0.0;  ///< mean controller step wall time per robot per step [ms]
   double max_solve_time_ms = 0.0;  ///< largest controller step wall time [ms]
   double avg_step_solve_time_ms = 0.0;  ///< mean over steps of the robots' summed step times [ms]
+  double avg_perception_time_ms =
+      0.0;  ///< mean scan-and-estimation wall time per robot per step [ms]
+  double max_perception_time_ms = 0.0;  ///< largest scan-and-estimation wall time [ms]
   int qp_fallbacks = 0;                 ///< controller steps that returned SafeFallback
   int slack_steps = 0;                  ///< controller steps that softened a safety constraint
   double max_safety_slack_m = 0.0;      ///< the largest such slack [m]

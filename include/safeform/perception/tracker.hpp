@@ -11,6 +11,7 @@
 /// reported as it builds up.
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -145,12 +146,13 @@ class ObstacleTracker {
   std::vector<Surfel> surfels_;
   std::vector<PrefixMoments> prefix_;
   // Scratch of the model and memory updates.
-  std::vector<std::pair<std::pair<double, double>, std::size_t>> cell_scratch_;
+  std::vector<std::pair<std::int64_t, std::size_t>> cell_scratch_;
   std::vector<Surfel> surfel_scratch_;
   std::vector<Remembered> memory_scratch_;
   // Scratch of the registration: each return's candidate surfels, those of return p at
   // [candidates_begin_[p], candidates_begin_[p + 1]).
-  std::vector<std::size_t> candidates_;
+  std::vector<const Surfel*> candidates_;
+  std::vector<std::pair<std::int64_t, const Surfel*>> model_grid_;  // (cell key, surfel), sorted
   std::vector<std::size_t> candidates_begin_;
   int next_id_ = 0;
 };

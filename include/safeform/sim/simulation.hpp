@@ -72,6 +72,7 @@ struct RobotSample {
   control::StepStatus status = control::StepStatus::Ok;  ///< controller outcome
   std::string_view mode;                                 ///< controller mode (static string)
   double solve_time_s = 0.0;                             ///< wall time of the controller step [s]
+  double perception_time_s = 0.0;  ///< wall time of the robot's scan and obstacle estimation [s]
   double safety_slack_m = 0.0;  ///< slack the controller put on a safety constraint [m]
 };
 
