@@ -160,8 +160,8 @@ void bm_tracker_over_run(benchmark::State& state, const std::string& scenario_fi
     benchmark::DoNotOptimize(tracker.estimates().data());
   }
   timer.publish(state);
-  const auto updates = static_cast<double>(state.iterations()) *
-                       static_cast<double>(run.scans.size());
+  const auto updates =
+      static_cast<double>(state.iterations()) * static_cast<double>(run.scans.size());
   state.counters["tracks"] = static_cast<double>(tracks) / updates;
 }
 BENCHMARK_CAPTURE(bm_tracker_over_run, o2_n4, std::string("table1_o2_n4.yaml"))

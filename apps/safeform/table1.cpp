@@ -228,15 +228,14 @@ int run_table1(const Table1Options& options) {
     for (std::size_t k = 0; k < 7; ++k) row += fmt::format(" {} ({}) |", ours[k], paper[k]);
     md += row + fmt::format(" {} | {} |\n", m.collisions, m.qp_fallbacks);
     const auto number = [](double v) { return std::isfinite(v) ? fmt::format("{}", v) : ""; };
-    csv +=
-        fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                    kScenarios[jobs[j].scenario].file, m.controller, m.perception,
-                    m.deadlock ? "fail" : (m.time_to_goal_s ? number(*m.time_to_goal_s) : "NR"),
-                    m.final_formation_error_m, m.avg_formation_error_m,
-                    number(m.min_robot_obstacle_distance_m), number(m.min_robot_robot_distance_m),
-                    m.avg_solve_time_ms, m.max_solve_time_ms, m.collisions, m.qp_fallbacks,
-                    m.slack_steps, m.avg_message_bytes, m.reached_goal, m.deadlock,
-                    m.avg_perception_time_ms, m.max_perception_time_ms);
+    csv += fmt::format(
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", kScenarios[jobs[j].scenario].file,
+        m.controller, m.perception,
+        m.deadlock ? "fail" : (m.time_to_goal_s ? number(*m.time_to_goal_s) : "NR"),
+        m.final_formation_error_m, m.avg_formation_error_m, number(m.min_robot_obstacle_distance_m),
+        number(m.min_robot_robot_distance_m), m.avg_solve_time_ms, m.max_solve_time_ms,
+        m.collisions, m.qp_fallbacks, m.slack_steps, m.avg_message_bytes, m.reached_goal,
+        m.deadlock, m.avg_perception_time_ms, m.max_perception_time_ms);
     for (const std::string& p : paper) csv += "," + (p == "–" ? std::string() : p);
     csv += "\n";
   }

@@ -224,8 +224,8 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
       const std::int64_t j = cell_index(local.y(), grid_cell);
       for (std::int64_t column = i - 1; column <= i + 1; ++column) {
         const auto by_key = [](const auto& entry, std::int64_t key) { return entry.first < key; };
-        auto at = std::lower_bound(model_grid_.begin(), model_grid_.end(),
-                                   cell_key(column, j - 1), by_key);
+        auto at = std::lower_bound(model_grid_.begin(), model_grid_.end(), cell_key(column, j - 1),
+                                   by_key);
         const std::int64_t last = cell_key(column, j + 1);
         for (; at != model_grid_.end() && at->first <= last; ++at) {
           const Vec2 d = local - at->second->point_m;
@@ -333,8 +333,8 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
 }
 
 void ObstacleTracker::restart(TrackState& state, const Vec2& centroid_m,
-                              const std::vector<Surfel>& seen, double time_s) {
-  state.state.setZero();
+                              const std::vector<Surfel>& seen, double time_s, bool keep_motion) {
+  if (!keep_motion) state.state.setZero();
   state.state.head<2>() = centroid_m;
   const double sv = params_.initial_velocity_sigma_mps;
   const double sa = params_.initial_acceleration_sigma_mps2;
@@ -402,7 +402,7 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
                      .updates = 1,
                      .last_seen_s = time_s,
                      .slow_since_s = time_s};
-      restart(fresh, centres[c], seen, time_s);
+      restart(fresh, centres[c], seen, time_s, false);
       cluster_state[c] = static_cast<int>(states_.size());
       states_.push_back(std::move(fresh));
       continue;
@@ -411,10 +411,14 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     Track& t = state.track;
     const double dt = time_s - t.last_seen_s;
     predict(state, dt);
-    if (correct(state, points, centres[c] - t.centroid_m, dt) == Registration::Mismatch) {
-      // The scan no longer fits the model (the motion estimate ran off, or the outline changed):
-      // start the model and the motion estimate again from this scan.
-      restart(state, centres[c], seen, time_s);
+    const Vec2 centroid_shift = centres[c] - t.centroid_m;
+    const Vec2 predicted_shift = dt * t.velocity_mps;
+    if (correct(state, points, centroid_shift, dt) == Registration::Mismatch) {
+      // The scan no longer fits the model: the outline changed (an occlusion, a merge), or the
+      // motion estimate ran off. Start the model again from this scan, and the motion estimate
+      // too unless the centroid moved as it predicted (a mover keeps its velocity).
+      const bool motion_fits = (centroid_shift - predicted_shift).norm() <= params_.centroid_gate_m;
+      restart(state, centres[c], seen, time_s, motion_fits);
     }
     if (const double speed = state.state.segment<2>(2).norm(); speed > params_.max_speed_mps) {
       state.state.segment<2>(2) *= params_.max_speed_mps / speed;

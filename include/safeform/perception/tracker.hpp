@@ -126,9 +126,10 @@ class ObstacleTracker {
   /// centroid's shift over the last dt_s.
   [[nodiscard]] Registration correct(TrackState& state, const std::vector<Vec2>& points,
                                      const Vec2& centroid_shift_m, double dt_s);
-  /// Starts the model frame at `centroid_m`, at rest with the initial uncertainty, with `seen`.
+  /// Starts the model frame at `centroid_m` with the initial uncertainty and the model `seen`;
+  /// at rest, or with the current velocity and acceleration when `keep_motion`.
   void restart(TrackState& state, const Vec2& centroid_m, const std::vector<Surfel>& seen,
-               double time_s);
+               double time_s, bool keep_motion);
   void remember_surface(TrackState& state, const std::vector<Surfel>& seen, double time_s);
 
   TrackerParams params_;
