@@ -72,6 +72,22 @@ if(SAFEFORM_BUILD_APPS)
   add_test(NAME cli_validate COMMAND safeform_cli validate
                                      ${PROJECT_SOURCE_DIR}/scenarios/narrow_passage.yaml)
   set_tests_properties(cli_validate PROPERTIES LABELS cli PASS_REGULAR_EXPRESSION ": valid: ")
+  add_test(NAME cli_run_start_jitter
+           COMMAND safeform_cli run ${PROJECT_SOURCE_DIR}/scenarios/narrow_passage.yaml --steps 50
+                   --start-jitter 0.01 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_jitter)
+  set_tests_properties(cli_run_start_jitter PROPERTIES LABELS cli
+                       PASS_REGULAR_EXPRESSION "perception \\(scan and estimation\\) per robot-step")
+  add_test(NAME cli_run_negative_start_jitter
+           COMMAND safeform_cli run ${PROJECT_SOURCE_DIR}/scenarios/narrow_passage.yaml
+                   --start-jitter -0.01 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_jitter_bad)
+  set_tests_properties(cli_run_negative_start_jitter PROPERTIES LABELS cli
+                       PASS_REGULAR_EXPRESSION "--start-jitter must be a finite distance")
+  add_test(NAME robustness_script
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/robustness --seeds 1 --jitter-draws 1 --jobs 1
+                   --scenarios ${PROJECT_SOURCE_DIR}/scenarios/narrow_passage.yaml
+                   --bin $<TARGET_FILE:safeform_cli> --out ${CMAKE_CURRENT_BINARY_DIR}/robustness)
+  set_tests_properties(robustness_script PROPERTIES LABELS cli
+                       PASS_REGULAR_EXPRESSION "robustness: oracle, starts jittered by up to ±0.01 m, draws 1-1: 0 of 1 runs")
   add_test(NAME cli_unknown_controller
            COMMAND safeform_cli run ${PROJECT_SOURCE_DIR}/scenarios/narrow_passage.yaml
                    --controller nope --out ${CMAKE_CURRENT_BINARY_DIR}/cli_unknown)

@@ -44,6 +44,9 @@ int run_cli(int argc, char** argv) {
   run_cmd->add_option("--seed", run.seed, "Seed (overrides the file)");
   run_cmd->add_option("--perception", run.perception,
                       "Perception mode, oracle or lidar (overrides the file)");
+  run_cmd->add_option("--start-jitter", run.start_jitter_m,
+                      "Move each start by a uniform draw of up to this many metres per axis, "
+                      "from the run's seed (robustness sweeps)");
   run_cmd->add_option("--trace", run.trace_robot,
                       "Write this robot's per-step controller internals to trace_robot<N>.jsonl");
 

@@ -4,12 +4,14 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "safeform/core/error.hpp"
+#include "safeform/core/random.hpp"
 #include "safeform/metrics/metrics.hpp"
 #include "safeform/scenario/scenario.hpp"
 #include "svg.hpp"
@@ -40,6 +42,9 @@ sim::Perception perception_option(const std::string& name) {
 }
 
 namespace {
+
+/// Random stream of --start-jitter (apart from the simulator's streams of the same seed).
+constexpr std::uint64_t kStartJitterStream = 0x6A6974;
 
 std::string trajectory_csv(const sim::RunRecord& record) {
   std::string csv = "t_s,robot,x_m,y_m,theta_rad,ux_mps,uy_mps,mode\n";
@@ -119,6 +124,16 @@ int run_scenario(const RunOptions& options) {
   if (options.seed) {
     if (*options.seed < 0) throw Error("--seed must be >= 0");
     s.simulation.seed = static_cast<std::uint64_t>(*options.seed);
+  }
+  if (options.start_jitter_m) {
+    if (!(*options.start_jitter_m >= 0.0) || !std::isfinite(*options.start_jitter_m)) {
+      throw Error("--start-jitter must be a finite distance >= 0 m");
+    }
+    Rng rng = Rng::derive(s.simulation.seed, kStartJitterStream);
+    for (Pose2& start : s.simulation.starts) {
+      const double jitter = *options.start_jitter_m;
+      start.position_m += Vec2(rng.uniform(-jitter, jitter), rng.uniform(-jitter, jitter));
+    }
   }
   if (options.trace_robot) s.simulation.trace_robot = *options.trace_robot;
   if (options.perception) s.simulation.perception = perception_option(*options.perception);

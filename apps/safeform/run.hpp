@@ -19,6 +19,8 @@ struct RunOptions {
   std::optional<long long> seed;          ///< overrides the scenario's seed
   std::optional<int> trace_robot;         ///< write this robot's controller internals
   std::optional<std::string> perception;  ///< overrides the scenario's perception mode
+  /// moves each start by up to this much per axis [m], uniformly, drawn from the run's seed
+  std::optional<double> start_jitter_m;
 };
 
 /// Writes `text` to `path`. @throws safeform::Error naming the file if it cannot be written.
