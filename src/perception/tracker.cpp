@@ -133,7 +133,7 @@ void ObstacleTracker::compute_surfels(const std::vector<Vec2>& points, double ti
   if (points.size() < 3) return;
   const std::size_t n = points.size();
   prefix_.assign(n + 1, PrefixMoments{});
-  const Vec2 reference = points.front();
+  const Vec2& reference = points.front();
   for (std::size_t i = 0; i < n; ++i) {
     const Vec2 q = points[i] - reference;
     const PrefixMoments& before = prefix_[i];

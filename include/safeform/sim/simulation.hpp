@@ -73,7 +73,7 @@ struct RobotSample {
   std::string_view mode;                                 ///< controller mode (static string)
   double solve_time_s = 0.0;                             ///< wall time of the controller step [s]
   double perception_time_s = 0.0;  ///< wall time of the robot's scan and obstacle estimation [s]
-  double safety_slack_m = 0.0;  ///< slack the controller put on a safety constraint [m]
+  double safety_slack_m = 0.0;     ///< slack the controller put on a safety constraint [m]
 };
 
 /// The recorded run: samples[k][i] is robot i at time_s[k]. The last instant is the final state,
