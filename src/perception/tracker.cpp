@@ -46,9 +46,12 @@ std::int64_t cell_key(std::int64_t i, std::int64_t j) {
          (std::clamp(j, -kLimit, kLimit) + (std::int64_t{1} << 31));
 }
 
-/// Index of the grid line at or below `v` in a grid of `cell_m` [m].
+/// Index of the grid line at or below `v` in a grid of `cell_m` [m]: ⌊v / cell_m⌋, clamped to
+/// ±10¹⁸ (without a libm call; this is on the tracker's hot path).
 std::int64_t cell_index(double v, double cell_m) {
-  return static_cast<std::int64_t>(std::clamp(std::floor(v / cell_m), -1e18, 1e18));
+  const double q = std::clamp(v / cell_m, -1e18, 1e18);
+  const auto truncated = static_cast<std::int64_t>(q);
+  return q < static_cast<double>(truncated) ? truncated - 1 : truncated;
 }
 
 /// Key of the cell holding `point_m` in a grid of `cell_m` squares.
