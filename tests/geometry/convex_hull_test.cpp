@@ -8,6 +8,7 @@
 #include <boost/geometry/geometries/point_xy.hpp>
 #include <boost/geometry/geometries/polygon.hpp>
 #include <limits>
+#include <optional>
 
 #include "safeform/core/error.hpp"
 #include "safeform/core/random.hpp"
@@ -34,6 +35,26 @@ TEST(ConvexHull, DegenerateSets) {
   EXPECT_EQ(convex_hull(std::vector<Vec2>{{2, 2}, {0, 0}, {1, 1}, {3, 3}}),
             (std::vector<Vec2>{{0, 0}, {3, 3}}));
   EXPECT_THROW((void)convex_hull(std::vector<Vec2>{{0, 0}, {std::nan(""), 1}, {1, 0}}), Error);
+}
+
+TEST(ConvexHull, HullOfGivesTheSamePolygonAsValidatingTheHull) {
+  const std::vector<Vec2> points{{0.5, 0.5}, {1, 1}, {0, 0}, {1, 0}, {0, 1}, {0.2, 0.7}};
+  const std::optional<Polygon> fast = Polygon::hull_of(points);
+  ASSERT_TRUE(fast.has_value());
+  const Polygon checked(convex_hull(points));  // validated by the constructor
+  EXPECT_EQ(fast->vertices(), checked.vertices());
+  EXPECT_DOUBLE_EQ(fast->area_m2(), 1.0);
+  for (std::size_t i = 0; i < fast->size(); ++i) {
+    EXPECT_EQ(fast->edge_normal(i), checked.edge_normal(i));
+  }
+  EXPECT_EQ(fast->bounds().min_m, checked.bounds().min_m);
+  EXPECT_EQ(fast->bounds().max_m, checked.bounds().max_m);
+  // Too few hull vertices, or no more area than asked for: nothing.
+  EXPECT_FALSE(Polygon::hull_of(std::vector<Vec2>{{0, 0}, {1, 1}, {2, 2}}).has_value());
+  EXPECT_FALSE(Polygon::hull_of(std::vector<Vec2>{{1, 2}}).has_value());
+  EXPECT_FALSE(Polygon::hull_of(points, 1.0).has_value());
+  EXPECT_TRUE(Polygon::hull_of(points, 0.99).has_value());
+  EXPECT_THROW((void)Polygon::hull_of(std::vector<Vec2>{{0, 0}, {std::nan(""), 1}, {1, 0}}), Error);
 }
 
 TEST(ConvexHullProperty, MatchesBoostGeometryAndContainsEveryPoint) {
