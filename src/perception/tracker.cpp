@@ -415,12 +415,12 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     const double dt = time_s - t.last_seen_s;
     predict(state, dt);
     const Vec2 centroid_shift = centres[c] - t.centroid_m;
-    const Vec2 predicted_shift = dt * t.velocity_mps;
     if (correct(state, points, centroid_shift, dt) == Registration::Mismatch) {
       // The scan no longer fits the model: the outline changed (an occlusion, a merge), or the
       // motion estimate ran off. Start the model again from this scan, and the motion estimate
-      // too unless the centroid moved as it predicted (a mover keeps its velocity).
-      const bool motion_fits = (centroid_shift - predicted_shift).norm() <= params_.centroid_gate_m;
+      // too unless the centroid moved as the last velocity predicted (a mover keeps its velocity).
+      const bool motion_fits =
+          (centroid_shift - dt * t.velocity_mps).norm() <= params_.centroid_gate_m;
       restart(state, centres[c], seen, time_s, motion_fits);
     }
     if (const double speed = state.state.segment<2>(2).norm(); speed > params_.max_speed_mps) {
