@@ -52,10 +52,6 @@ void LidarParams::validate() const {
                     "dropout_probability", "in [0, 1)");
 }
 
-Vec2 Scan::point_m(std::size_t k) const {
-  return sensor_pose.position_m + ranges_m[k] * direction(k);
-}
-
 Lidar::Lidar(LidarParams params) : params_(std::move(params)) {
   params_.validate();
 }

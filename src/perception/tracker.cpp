@@ -8,8 +8,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 #include "safeform/core/error.hpp"
+#include "safeform/geometry/point_grid.hpp"
 
 namespace safeform::perception {
 namespace {
@@ -27,9 +29,12 @@ constexpr double kOriginVarianceM2 = 1e-8;
 constexpr int kIcpIterations = 3;
 constexpr double kIcpConvergedM = 1e-4;
 
-/// Slack of the registration's candidate surfels beyond the gate [m]: they are gathered again when
-/// the correction moves farther than this.
-constexpr double kCandidateSlackM = 0.01;
+/// Slack of the registration's matching [m]: a return's match is known to stand while the
+/// correction moves less than this (and less than the gaps to the runner-up and to the gate).
+constexpr double kMatchSlackM = 0.01;
+
+/// Safety margin of that test against rounding [m].
+constexpr double kMatchStableMarginM = 1e-9;
 
 /// A scan registers against a track's model only if at least this fraction of its returns match.
 constexpr double kMinMatchedFraction = 0.3;
@@ -46,38 +51,40 @@ std::int64_t cell_key(std::int64_t i, std::int64_t j) {
          (std::clamp(j, -kLimit, kLimit) + (std::int64_t{1} << 31));
 }
 
-/// Index of the grid line at or below `v` in a grid of `cell_m` [m]: ⌊v / cell_m⌋, clamped to
-/// ±10¹⁸ (without a libm call; this is on the tracker's hot path).
-std::int64_t cell_index(double v, double cell_m) {
-  const double q = std::clamp(v / cell_m, -1e18, 1e18);
-  const auto truncated = static_cast<std::int64_t>(q);
-  return q < static_cast<double>(truncated) ? truncated - 1 : truncated;
-}
-
 /// Key of the cell holding `point_m` in a grid of `cell_m` squares.
 std::int64_t cell_of(const Vec2& point_m, double cell_m) {
-  return cell_key(cell_index(point_m.x(), cell_m), cell_index(point_m.y(), cell_m));
+  return cell_key(geometry::grid_index(point_m.x(), cell_m),
+                  geometry::grid_index(point_m.y(), cell_m));
 }
 
-/// Adds each of `fresh` to `items`, replacing the item already in its cell: one item per cell, the
-/// newest kept, the items' order unchanged and new cells appended in order. `cell_of_item` gives an
-/// item's cell key; `cells` is scratch.
-template <class Item, class CellOf>
+/// Adds each of `fresh` to `items`, replacing the item already in its cell: one item per cell
+/// (Item::cell, a cell key), the newest kept, the items' order unchanged and new cells appended in
+/// order. `table` is scratch: an open-addressing table from cell keys to item indices.
+template <class Item>
 void keep_newest_in_cell(std::vector<Item>& items, std::span<const Item> fresh,
-                         const CellOf& cell_of_item,
-                         std::vector<std::pair<std::int64_t, std::size_t>>& cells) {
-  cells.clear();
-  for (std::size_t i = 0; i < items.size(); ++i) cells.emplace_back(cell_of_item(items[i]), i);
-  std::sort(cells.begin(), cells.end());
+                         std::vector<std::pair<std::int64_t, std::size_t>>& table) {
+  constexpr std::int64_t kEmpty = std::numeric_limits<std::int64_t>::min();  // no cell_key
+  int bits = 4;
+  while ((std::size_t{1} << bits) < 2 * (items.size() + fresh.size())) ++bits;
+  const std::size_t mask = (std::size_t{1} << bits) - 1;
+  table.assign(mask + 1, {kEmpty, 0});
+  // Fibonacci hashing, then linear probing.
+  const auto slot = [&](std::int64_t cell) -> std::pair<std::int64_t, std::size_t>& {
+    std::size_t at = static_cast<std::size_t>(
+        (static_cast<std::uint64_t>(cell) * 0x9E3779B97F4A7C15ULL) >> (64 - bits));
+    while (table[at].first != kEmpty && table[at].first != cell) at = (at + 1) & mask;
+    return table[at];
+  };
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    auto& entry = slot(items[i].cell);
+    if (entry.first == kEmpty) entry = {items[i].cell, i};
+  }
   for (const Item& item : fresh) {
-    const std::int64_t cell = cell_of_item(item);
-    const auto at =
-        std::lower_bound(cells.begin(), cells.end(), cell,
-                         [](const auto& entry, std::int64_t c) { return entry.first < c; });
-    if (at != cells.end() && at->first == cell) {
-      items[at->second] = item;
+    auto& entry = slot(item.cell);
+    if (entry.first == item.cell) {
+      items[entry.second] = item;
     } else {
-      cells.insert(at, {cell, items.size()});
+      entry = {item.cell, items.size()};
       items.push_back(item);
     }
   }
@@ -203,69 +210,63 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
   Vec2 b = Vec2::Zero();
   const bool registrable =
       !state.model.empty() && static_cast<int>(points.size()) >= params_.min_registration_points;
-  // Each return's candidates: the surfels within gate + kCandidateSlackM of it at the correction
-  // `candidates_at`. Every match at a correction within kCandidateSlackM of that is among them;
-  // they are gathered again when the correction moves farther.
+  // The model on a grid whose 5 × 5 cells around a return hold every surfel within
+  // gate + kMatchSlackM of it (at least), so a match is known to stand while the correction moves
+  // less than the slack.
   const double gate = params_.registration_gate_m;
-  const double reach = gate + kCandidateSlackM;
-  Vec2 candidates_at = Vec2::Zero();
-  // The model on a grid of reach-sized cells, so each return looks only at the 3 × 3 cells
-  // around it.
-  const double grid_cell = reach * (1.0 + 1e-6);
-  model_grid_.clear();
   if (registrable) {
-    for (const Surfel& s : state.model) model_grid_.emplace_back(cell_of(s.point_m, grid_cell), &s);
-    std::sort(model_grid_.begin(), model_grid_.end());
+    model_points_.clear();
+    for (const Surfel& s : state.model) model_points_.push_back(s.point_m);
+    model_grid_.build(model_points_, 0.5 * (gate + kMatchSlackM));
   }
-  const auto gather_candidates = [&] {
-    candidates_.clear();
-    candidates_begin_.clear();
-    for (const Vec2& point : points) {
-      candidates_begin_.push_back(candidates_.size());
-      const Vec2 local = point - predicted - candidates_at;
-      const std::int64_t i = cell_index(local.x(), grid_cell);
-      const std::int64_t j = cell_index(local.y(), grid_cell);
-      for (std::int64_t column = i - 1; column <= i + 1; ++column) {
-        const auto by_key = [](const auto& entry, std::int64_t key) { return entry.first < key; };
-        auto at = std::lower_bound(model_grid_.begin(), model_grid_.end(), cell_key(column, j - 1),
-                                   by_key);
-        const std::int64_t last = cell_key(column, j + 1);
-        for (; at != model_grid_.end() && at->first <= last; ++at) {
-          const Vec2 d = local - at->second->point_m;
-          if (d.squaredNorm() <= reach * reach) candidates_.push_back(at->second);
-        }
-      }
+  const double covered = 2.0 * model_grid_.cell_m();  // no unvisited surfel is nearer [m]
+  // Matches the return `point` at the current correction: its nearest surfel within the gate, and
+  // how far the correction may move before that could change (the nearer of half the gap to the
+  // runner-up and the distance to the gate; for no match, how far the nearest is beyond the gate).
+  const auto match = [&](const Vec2& point, Vec2 correction_now, Match& m) {
+    const Vec2 local = point - predicted - correction_now;
+    const Surfel* nearest = nullptr;
+    double nearest_squared = std::numeric_limits<double>::infinity();
+    double runner_up_squared = std::numeric_limits<double>::infinity();
+    model_grid_.for_each_near(local, 2, [&](std::size_t k, const Vec2& at) {
+      const double squared = (local - at).squaredNorm();
+      const bool nearer = squared <= nearest_squared;
+      runner_up_squared = std::min(runner_up_squared, nearer ? nearest_squared : squared);
+      nearest_squared = nearer ? squared : nearest_squared;
+      nearest = nearer ? &state.model[k] : nearest;
+    });
+    const double distance = std::min(std::sqrt(nearest_squared), covered);
+    const double runner_up = std::min(std::sqrt(runner_up_squared), covered);
+    m.at = correction_now;
+    if (nearest_squared <= gate * gate) {
+      m.surfel = nearest;
+      m.stable_m = std::min(0.5 * (runner_up - distance), gate - distance) - kMatchStableMarginM;
+    } else {
+      m.surfel = nullptr;
+      m.stable_m = distance - gate - kMatchStableMarginM;
     }
-    candidates_begin_.push_back(candidates_.size());
   };
-  if (registrable) gather_candidates();
+  matches_.assign(points.size(), Match{});
   for (int iteration = 0; registrable && iteration < kIcpIterations; ++iteration) {
-    if ((correction - candidates_at).norm() > kCandidateSlackM * (1.0 - 1e-9)) {
-      candidates_at = correction;
-      gather_candidates();
+    // Returns whose match provably stands keep it; the others are matched again. When none is,
+    // the solution below would repeat the last one: the ICP has converged.
+    bool rematched = false;
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      Match& m = matches_[p];
+      if (iteration > 0 && (correction - m.at).norm() < m.stable_m) continue;
+      match(points[p], correction, m);
+      rematched = true;
     }
+    if (!rematched) break;
     Eigen::Matrix2d a_next = Eigen::Matrix2d::Zero();
     Vec2 b_next = Vec2::Zero();
     int matched = 0;
     for (std::size_t p = 0; p < points.size(); ++p) {
-      const Vec2& point = points[p];
-      const Vec2 local = point - predicted - correction;
-      const Surfel* nearest = nullptr;
-      double nearest_squared = gate * gate;
-      for (std::size_t k = candidates_begin_[p]; k < candidates_begin_[p + 1]; ++k) {
-        const Surfel& s = *candidates_[k];
-        const Vec2 d = local - s.point_m;
-        if (std::abs(d.x()) > gate) continue;  // cheap reject first
-        const double squared = d.squaredNorm();
-        if (squared <= nearest_squared) {
-          nearest_squared = squared;
-          nearest = &s;
-        }
-      }
+      const Surfel* nearest = matches_[p].surfel;
       if (nearest == nullptr) continue;
       const Vec2& n = nearest->normal;
       a_next += n * n.transpose();
-      b_next += n * n.dot(point - predicted - nearest->point_m);
+      b_next += n * n.dot(points[p] - predicted - nearest->point_m);
       ++matched;
     }
     if (matched < params_.min_registration_points ||
@@ -353,10 +354,11 @@ void ObstacleTracker::remember_surface(TrackState& state, const std::vector<Surf
   const Vec2 origin = state.state.head<2>();
   const double cell = params_.model_cell_m;
   surfel_scratch_.clear();
-  for (const Surfel& s : seen) surfel_scratch_.push_back({s.point_m - origin, s.normal, s.seen_s});
-  keep_newest_in_cell(
-      state.model, std::span<const Surfel>(surfel_scratch_),
-      [cell](const Surfel& m) { return cell_of(m.point_m, cell); }, cell_scratch_);
+  for (const Surfel& s : seen) {
+    const Vec2 local = s.point_m - origin;
+    surfel_scratch_.push_back({local, s.normal, s.seen_s, cell_of(local, cell)});
+  }
+  keep_newest_in_cell(state.model, std::span<const Surfel>(surfel_scratch_), cell_scratch_);
   std::erase_if(state.model, [&](const Surfel& m) { return time_s - m.seen_s > params_.memory_s; });
 }
 
@@ -454,10 +456,10 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     }
     if (time_s - state.track.slow_since_s < params_.static_confirm_s) continue;  // not yet static
     memory_scratch_.clear();
-    for (const Vec2& p : clusters[c].points_m) memory_scratch_.push_back({p, sensor, time_s});
-    keep_newest_in_cell(
-        state.memory, std::span<const Remembered>(memory_scratch_),
-        [cell](const Remembered& r) { return cell_of(r.point_m, cell); }, cell_scratch_);
+    for (const Vec2& p : clusters[c].points_m) {
+      memory_scratch_.push_back({p, sensor, time_s, cell_of(p, cell)});
+    }
+    keep_newest_in_cell(state.memory, std::span<const Remembered>(memory_scratch_), cell_scratch_);
   }
   for (TrackState& state : states_) {
     std::erase_if(state.memory,

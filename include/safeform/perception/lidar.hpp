@@ -53,7 +53,9 @@ struct Scan {
   /// World direction of beam k (unit).
   [[nodiscard]] const Vec2& direction(std::size_t k) const { return directions[k]; }
   /// World point of beam k's return [m]; @pre hit(k).
-  [[nodiscard]] Vec2 point_m(std::size_t k) const;
+  [[nodiscard]] Vec2 point_m(std::size_t k) const {
+    return sensor_pose.position_m + ranges_m[k] * direction(k);
+  }
 
   /// The range of a beam that returned nothing.
   static constexpr double kNoReturn = std::numeric_limits<double>::infinity();

@@ -15,6 +15,7 @@
 #include <span>
 #include <vector>
 
+#include "safeform/geometry/point_grid.hpp"
 #include "safeform/geometry/polygon.hpp"
 #include "safeform/geometry/raycast.hpp"
 #include "safeform/perception/clustering.hpp"
@@ -97,11 +98,13 @@ class ObstacleTracker {
     Vec2 point_m;
     Vec2 viewpoint_m;  // where it was seen from: the obstacle lies beyond it
     double seen_s;
+    std::int64_t cell;  // key of its memory cell
   };
   struct Surfel {  // a return with its local surface normal
     Vec2 point_m;
     Vec2 normal;
     double seen_s;
+    std::int64_t cell = 0;  // key of its model cell (in a track's model)
   };
   using Matrix6d = Eigen::Matrix<double, 6, 6>;
   using Vector6d = Eigen::Matrix<double, 6, 1>;
@@ -150,11 +153,15 @@ class ObstacleTracker {
   std::vector<std::pair<std::int64_t, std::size_t>> cell_scratch_;
   std::vector<Surfel> surfel_scratch_;
   std::vector<Remembered> memory_scratch_;
-  // Scratch of the registration: each return's candidate surfels, those of return p at
-  // [candidates_begin_[p], candidates_begin_[p + 1]).
-  std::vector<const Surfel*> candidates_;
-  std::vector<std::pair<std::int64_t, const Surfel*>> model_grid_;  // (cell key, surfel), sorted
-  std::vector<std::size_t> candidates_begin_;
+  struct Match {  // a return's nearest surfel within the registration gate, if any
+    const Surfel* surfel = nullptr;
+    Vec2 at = Vec2::Zero();  // the correction it was found at
+    double stable_m = -1.0;  // it stands while the correction stays this close to `at`
+  };
+  // Scratch of the registration: the model's points, their grid, each return's match.
+  std::vector<Vec2> model_points_;
+  geometry::PointGrid model_grid_;
+  std::vector<Match> matches_;
   int next_id_ = 0;
 };
 
