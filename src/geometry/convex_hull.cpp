@@ -11,12 +11,9 @@ std::vector<Vec2> convex_hull(std::span<const Vec2> points_m) {
   if (!std::all_of(sorted.begin(), sorted.end(), [](const Vec2& p) { return p.allFinite(); })) {
     throw Error("convex_hull: every point must be finite");
   }
-  const auto lexicographic = [](const Vec2& a, const Vec2& b) {
+  std::sort(sorted.begin(), sorted.end(), [](const Vec2& a, const Vec2& b) {
     return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  };
-  if (!std::is_sorted(sorted.begin(), sorted.end(), lexicographic)) {
-    std::sort(sorted.begin(), sorted.end(), lexicographic);
-  }
+  });
   sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
   if (sorted.size() < 3) return sorted;
 

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <iterator>
 #include <optional>
 
 #include "safeform/core/error.hpp"
@@ -38,48 +37,18 @@ void split(std::span<const Vec2> points, std::size_t first, std::size_t last, do
   split(points, worst, last, tolerance, cuts);
 }
 
-/// Whether a precedes b in x, then y.
-bool lexicographically_before(const Vec2& a, const Vec2& b) {
-  return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-}
-
-/// Sets `out` to the points of `first` and `second` in lexicographic order when each is already
-/// ordered (either way round), by merging; otherwise to both as they are.
-void merge_if_ordered(std::vector<Vec2>& first, std::vector<Vec2>& second, std::vector<Vec2>& out) {
-  const auto order = [](std::vector<Vec2>& run) {
-    if (run.size() > 1 && lexicographically_before(run.back(), run.front())) {
-      std::reverse(run.begin(), run.end());
-    }
-    return std::is_sorted(run.begin(), run.end(), lexicographically_before);
-  };
-  out.clear();
-  if (order(first) && order(second)) {
-    std::merge(first.begin(), first.end(), second.begin(), second.end(), std::back_inserter(out),
-               lexicographically_before);
-  } else {
-    out.insert(out.end(), first.begin(), first.end());
-    out.insert(out.end(), second.begin(), second.end());
-  }
-}
-
 /// Convex hull of the points and their copies pushed `depth` away from the sensor; a square when
 /// that is degenerate (one point, or points along a beam).
 geometry::Polygon piece(std::span<const Vec2> points, std::span<const Vec2> viewpoints,
                         double depth) {
-  // A face seen from one side is usually ordered along x or y, and so are its pushed copies: the
-  // two runs merge into the hull's sorted order without a sort.
-  std::vector<Vec2> face(points.begin(), points.end());
-  std::vector<Vec2> pushed;
-  pushed.reserve(points.size());
+  std::vector<Vec2> cloud(points.begin(), points.end());
+  cloud.reserve(2 * points.size());
   for (std::size_t i = 0; i < points.size(); ++i) {
     const Vec2& p = points[i];
     const Vec2 away = p - viewpoints[i];
     const double n = away.norm();
-    pushed.push_back(p + (n > 1e-12 ? Vec2(away / n) : Vec2::UnitX()) * depth);
+    cloud.push_back(p + (n > 1e-12 ? Vec2(away / n) : Vec2::UnitX()) * depth);
   }
-  std::vector<Vec2> cloud;
-  cloud.reserve(2 * points.size());
-  merge_if_ordered(face, pushed, cloud);
   if (std::optional<geometry::Polygon> hull =
           geometry::Polygon::hull_of(cloud, 0.5e-4 * depth * depth)) {
     return std::move(*hull);
@@ -135,8 +104,7 @@ std::vector<Cluster> cluster_scan(const Scan& scan, std::span<const geometry::Di
     }
     current = Cluster{};
   };
-  for (std::size_t i = 0; i < beams; ++i) {
-    const std::size_t k = (start + i) % beams;
+  for (std::size_t i = 0, k = start; i < beams; ++i, k = k + 1 == beams ? 0 : k + 1) {
     if (!usable[k]) {
       ++gap;
       if (gap > params.max_gap_beams && !current.beams.empty()) close();

@@ -219,22 +219,31 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
     for (const Surfel& s : state.model) model_points_.push_back(s.point_m);
     model_grid_.build(model_points_, 0.5 * (gate + kMatchSlackM));
   }
-  const double covered = 2.0 * model_grid_.cell_m();  // no unvisited surfel is nearer [m]
   // Matches the return `point` at the current correction: its nearest surfel within the gate, and
   // how far the correction may move before that could change (the nearer of half the gap to the
   // runner-up and the distance to the gate; for no match, how far the nearest is beyond the gate).
+  // The 3 × 3 cells around the return are searched first: a surfel found within one cell of it is
+  // the nearest of all; otherwise the 5 × 5 cells are.
   const auto match = [&](const Vec2& point, Vec2 correction_now, Match& m) {
     const Vec2 local = point - predicted - correction_now;
     const Surfel* nearest = nullptr;
     double nearest_squared = std::numeric_limits<double>::infinity();
     double runner_up_squared = std::numeric_limits<double>::infinity();
-    model_grid_.for_each_near(local, 2, [&](std::size_t k, const Vec2& at) {
+    const auto visit = [&](std::size_t k, const Vec2& at) {
       const double squared = (local - at).squaredNorm();
       const bool nearer = squared <= nearest_squared;
       runner_up_squared = std::min(runner_up_squared, nearer ? nearest_squared : squared);
       nearest_squared = nearer ? squared : nearest_squared;
       nearest = nearer ? &state.model[k] : nearest;
-    });
+    };
+    double covered = model_grid_.cell_m();  // no unvisited surfel is nearer [m]
+    model_grid_.for_each_near(local, 1, visit);
+    if (!(nearest_squared <= covered * covered)) {
+      nearest = nullptr;
+      nearest_squared = runner_up_squared = std::numeric_limits<double>::infinity();
+      covered = 2.0 * model_grid_.cell_m();
+      model_grid_.for_each_near(local, 2, visit);
+    }
     const double distance = std::min(std::sqrt(nearest_squared), covered);
     const double runner_up = std::min(std::sqrt(runner_up_squared), covered);
     m.at = correction_now;
