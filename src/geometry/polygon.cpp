@@ -145,7 +145,10 @@ Polygon::Polygon(Trusted /*unused*/, std::vector<Vec2> vertices, double area_m2)
 }
 
 std::optional<Polygon> Polygon::hull_of(std::span<const Vec2> points_m, double min_area_m2) {
-  std::vector<Vec2> hull = convex_hull(points_m);
+  return from_hull(convex_hull(points_m), min_area_m2);
+}
+
+std::optional<Polygon> Polygon::from_hull(std::vector<Vec2> hull, double min_area_m2) {
   if (hull.size() < 3) return std::nullopt;
   const double area_m2 = 0.5 * twice_signed_area(hull);
   if (!(area_m2 > min_area_m2)) return std::nullopt;

@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "safeform/core/error.hpp"
+#include "safeform/geometry/convex_hull.hpp"
 #include "safeform/geometry/polygon.hpp"
 
 namespace safeform::perception {
@@ -37,22 +38,37 @@ void split(std::span<const Vec2> points, std::size_t first, std::size_t last, do
   split(points, worst, last, tolerance, cuts);
 }
 
-/// Convex hull of the points and their copies pushed `depth` away from the sensor; a square when
-/// that is degenerate (one point, or points along a beam).
+/// Convex hull of the points and their copies pushed `depth` away from their viewpoints; a square
+/// when that is degenerate (one point, or points along a beam).
 geometry::Polygon piece(std::span<const Vec2> points, std::span<const Vec2> viewpoints,
                         double depth) {
-  std::vector<Vec2> cloud(points.begin(), points.end());
-  cloud.reserve(2 * points.size());
+  std::vector<Vec2> pushed(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) {
     const Vec2& p = points[i];
     const Vec2 away = p - viewpoints[i];
     const double n = away.norm();
-    cloud.push_back(p + (n > 1e-12 ? Vec2(away / n) : Vec2::UnitX()) * depth);
+    pushed[i] = p + (n > 1e-12 ? Vec2(away / n) : Vec2::UnitX()) * depth;
   }
-  if (std::optional<geometry::Polygon> hull =
-          geometry::Polygon::hull_of(cloud, 0.5e-4 * depth * depth)) {
-    return std::move(*hull);
+  const double min_area_m2 = 0.5e-4 * depth * depth;
+  // Seen from one viewpoint, in scan order (a cluster), the face and its pushed copy are each
+  // ordered round the viewpoint, and their hull needs no sort.
+  const bool one_viewpoint = std::all_of(viewpoints.begin(), viewpoints.end(),
+                                         [&](const Vec2& v) { return v == viewpoints.front(); });
+  std::optional<std::vector<Vec2>> ordered_hull;
+  if (one_viewpoint && !points.empty()) {
+    ordered_hull = geometry::convex_hull_of_rays(points, pushed, viewpoints.front());
   }
+  std::optional<geometry::Polygon> hull;
+  if (ordered_hull) {
+    hull = geometry::Polygon::from_hull(std::move(*ordered_hull), min_area_m2);
+  } else {
+    std::vector<Vec2> cloud;
+    cloud.reserve(2 * points.size());
+    cloud.insert(cloud.end(), points.begin(), points.end());
+    cloud.insert(cloud.end(), pushed.begin(), pushed.end());
+    hull = geometry::Polygon::hull_of(cloud, min_area_m2);
+  }
+  if (hull) return std::move(*hull);
   Vec2 centre = Vec2::Zero();
   for (const Vec2& p : points) centre += p / static_cast<double>(points.size());
   const double h = 0.5 * depth;

@@ -210,20 +210,21 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
   Vec2 b = Vec2::Zero();
   const bool registrable =
       !state.model.empty() && static_cast<int>(points.size()) >= params_.min_registration_points;
-  // The model on a grid whose 5 × 5 cells around a return hold every surfel within
+  // The model on a grid whose 7 × 7 cells around a return hold every surfel within
   // gate + kMatchSlackM of it (at least), so a match is known to stand while the correction moves
   // less than the slack.
   const double gate = params_.registration_gate_m;
+  constexpr int kReachCells = 3;
   if (registrable) {
     model_points_.clear();
     for (const Surfel& s : state.model) model_points_.push_back(s.point_m);
-    model_grid_.build(model_points_, 0.5 * (gate + kMatchSlackM));
+    model_grid_.build(model_points_, (gate + kMatchSlackM) / kReachCells);
   }
   // Matches the return `point` at the current correction: its nearest surfel within the gate, and
   // how far the correction may move before that could change (the nearer of half the gap to the
   // runner-up and the distance to the gate; for no match, how far the nearest is beyond the gate).
   // The 3 × 3 cells around the return are searched first: a surfel found within one cell of it is
-  // the nearest of all; otherwise the 5 × 5 cells are.
+  // the nearest of all; otherwise the 7 × 7 cells are.
   const auto match = [&](const Vec2& point, Vec2 correction_now, Match& m) {
     const Vec2 local = point - predicted - correction_now;
     const Surfel* nearest = nullptr;
@@ -241,8 +242,8 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
     if (!(nearest_squared <= covered * covered)) {
       nearest = nullptr;
       nearest_squared = runner_up_squared = std::numeric_limits<double>::infinity();
-      covered = 2.0 * model_grid_.cell_m();
-      model_grid_.for_each_near(local, 2, visit);
+      covered = kReachCells * model_grid_.cell_m();
+      model_grid_.for_each_near(local, kReachCells, visit);
     }
     const double distance = std::min(std::sqrt(nearest_squared), covered);
     const double runner_up = std::min(std::sqrt(runner_up_squared), covered);

@@ -7,6 +7,7 @@
 #include <boost/geometry/geometries/multi_point.hpp>
 #include <boost/geometry/geometries/point_xy.hpp>
 #include <boost/geometry/geometries/polygon.hpp>
+#include <cmath>
 #include <limits>
 #include <optional>
 
@@ -102,6 +103,52 @@ TEST(ConvexHullProperty, MatchesBoostGeometryAndContainsEveryPoint) {
     const Polygon polygon(hull);
     for (const Vec2& p : points) EXPECT_LE(signed_distance(polygon, p).distance_m, 1e-12);
   }
+}
+
+// A face seen from a viewpoint (noisy, possibly bent, near or far) and the face pushed away from
+// it: the hull without a sort has the vertices of the general hull, in the same order.
+TEST(ConvexHullOfRays, MatchesTheGeneralHullOfBothSides) {
+  Rng rng(17);
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Vec2 viewpoint(rng.uniform(-1, 1), rng.uniform(-1, 1));
+    const auto count = static_cast<std::size_t>(rng.uniform_int(2, 40));
+    const double first_rad = rng.uniform(-3.2, 3.2);
+    const double span_rad = rng.uniform(0.01, 3.0);
+    const double bend = rng.uniform(-0.5, 0.5);  // a corner in the middle of the face
+    const double depth = rng.uniform(0.01, 0.2);
+    std::vector<Vec2> near;
+    std::vector<Vec2> far;
+    for (std::size_t i = 0; i < count; ++i) {
+      const double s = static_cast<double>(i) / static_cast<double>(count - 1);
+      const double angle = first_rad + span_rad * s;
+      const Vec2 ray(std::cos(angle), std::sin(angle));
+      const double range = 0.5 + bend * std::abs(s - 0.5) + rng.normal(0, 0.01);
+      near.push_back(viewpoint + range * ray);
+      far.push_back(near.back() + depth * ray);
+    }
+    const std::optional<std::vector<Vec2>> hull = convex_hull_of_rays(near, far, viewpoint);
+    ASSERT_TRUE(hull.has_value()) << "trial " << trial;
+    std::vector<Vec2> both = near;
+    both.insert(both.end(), far.begin(), far.end());
+    EXPECT_EQ(*hull, convex_hull(both)) << "trial " << trial;
+  }
+}
+
+TEST(ConvexHullOfRays, DeclinesRaysOutOfOrderAndRejectsBadInput) {
+  const Vec2 o(0, 0);
+  const std::vector<Vec2> ccw{{1, 0}, {1, 1}, {0, 1}};
+  const std::vector<Vec2> ccw_far{{2, 0}, {2, 2}, {0, 2}};
+  EXPECT_TRUE(convex_hull_of_rays(ccw, ccw_far, o).has_value());
+  const std::vector<Vec2> cw(ccw.rbegin(), ccw.rend());
+  const std::vector<Vec2> cw_far(ccw_far.rbegin(), ccw_far.rend());
+  EXPECT_FALSE(convex_hull_of_rays(cw, cw_far, o).has_value());
+  // More than π in all, though each step turns counter-clockwise.
+  const std::vector<Vec2> wide{{1, 0}, {0, 1}, {-1, 0.01}, {-0.5, -1}};
+  const std::vector<Vec2> wide_far{{2, 0}, {0, 2}, {-2, 0.02}, {-1, -2}};
+  EXPECT_FALSE(convex_hull_of_rays(wide, wide_far, o).has_value());
+  EXPECT_FALSE(convex_hull_of_rays(std::vector<Vec2>{{1, 0}}, std::vector<Vec2>{{2, 0}}, o));
+  EXPECT_THROW((void)convex_hull_of_rays(ccw, std::vector<Vec2>{{2, 0}}, o), Error);
+  EXPECT_THROW((void)convex_hull_of_rays(ccw, ccw_far, Vec2(std::nan(""), 0)), Error);
 }
 
 }  // namespace

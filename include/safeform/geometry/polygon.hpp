@@ -59,6 +59,11 @@ class Polygon {
   [[nodiscard]] static std::optional<Polygon> hull_of(std::span<const Vec2> points_m,
                                                       double min_area_m2 = 0.0);
 
+  /// hull_of for vertices that are already a convex hull (strictly convex and counter-clockwise,
+  /// as convex_hull gives them); they are not validated.
+  [[nodiscard]] static std::optional<Polygon> from_hull(std::vector<Vec2> hull_m,
+                                                        double min_area_m2 = 0.0);
+
   /// This polygon's vertices, read in body frame B, mapped to the frame A of `X_AB`.
   /// A rigid transform keeps a polygon simple and counter-clockwise, so it is not validated again.
   [[nodiscard]] Polygon transformed(const Pose2& X_AB) const;
