@@ -11,7 +11,7 @@
 #include <limits>
 
 #include "safeform/core/error.hpp"
-#include "safeform/geometry/point_grid.hpp"
+#include "safeform/geometry/lattice_index.hpp"
 
 namespace safeform::perception {
 namespace {
@@ -51,10 +51,10 @@ std::int64_t cell_key(std::int64_t i, std::int64_t j) {
          (std::clamp(j, -kLimit, kLimit) + (std::int64_t{1} << 31));
 }
 
-/// Key of the cell holding `point_m` in a grid of `cell_m` squares.
-std::int64_t cell_of(const Vec2& point_m, double cell_m) {
-  return cell_key(geometry::grid_index(point_m.x(), cell_m),
-                  geometry::grid_index(point_m.y(), cell_m));
+/// Key of the cell holding `point_m` in a grid of squares of 1/cells_per_m [m].
+std::int64_t cell_of(const Vec2& point_m, double cells_per_m) {
+  return cell_key(geometry::lattice_index(point_m.x(), cells_per_m),
+                  geometry::lattice_index(point_m.y(), cells_per_m));
 }
 
 /// Adds each of `fresh` to `items`, replacing the item already in its cell: one item per cell
@@ -210,46 +210,55 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
   Vec2 b = Vec2::Zero();
   const bool registrable =
       !state.model.empty() && static_cast<int>(points.size()) >= params_.min_registration_points;
-  // The model on a grid whose 7 × 7 cells around a return hold every surfel within
-  // gate + kMatchSlackM of it (at least), so a match is known to stand while the correction moves
-  // less than the slack.
+  // The model, one surfel per model cell, indexed on those cells: the (2r + 1)² cells around a
+  // return hold every surfel within gate + kMatchSlackM of it (at least), so a match is known to
+  // stand while the correction moves less than the slack. A model spread too wide for the index
+  // is searched whole.
   const double gate = params_.registration_gate_m;
-  constexpr int kReachCells = 3;
+  const double cell = params_.model_cell_m;
+  const int reach_cells = static_cast<int>(std::ceil((gate + kMatchSlackM) / cell - 1e-9));
+  bool indexed = false;
   if (registrable) {
     model_points_.clear();
     for (const Surfel& s : state.model) model_points_.push_back(s.point_m);
-    model_grid_.build(model_points_, (gate + kMatchSlackM) / kReachCells);
+    indexed = model_index_.build(model_points_, cell, reach_cells);
   }
   // Matches the return `point` at the current correction: its nearest surfel within the gate, and
   // how far the correction may move before that could change (the nearer of half the gap to the
   // runner-up and the distance to the gate; for no match, how far the nearest is beyond the gate).
   // The 3 × 3 cells around the return are searched first: a surfel found within one cell of it is
-  // the nearest of all; otherwise the 7 × 7 cells are.
+  // the nearest of all; otherwise the (2r + 1)² cells are.
   const auto match = [&](const Vec2& point, Vec2 correction_now, Match& m) {
     const Vec2 local = point - predicted - correction_now;
-    const Surfel* nearest = nullptr;
+    std::size_t nearest = geometry::LatticeIndex::kEmpty;
     double nearest_squared = std::numeric_limits<double>::infinity();
     double runner_up_squared = std::numeric_limits<double>::infinity();
-    const auto visit = [&](std::size_t k, const Vec2& at) {
+    const auto visit = [&](std::size_t k, const Vec2& at) {  // (an empty cell is far away)
       const double squared = (local - at).squaredNorm();
       const bool nearer = squared <= nearest_squared;
       runner_up_squared = std::min(runner_up_squared, nearer ? nearest_squared : squared);
       nearest_squared = nearer ? squared : nearest_squared;
-      nearest = nearer ? &state.model[k] : nearest;
+      nearest = nearer ? k : nearest;
     };
-    double covered = model_grid_.cell_m();  // no unvisited surfel is nearer [m]
-    model_grid_.for_each_near(local, 1, visit);
-    if (!(nearest_squared <= covered * covered)) {
-      nearest = nullptr;
-      nearest_squared = runner_up_squared = std::numeric_limits<double>::infinity();
-      covered = kReachCells * model_grid_.cell_m();
-      model_grid_.for_each_near(local, kReachCells, visit);
+    double covered = std::numeric_limits<double>::infinity();  // no unvisited surfel is nearer [m]
+    if (!indexed) {
+      for (std::size_t k = 0; k < model_points_.size(); ++k) visit(k, model_points_[k]);
+    } else {
+      covered = cell;
+      model_index_.for_each_cell_near(local, 1, visit);
+      if (!(nearest_squared <= covered * covered)) {
+        nearest = geometry::LatticeIndex::kEmpty;
+        nearest_squared = runner_up_squared = std::numeric_limits<double>::infinity();
+        covered = reach_cells * cell;
+        model_index_.for_each_cell_near(local, reach_cells, visit);
+      }
     }
-    const double distance = std::min(std::sqrt(nearest_squared), covered);
-    const double runner_up = std::min(std::sqrt(runner_up_squared), covered);
+    const Eigen::Array2d roots = Eigen::Array2d(nearest_squared, runner_up_squared).sqrt();
+    const double distance = std::min(roots[0], covered);
+    const double runner_up = std::min(roots[1], covered);
     m.at = correction_now;
     if (nearest_squared <= gate * gate) {
-      m.surfel = nearest;
+      m.surfel = &state.model[nearest];
       m.stable_m = std::min(0.5 * (runner_up - distance), gate - distance) - kMatchStableMarginM;
     } else {
       m.surfel = nullptr;
@@ -362,11 +371,11 @@ void ObstacleTracker::restart(TrackState& state, const Vec2& centroid_m,
 void ObstacleTracker::remember_surface(TrackState& state, const std::vector<Surfel>& seen,
                                        double time_s) {
   const Vec2 origin = state.state.head<2>();
-  const double cell = params_.model_cell_m;
+  const double cells_per_m = 1.0 / params_.model_cell_m;
   surfel_scratch_.clear();
   for (const Surfel& s : seen) {
     const Vec2 local = s.point_m - origin;
-    surfel_scratch_.push_back({local, s.normal, s.seen_s, cell_of(local, cell)});
+    surfel_scratch_.push_back({local, s.normal, s.seen_s, cell_of(local, cells_per_m)});
   }
   keep_newest_in_cell(state.model, std::span<const Surfel>(surfel_scratch_), cell_scratch_);
   std::erase_if(state.model, [&](const Surfel& m) { return time_s - m.seen_s > params_.memory_s; });
@@ -458,6 +467,7 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
   // Memory: static tracks remember their returns (one per cell, newest wins); moving tracks keep
   // only the current scan. Tracks unseen for memory_s are dropped.
   const double cell = params_.memory_cell_m;
+  const double cells_per_m = 1.0 / cell;
   for (std::size_t c = 0; c < clusters.size(); ++c) {
     TrackState& state = states_[static_cast<std::size_t>(cluster_state[c])];
     if (state.track.moving) {
@@ -467,7 +477,7 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     if (time_s - state.track.slow_since_s < params_.static_confirm_s) continue;  // not yet static
     memory_scratch_.clear();
     for (const Vec2& p : clusters[c].points_m) {
-      memory_scratch_.push_back({p, sensor, time_s, cell_of(p, cell)});
+      memory_scratch_.push_back({p, sensor, time_s, cell_of(p, cells_per_m)});
     }
     keep_newest_in_cell(state.memory, std::span<const Remembered>(memory_scratch_), cell_scratch_);
   }

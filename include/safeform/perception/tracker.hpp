@@ -15,7 +15,7 @@
 #include <span>
 #include <vector>
 
-#include "safeform/geometry/point_grid.hpp"
+#include "safeform/geometry/lattice_index.hpp"
 #include "safeform/geometry/polygon.hpp"
 #include "safeform/geometry/raycast.hpp"
 #include "safeform/perception/clustering.hpp"
@@ -158,9 +158,9 @@ class ObstacleTracker {
     Vec2 at = Vec2::Zero();  // the correction it was found at
     double stable_m = -1.0;  // it stands while the correction stays this close to `at`
   };
-  // Scratch of the registration: the model's points, their grid, each return's match.
+  // Scratch of the registration: the model's points, their index, each return's match.
   std::vector<Vec2> model_points_;
-  geometry::PointGrid model_grid_;
+  geometry::LatticeIndex model_index_;
   std::vector<Match> matches_;
   int next_id_ = 0;
 };

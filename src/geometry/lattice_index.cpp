@@ -1,0 +1,56 @@
+#include "safeform/geometry/lattice_index.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "safeform/core/error.hpp"
+
+namespace safeform::geometry {
+
+bool LatticeIndex::build(std::span<const Vec2> points_m, double cell_m, int max_radius_cells) {
+  if (!(cell_m > 0.0) || !std::isfinite(cell_m)) {
+    throw Error("LatticeIndex: the cell size must be positive and finite");
+  }
+  if (max_radius_cells < 0) throw Error("LatticeIndex: the query radius must be >= 0");
+  if (points_m.size() >= std::numeric_limits<std::uint32_t>::max()) {
+    throw Error("LatticeIndex: too many points");
+  }
+  cells_per_m_ = 1.0 / cell_m;
+  max_radius_ = max_radius_cells;
+  columns_ = rows_ = 0;  // an empty index: every query returns at once
+  cells_.clear();
+  points_.assign(points_m.begin(), points_m.end());
+  empty_slot_ = static_cast<std::uint32_t>(points_m.size());
+  points_.emplace_back(kFar, kFar);
+  if (points_m.empty()) return true;
+  std::int64_t low_i = std::numeric_limits<std::int64_t>::max();
+  std::int64_t high_i = std::numeric_limits<std::int64_t>::min();
+  std::int64_t low_j = low_i;
+  std::int64_t high_j = high_i;
+  for (const Vec2& p : points_m) {
+    if (!p.allFinite()) throw Error("LatticeIndex: every point must be finite");
+    const std::int64_t i = lattice_index(p.x(), cells_per_m_);
+    const std::int64_t j = lattice_index(p.y(), cells_per_m_);
+    low_i = std::min(low_i, i);
+    high_i = std::max(high_i, i);
+    low_j = std::min(low_j, j);
+    high_j = std::max(high_j, j);
+  }
+  const auto pad = 2 * static_cast<double>(max_radius_cells);
+  const double columns = static_cast<double>(high_i - low_i) + 1.0 + 2.0 * pad;
+  const double rows = static_cast<double>(high_j - low_j) + 1.0 + 2.0 * pad;
+  if (columns * rows > static_cast<double>(kMaxCells)) return false;
+  first_column_ = low_i - 2 * max_radius_cells;
+  first_row_ = low_j - 2 * max_radius_cells;
+  columns_ = static_cast<std::int64_t>(columns);
+  rows_ = static_cast<std::int64_t>(rows);
+  cells_.assign(static_cast<std::size_t>(columns_ * rows_), empty_slot_);
+  for (std::size_t k = 0; k < points_m.size(); ++k) {
+    const std::int64_t i = lattice_index(points_m[k].x(), cells_per_m_) - first_column_;
+    const std::int64_t j = lattice_index(points_m[k].y(), cells_per_m_) - first_row_;
+    cells_[static_cast<std::size_t>(i * rows_ + j)] = static_cast<std::uint32_t>(k);
+  }
+  return true;
+}
+
+}  // namespace safeform::geometry
