@@ -149,12 +149,16 @@ RecordedRun record_run(const std::string& scenario_file) {
 
 void bm_tracker_over_run(benchmark::State& state, const std::string& scenario_file) {
   const RecordedRun run = record_run(scenario_file);
+  perception::Scan live = run.scans.front();
   PerCallTimer timer;
   std::size_t tracks = 0;
   for (auto _ : state) {
     perception::ObstacleTracker tracker(run.tracker, run.range_noise_m);
     for (std::size_t k = 0; k < run.scans.size(); ++k) {
-      timer.time([&] { tracker.update(run.scans[k], run.teammates[k], run.time_s[k]); });
+      // In the loop the lidar has just written the robot's scan buffer when the tracker reads it;
+      // copying the recorded scan into one reused buffer, untimed, keeps that cache state.
+      live = run.scans[k];
+      timer.time([&] { tracker.update(live, run.teammates[k], run.time_s[k]); });
       tracks += tracker.tracks().size();
     }
     benchmark::DoNotOptimize(tracker.estimates().data());

@@ -23,19 +23,18 @@ bool LatticeIndex::build(std::span<const Vec2> points_m, double cell_m, int max_
   empty_slot_ = static_cast<std::uint32_t>(points_m.size());
   points_.emplace_back(kFar, kFar);
   if (points_m.empty()) return true;
-  std::int64_t low_i = std::numeric_limits<std::int64_t>::max();
-  std::int64_t high_i = std::numeric_limits<std::int64_t>::min();
-  std::int64_t low_j = low_i;
-  std::int64_t high_j = high_i;
+  Vec2 low = points_m.front();
+  Vec2 high = points_m.front();
   for (const Vec2& p : points_m) {
     if (!p.allFinite()) throw Error("LatticeIndex: every point must be finite");
-    const std::int64_t i = lattice_index(p.x(), cells_per_m_);
-    const std::int64_t j = lattice_index(p.y(), cells_per_m_);
-    low_i = std::min(low_i, i);
-    high_i = std::max(high_i, i);
-    low_j = std::min(low_j, j);
-    high_j = std::max(high_j, j);
+    low = low.cwiseMin(p);
+    high = high.cwiseMax(p);
   }
+  // (the lattice index is monotone, so the box's corners give the cells' range)
+  const std::int64_t low_i = lattice_index(low.x(), cells_per_m_);
+  const std::int64_t high_i = lattice_index(high.x(), cells_per_m_);
+  const std::int64_t low_j = lattice_index(low.y(), cells_per_m_);
+  const std::int64_t high_j = lattice_index(high.y(), cells_per_m_);
   const auto pad = 2 * static_cast<double>(max_radius_cells);
   const double columns = static_cast<double>(high_i - low_i) + 1.0 + 2.0 * pad;
   const double rows = static_cast<double>(high_j - low_j) + 1.0 + 2.0 * pad;

@@ -167,9 +167,9 @@ void ObstacleTracker::compute_surfels(const std::vector<Vec2>& points, double ti
     // The major axis is at half the angle of (xx − yy, 2xy); the normal is perpendicular to it.
     const double spread = std::sqrt((xx - yy) * (xx - yy) + 4.0 * xy * xy);
     const double cos_double = spread > 0.0 ? (xx - yy) / spread : 1.0;
-    const double cos_half = std::sqrt(std::max(0.0, 0.5 * (1.0 + cos_double)));
-    const double sin_half = std::copysign(std::sqrt(std::max(0.0, 0.5 * (1.0 - cos_double))), xy);
-    surfels_.push_back({points[j], Vec2(-sin_half, cos_half), time_s});
+    const Eigen::Array2d halves =
+        Eigen::Array2d(0.5 * (1.0 + cos_double), 0.5 * (1.0 - cos_double)).max(0.0).sqrt();
+    surfels_.push_back({points[j], Vec2(-std::copysign(halves[1], xy), halves[0]), time_s});
   }
 }
 
