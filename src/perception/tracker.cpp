@@ -224,8 +224,8 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
     indexed = model_index_.build(model_points_, cell, reach_cells);
   }
   // Matches the return `point` at the current correction: its nearest surfel within the gate, and
-  // how far the correction may move before that could change (the nearer of half the gap to the
-  // runner-up and the distance to the gate; for no match, how far the nearest is beyond the gate).
+  // how near any other surfel may be (the runner-up, or the nearest when none is within the gate;
+  // no nearer than the cells searched reach).
   // The 3 × 3 cells around the return are searched first: a surfel found within one cell of it is
   // the nearest of all; otherwise the (2r + 1)² cells are.
   const auto match = [&](const Vec2& point, Vec2 correction_now, Match& m) {
@@ -253,17 +253,23 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
         model_index_.for_each_cell_near(local, reach_cells, visit);
       }
     }
-    const Eigen::Array2d roots = Eigen::Array2d(nearest_squared, runner_up_squared).sqrt();
-    const double distance = std::min(roots[0], covered);
-    const double runner_up = std::min(roots[1], covered);
     m.at = correction_now;
     if (nearest_squared <= gate * gate) {
       m.surfel = &state.model[nearest];
-      m.stable_m = std::min(0.5 * (runner_up - distance), gate - distance) - kMatchStableMarginM;
+      m.others_m = std::min(std::sqrt(runner_up_squared), covered);
     } else {
       m.surfel = nullptr;
-      m.stable_m = distance - gate - kMatchStableMarginM;
+      m.others_m = std::min(std::sqrt(nearest_squared), covered);
     }
+  };
+  // Whether the match of the return `point`, found at m.at, is still what match() would find at
+  // the current correction: every other surfel is still farther than the matched one, or than the
+  // gate when there is none.
+  const auto still_matched = [&](const Vec2& point, const Match& m) {
+    const double others_now = m.others_m - (correction - m.at).norm() - kMatchStableMarginM;
+    if (m.surfel == nullptr) return others_now > gate;
+    const double squared = (point - predicted - correction - m.surfel->point_m).squaredNorm();
+    return squared <= gate * gate && others_now > 0.0 && squared < others_now * others_now;
   };
   matches_.assign(points.size(), Match{});
   for (int iteration = 0; registrable && iteration < kIcpIterations; ++iteration) {
@@ -272,7 +278,7 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
     bool rematched = false;
     for (std::size_t p = 0; p < points.size(); ++p) {
       Match& m = matches_[p];
-      if (iteration > 0 && (correction - m.at).norm() < m.stable_m) continue;
+      if (iteration > 0 && still_matched(points[p], m)) continue;
       match(points[p], correction, m);
       rematched = true;
     }

@@ -156,7 +156,7 @@ class ObstacleTracker {
   struct Match {  // a return's nearest surfel within the registration gate, if any
     const Surfel* surfel = nullptr;
     Vec2 at = Vec2::Zero();  // the correction it was found at
-    double stable_m = -1.0;  // it stands while the correction stays this close to `at`
+    double others_m = 0.0;   // at `at`, no other surfel is nearer (none matched: no surfel) [m]
   };
   // Scratch of the registration: the model's points, their index, each return's match.
   std::vector<Vec2> model_points_;
