@@ -29,11 +29,12 @@ constexpr double kOriginVarianceM2 = 1e-8;
 constexpr int kIcpIterations = 3;
 constexpr double kIcpConvergedM = 1e-4;
 
-/// Slack of the registration's matching [m]: a return's match is known to stand while the
-/// correction moves less than this (and less than the gaps to the runner-up and to the gate).
+/// Slack of the registration's matching [m]: the cells searched for a return's match reach this far
+/// beyond the gate, so a return without a match is known to stay without one while the correction
+/// moves less than this.
 constexpr double kMatchSlackM = 0.01;
 
-/// Safety margin of that test against rounding [m].
+/// Safety margin of the tests that a match stands, against rounding [m].
 constexpr double kMatchStableMarginM = 1e-9;
 
 /// A scan registers against a track's model only if at least this fraction of its returns match.
@@ -211,9 +212,8 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
   const bool registrable =
       !state.model.empty() && static_cast<int>(points.size()) >= params_.min_registration_points;
   // The model, one surfel per model cell, indexed on those cells: the (2r + 1)² cells around a
-  // return hold every surfel within gate + kMatchSlackM of it (at least), so a match is known to
-  // stand while the correction moves less than the slack. A model spread too wide for the index
-  // is searched whole.
+  // return hold every surfel within gate + kMatchSlackM of it (at least). A model spread too wide
+  // for the index is searched whole.
   const double gate = params_.registration_gate_m;
   const double cell = params_.model_cell_m;
   const int reach_cells = static_cast<int>(std::ceil((gate + kMatchSlackM) / cell - 1e-9));
@@ -225,9 +225,9 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
   }
   // Matches the return `point` at the current correction: its nearest surfel within the gate, and
   // how near any other surfel may be (the runner-up, or the nearest when none is within the gate;
-  // no nearer than the cells searched reach).
-  // The 3 × 3 cells around the return are searched first: a surfel found within one cell of it is
-  // the nearest of all; otherwise the (2r + 1)² cells are.
+  // at most as far as the cells searched reach). The 3 × 3 cells around the return are searched
+  // first: a surfel found within one cell of it is the nearest of all; otherwise the (2r + 1)²
+  // cells are.
   const auto match = [&](const Vec2& point, Vec2 correction_now, Match& m) {
     const Vec2 local = point - predicted - correction_now;
     std::size_t nearest = geometry::LatticeIndex::kEmpty;

@@ -5,8 +5,9 @@
 /// from every scan it was seen in (returns with local normals, one per cell, with decay). Each scan
 /// is registered against that model (point-to-line ICP), which measures the track's position
 /// without the bias a change of viewpoint gives a centroid; along a flat face seen without its ends
-/// the motion is unobservable and the prediction stands. A constant-acceleration Kalman filter in
-/// information form turns the positions into velocity and acceleration. Static tracks also
+/// the motion is unobservable and the prediction stands. A constant-acceleration Kalman filter
+/// turns the positions, and the centroid's shift where the surface leaves a direction unmeasured,
+/// into velocity and acceleration. Static tracks also
 /// remember, in the world frame, what earlier scans saw of them, so partly observed geometry is
 /// reported as it builds up.
 
