@@ -35,12 +35,13 @@ bool LatticeIndex::build(std::span<const Vec2> points_m, double cell_m, int max_
   const std::int64_t high_i = lattice_index(high.x(), cells_per_m_);
   const std::int64_t low_j = lattice_index(low.y(), cells_per_m_);
   const std::int64_t high_j = lattice_index(high.y(), cells_per_m_);
-  const auto pad = 2 * static_cast<double>(max_radius_cells);
-  const double columns = static_cast<double>(high_i - low_i) + 1.0 + 2.0 * pad;
-  const double rows = static_cast<double>(high_j - low_j) + 1.0 + 2.0 * pad;
+  // Padded by twice the query radius on every side (see for_each_cell_near).
+  const std::int64_t pad = 2 * static_cast<std::int64_t>(max_radius_cells);
+  const double columns = static_cast<double>(high_i - low_i) + 1.0 + 2.0 * static_cast<double>(pad);
+  const double rows = static_cast<double>(high_j - low_j) + 1.0 + 2.0 * static_cast<double>(pad);
   if (columns * rows > static_cast<double>(kMaxCells)) return false;
-  first_column_ = low_i - 2 * max_radius_cells;
-  first_row_ = low_j - 2 * max_radius_cells;
+  first_column_ = low_i - pad;
+  first_row_ = low_j - pad;
   columns_ = static_cast<std::int64_t>(columns);
   rows_ = static_cast<std::int64_t>(rows);
   cells_.assign(static_cast<std::size_t>(columns_ * rows_), empty_slot_);

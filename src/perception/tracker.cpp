@@ -228,7 +228,7 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
   // at most as far as the cells searched reach). The 3 × 3 cells around the return are searched
   // first: a surfel found within one cell of it is the nearest of all; otherwise the (2r + 1)²
   // cells are.
-  const auto match = [&](const Vec2& point, Vec2 correction_now, Match& m) {
+  const auto match = [&](const Vec2& point, const Vec2& correction_now, Match& m) {
     const Vec2 local = point - predicted - correction_now;
     std::size_t nearest = geometry::LatticeIndex::kEmpty;
     double nearest_squared = std::numeric_limits<double>::infinity();
