@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "safeform/core/error.hpp"
-#include "safeform/geometry/convex_hull.hpp"
 #include "safeform/geometry/signed_distance.hpp"
 
 namespace safeform::barrier {
@@ -25,8 +25,11 @@ BarrierValue swept_obstacle_barrier(const geometry::Polygon& polygon, const Vec2
   }
   std::vector<Vec2> points = polygon.vertices();
   for (const Vec2& v : polygon.vertices()) points.push_back(v + sweep);
-  const geometry::Polygon swept(geometry::convex_hull(points));
-  BarrierValue value = obstacle_barrier(swept, velocity_mps, position_m, clearance_m);
+  // The hull is built as a hull, without validating it again. It holds the polygon, whose area is
+  // positive, so it is never degenerate; were it, the unswept barrier would stand.
+  const std::optional<geometry::Polygon> swept = geometry::Polygon::hull_of(points);
+  if (!swept) return obstacle_barrier(polygon, velocity_mps, position_m, clearance_m);
+  BarrierValue value = obstacle_barrier(*swept, velocity_mps, position_m, clearance_m);
   value.dh_dt -= lookahead_s * std::max(0.0, value.gradient.dot(acceleration_mps2));
   return value;
 }
