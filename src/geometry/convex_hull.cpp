@@ -5,15 +5,21 @@
 #include "safeform/core/error.hpp"
 
 namespace safeform::geometry {
+namespace {
+
+/// The hull's vertex order: by x, then y.
+bool lexicographically_before(const Vec2& a, const Vec2& b) {
+  return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+}
+
+}  // namespace
 
 std::vector<Vec2> convex_hull(std::span<const Vec2> points_m) {
   std::vector<Vec2> sorted(points_m.begin(), points_m.end());
   if (!std::all_of(sorted.begin(), sorted.end(), [](const Vec2& p) { return p.allFinite(); })) {
     throw Error("convex_hull: every point must be finite");
   }
-  std::sort(sorted.begin(), sorted.end(), [](const Vec2& a, const Vec2& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
+  std::sort(sorted.begin(), sorted.end(), lexicographically_before);
   sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
   if (sorted.size() < 3) return sorted;
 
@@ -75,9 +81,7 @@ std::optional<std::vector<Vec2>> convex_hull_of_rays(std::span<const Vec2> near_
   const std::size_t far_start = hull.size();
   for (std::size_t i = 0; i < n; ++i) push(far_m[i], far_start);
   // convex_hull's order starts at the lowest x, then lowest y.
-  const auto lowest = std::min_element(hull.begin(), hull.end(), [](const Vec2& a, const Vec2& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
+  const auto lowest = std::min_element(hull.begin(), hull.end(), lexicographically_before);
   std::rotate(hull.begin(), lowest, hull.end());
   return hull;
 }
