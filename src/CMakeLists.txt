@@ -1,7 +1,10 @@
+find_package(Threads REQUIRED)
+
 # One library per module; see docs/architecture.md for the layering (checked by scripts/check-layering).
 safeform_add_module(core
-  SOURCES core/angles.cpp core/random.cpp
-  PUBLIC_DEPS Eigen3::Eigen)
+  SOURCES core/angles.cpp core/random.cpp core/parallel.cpp
+  PUBLIC_DEPS Eigen3::Eigen
+  PRIVATE_DEPS Threads::Threads)
 
 safeform_add_module(geometry
   SOURCES geometry/polygon.cpp geometry/signed_distance.cpp geometry/raycast.cpp
@@ -63,3 +66,9 @@ safeform_add_module(scenario
   SOURCES scenario/scenario.cpp
   PUBLIC_DEPS safeform::sim safeform::control
   PRIVATE_DEPS fmt::fmt yaml-cpp)
+
+find_package(SQLite3 REQUIRED)
+safeform_add_module(campaign
+  SOURCES campaign/generators.cpp campaign/campaign.cpp campaign/store.cpp
+  PUBLIC_DEPS safeform::scenario safeform::metrics
+  PRIVATE_DEPS fmt::fmt nlohmann_json::nlohmann_json SQLite::SQLite3)

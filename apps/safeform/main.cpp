@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <exception>
 
+#include "campaign.hpp"
 #include "demo.hpp"
 #include "run.hpp"
 #include "safeform/core/error.hpp"
@@ -64,6 +65,28 @@ int run_cli(int argc, char** argv) {
   table1_cmd->add_option("--scenarios", table1.scenario_dir,
                          "Folder with the table1_*.yaml files (default scenarios)");
 
+  safeform::app::CampaignCliOptions campaign;
+  CLI::App* campaign_cmd = app.add_subcommand(
+      "campaign", "Generate scenes of every class, run them in parallel, store results in SQLite");
+  campaign_cmd->add_option("--runs", campaign.runs, "Scenes, dealt round-robin over the classes")
+      ->capture_default_str();
+  campaign_cmd->add_option("--seed", campaign.seed, "First seed of every class")
+      ->capture_default_str();
+  campaign_cmd
+      ->add_option("--classes", campaign.classes, "Scene classes, comma-separated (default: all)")
+      ->delimiter(',');
+  campaign_cmd
+      ->add_option("--controllers", campaign.controllers,
+                   "Controllers, comma-separated (default: composed)")
+      ->delimiter(',');
+  campaign_cmd->add_option("--perception", campaign.perception,
+                           "Perception mode, oracle or lidar (default: the scenes', lidar)");
+  campaign_cmd->add_option("--jobs", campaign.jobs,
+                           "Parallel runs (default: one per hardware thread)");
+  campaign_cmd->add_option("--out", campaign.out_dir, "Output folder")->capture_default_str();
+  campaign_cmd->add_flag("--fail-on-contact", campaign.fail_on_contact,
+                         "Exit 1 when any run has a contact (for CI)");
+
   std::string validate_path;
   CLI::App* validate_cmd =
       app.add_subcommand("validate", "Check a scenario file without running it");
@@ -81,6 +104,7 @@ int run_cli(int argc, char** argv) {
   if (demo_cmd->parsed()) return safeform::app::run_demo(demo);
   if (run_cmd->parsed()) return safeform::app::run_scenario(run);
   if (table1_cmd->parsed()) return safeform::app::run_table1(table1);
+  if (campaign_cmd->parsed()) return safeform::app::run_campaign_cli(campaign);
   if (validate_cmd->parsed()) return safeform::app::validate_scenario(validate_path);
   if (tree_cmd->parsed()) {
     return tree_models ? safeform::app::print_tree_models() : safeform::app::check_tree(tree_path);

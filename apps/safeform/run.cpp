@@ -134,6 +134,11 @@ int run_scenario(const RunOptions& options) {
       const double jitter = *options.start_jitter_m;
       start.position_m += Vec2(rng.uniform(-jitter, jitter), rng.uniform(-jitter, jitter));
     }
+    if (const std::optional<scenario::StartProblem> problem =
+            scenario::find_start_problem(s.simulation)) {
+      throw Error(fmt::format("{}: --start-jitter {} m (seed {}): {}", options.scenario_path,
+                              *options.start_jitter_m, s.simulation.seed, problem->message));
+    }
   }
   if (options.trace_robot) s.simulation.trace_robot = *options.trace_robot;
   if (options.perception) s.simulation.perception = perception_option(*options.perception);

@@ -4,16 +4,15 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <mutex>
 #include <optional>
-#include <thread>
 
 #include "run.hpp"
 #include "safeform/core/error.hpp"
+#include "safeform/core/parallel.hpp"
 #include "safeform/metrics/metrics.hpp"
 #include "safeform/scenario/scenario.hpp"
 #include "svg.hpp"
@@ -161,44 +160,33 @@ int run_table1(const Table1Options& options) {
   }
   std::vector<metrics::RunMetrics> results(jobs.size());
   std::vector<std::string> failures(jobs.size());
-  std::atomic<std::size_t> next{0};
-  std::atomic<int> done{0};
+  int done = 0;
   std::mutex print;
   const auto start = std::chrono::steady_clock::now();
-  const auto worker = [&] {
-    for (std::size_t j = next++; j < jobs.size(); j = next++) {
-      const Job& job = jobs[j];
-      const char* controller = kControllers[job.controller].first;
-      try {
-        scenario::Scenario s = scenarios[job.scenario];
-        s.controller = controller;
-        const sim::RunRecord record =
-            sim::run_simulation(s.simulation, scenario::controller_factory(s));
-        results[j] = metrics::compute_metrics(s.simulation, record, controller);
-        const std::filesystem::path dir = out / kScenarios[job.scenario].file / controller;
-        create_folder(dir);
-        write_file(dir / "metrics.json", metrics::to_json(results[j]));
-        write_file(
-            dir / "trajectory.svg",
-            trajectory_svg(s.simulation, record,
-                           fmt::format("{} / {}", kScenarios[job.scenario].file, controller)));
-      } catch (const std::exception& e) {
-        failures[j] = e.what();
-      }
-      const std::lock_guard lock(print);
-      const double elapsed =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      fmt::print(stderr, "[{:>2}/{}] {:>6.1f} s  {} / {}\n", ++done, jobs.size(), elapsed,
-                 kScenarios[job.scenario].file, controller);
+  parallel_for(jobs.size(), options.jobs, [&](std::size_t j) {
+    const Job& job = jobs[j];
+    const char* controller = kControllers[job.controller].first;
+    try {
+      scenario::Scenario s = scenarios[job.scenario];
+      s.controller = controller;
+      const sim::RunRecord record =
+          sim::run_simulation(s.simulation, scenario::controller_factory(s));
+      results[j] = metrics::compute_metrics(s.simulation, record, controller);
+      const std::filesystem::path dir = out / kScenarios[job.scenario].file / controller;
+      create_folder(dir);
+      write_file(dir / "metrics.json", metrics::to_json(results[j]));
+      write_file(dir / "trajectory.svg",
+                 trajectory_svg(s.simulation, record,
+                                fmt::format("{} / {}", kScenarios[job.scenario].file, controller)));
+    } catch (const std::exception& e) {
+      failures[j] = e.what();
     }
-  };
-  const unsigned hardware = std::max(1U, std::thread::hardware_concurrency());
-  const auto threads = static_cast<std::size_t>(std::min<std::size_t>(
-      options.jobs > 0 ? static_cast<std::size_t>(options.jobs) : hardware, jobs.size()));
-  std::vector<std::thread> pool;
-  for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
+    const std::lock_guard lock(print);
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    fmt::print(stderr, "[{:>2}/{}] {:>6.1f} s  {} / {}\n", ++done, jobs.size(), elapsed,
+               kScenarios[job.scenario].file, controller);
+  });
   for (std::size_t j = 0; j < jobs.size(); ++j) {
     if (!failures[j].empty()) {
       throw Error(fmt::format("{} / {}: {}", kScenarios[jobs[j].scenario].file,

@@ -21,7 +21,9 @@ SimulatedNetwork::SimulatedNetwork(int robots, const std::vector<std::pair<int, 
     : params_(params),
       neighbors_(static_cast<std::size_t>(robots)),
       inboxes_(static_cast<std::size_t>(robots)),
-      rng_(Rng::derive(seed, 0x6E6574)) {
+      beacon_inboxes_(static_cast<std::size_t>(robots)),
+      rng_(Rng::derive(seed, 0x6E6574)),
+      beacon_rng_(Rng::derive(seed, 0x626561)) {
   params_.validate();
   for (const auto& [a, b] : edges) {
     if (a < 0 || b < 0 || a >= robots || b >= robots || a == b) {
@@ -37,9 +39,37 @@ SimulatedNetwork::SimulatedNetwork(int robots, const std::vector<std::pair<int, 
   }
 }
 
+namespace {
+
+// Moves the items of `in_flight` due at `step` into their receivers' lists (cleared first), keeping
+// the rest in order; returns how many were delivered.
+template <class Flight, class Item>
+long deliver(int step, std::vector<Flight>& in_flight, std::vector<std::vector<Item>>& lists,
+             Item Flight::*item) {
+  for (auto& list : lists) list.clear();
+  long delivered = 0;
+  std::size_t kept = 0;
+  for (Flight& flight : in_flight) {
+    if (flight.deliver_step <= step) {
+      lists[static_cast<std::size_t>(flight.receiver)].push_back(std::move(flight.*item));
+      ++delivered;
+    } else {
+      if (&in_flight[kept] != &flight) in_flight[kept] = std::move(flight);
+      ++kept;
+    }
+  }
+  in_flight.resize(kept);
+  return delivered;
+}
+
+}  // namespace
+
 void SimulatedNetwork::exchange(int step, std::span<const control::NeighborMessage> messages,
-                                std::span<const Vec2> positions_m) {
+                                std::span<const Vec2> positions_m,
+                                std::span<const std::uint8_t> silent) {
+  const auto is_silent = [&](std::size_t robot) { return !silent.empty() && silent[robot] != 0; };
   for (std::size_t sender = 0; sender < neighbors_.size(); ++sender) {
+    if (is_silent(sender)) continue;
     for (int receiver : neighbors_[sender]) {
       const auto r = static_cast<std::size_t>(receiver);
       const bool in_range = (positions_m[sender] - positions_m[r]).norm() <= params_.range_m;
@@ -50,19 +80,29 @@ void SimulatedNetwork::exchange(int step, std::span<const control::NeighborMessa
       in_flight_.push_back({step + params_.delay_steps, receiver, messages[sender]});
     }
   }
-  for (auto& inbox : inboxes_) inbox.clear();
-  // Deliver what is due, keeping the rest in order.
-  std::size_t kept = 0;
-  for (InFlight& flight : in_flight_) {
-    if (flight.deliver_step <= step) {
-      inboxes_[static_cast<std::size_t>(flight.receiver)].push_back(std::move(flight.message));
-      ++delivered_;
-    } else {
-      if (&in_flight_[kept] != &flight) in_flight_[kept] = std::move(flight);
-      ++kept;
+  delivered_ += deliver(step, in_flight_, inboxes_, &InFlight::message);
+  if (!params_.beacons) return;
+  const std::size_t robots = neighbors_.size();
+  for (std::size_t sender = 0; sender < robots; ++sender) {
+    if (is_silent(sender)) continue;
+    ++beacons_sent_;
+    const control::NeighborMessage& m = messages[sender];
+    const control::Beacon beacon{m.sender, m.stamp_s, m.position_m, m.velocity_mps};
+    for (std::size_t receiver = 0; receiver < robots; ++receiver) {
+      if (receiver == sender ||
+          (positions_m[sender] - positions_m[receiver]).norm() > params_.range_m ||
+          beacon_rng_.bernoulli(params_.drop_probability)) {
+        continue;
+      }
+      beacons_in_flight_.push_back(
+          {step + params_.delay_steps, static_cast<int>(receiver), beacon});
     }
   }
-  in_flight_.resize(kept);
+  (void)deliver(step, beacons_in_flight_, beacon_inboxes_, &BeaconInFlight::beacon);
+}
+
+std::span<const control::Beacon> SimulatedNetwork::beacons(int robot) const {
+  return beacon_inboxes_.at(static_cast<std::size_t>(robot));
 }
 
 std::span<const control::NeighborMessage> SimulatedNetwork::inbox(int robot) const {

@@ -49,6 +49,7 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
   constexpr double kInf = std::numeric_limits<double>::infinity();
   m.min_robot_obstacle_distance_m = kInf;
   m.min_robot_robot_distance_m = kInf;
+  m.min_static_obstacle_distance_m = kInf;
   double formation_sum = 0.0;
   double solve_sum_s = 0.0;
   double perception_sum_s = 0.0;
@@ -71,7 +72,12 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
       for (const sim::RobotSample& r : robots) {
         const double d = geometry::signed_distance(shape, r.pose.position_m).distance_m - radius;
         m.min_robot_obstacle_distance_m = std::min(m.min_robot_obstacle_distance_m, d);
-        m.collisions += d < 0.0 ? 1 : 0;
+        if (obstacle.is_static()) {
+          m.min_static_obstacle_distance_m = std::min(m.min_static_obstacle_distance_m, d);
+          m.static_obstacle_contacts += d < 0.0 ? 1 : 0;
+        } else {
+          m.moving_obstacle_contacts += d < 0.0 ? 1 : 0;
+        }
       }
     }
     for (std::size_t i = 0; i < robots.size(); ++i) {
@@ -79,7 +85,7 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
         const double d =
             (robots[i].pose.position_m - robots[j].pose.position_m).norm() - 2 * radius;
         m.min_robot_robot_distance_m = std::min(m.min_robot_robot_distance_m, d);
-        m.collisions += d < 0.0 ? 1 : 0;
+        m.robot_contacts += d < 0.0 ? 1 : 0;
       }
     }
     if (k + 1 == record.samples.size()) continue;  // the final instant has no controller step
@@ -95,6 +101,7 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
       ++mode_steps[std::string(r.mode)];
     }
   }
+  m.collisions = m.static_obstacle_contacts + m.moving_obstacle_contacts + m.robot_contacts;
   for (const auto& [mode, count] : mode_steps) {
     m.mode_time_fraction.emplace_back(
         mode, static_cast<double>(count) / static_cast<double>(solve_count));
@@ -108,6 +115,7 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
   m.max_solve_time_ms = 1e3 * solve_max_s;
   m.messages_sent = record.messages_sent;
   m.messages_lost = record.messages_lost;
+  m.beacons_sent = record.beacons_sent;
   m.max_message_bytes = record.max_message_bytes;
   if (record.messages_sent > 0) {
     m.avg_message_bytes =
@@ -150,7 +158,11 @@ std::string to_json(const RunMetrics& m) {
   };
   j["min_robot_obstacle_distance_m"] = finite_or_null(m.min_robot_obstacle_distance_m);
   j["min_robot_robot_distance_m"] = finite_or_null(m.min_robot_robot_distance_m);
+  j["min_static_obstacle_distance_m"] = finite_or_null(m.min_static_obstacle_distance_m);
   j["collisions"] = m.collisions;
+  j["static_obstacle_contacts"] = m.static_obstacle_contacts;
+  j["moving_obstacle_contacts"] = m.moving_obstacle_contacts;
+  j["robot_contacts"] = m.robot_contacts;
   j["avg_solve_time_ms"] = m.avg_solve_time_ms;
   j["max_solve_time_ms"] = m.max_solve_time_ms;
   j["avg_step_solve_time_ms"] = m.avg_step_solve_time_ms;
@@ -162,7 +174,8 @@ std::string to_json(const RunMetrics& m) {
   j["messages"] = {{"sent", m.messages_sent},
                    {"lost", m.messages_lost},
                    {"avg_bytes", m.avg_message_bytes},
-                   {"max_bytes", m.max_message_bytes}};
+                   {"max_bytes", m.max_message_bytes},
+                   {"beacons_sent", m.beacons_sent}};
   nlohmann::ordered_json modes = nlohmann::ordered_json::object();
   for (const auto& [mode, fraction] : m.mode_time_fraction) modes[mode] = fraction;
   j["mode_time_fraction"] = modes;

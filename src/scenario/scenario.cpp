@@ -17,6 +17,9 @@
 namespace safeform::scenario {
 namespace {
 
+/// The tracker's split tolerance is at least this multiple of the lidar's noise bound.
+constexpr double kSplitToleranceOverNoise = 1.25;
+
 // A YAML node with its dotted path, for messages that name the file, the line and the field.
 class Field {
  public:
@@ -222,7 +225,7 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
   const Field top(root, "", source, 1);
   top.expect_map({"name", "dt_s", "steps", "seed", "stop_at_goal", "goal_tolerance_m", "goal_m",
                   "robots", "formation", "obstacles", "sensing_range_m", "perception", "lidar",
-                  "communication", "controller", "controllers"});
+                  "communication", "faults", "controller", "controllers"});
   Scenario s;
   sim::SimulationSpec& sim = s.simulation;
   sim.name = top.get("name").text();
@@ -245,6 +248,12 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
     sim.perception = *perception;
   }
   if (auto v = top.find("lidar")) read_params(*v, sim.lidar);
+  // The estimator's split tolerance must clear the sensor's noise bound: a noisier lidar than the
+  // default raises it to 1.25× the bound (docs/scenario-format.md).
+  perception::ClusterParams& clusters = sim.tracker.clusters;
+  clusters.split_tolerance_m =
+      std::max(clusters.split_tolerance_m,
+               kSplitToleranceOverNoise * clusters.noise_sigmas * sim.lidar.range_noise_m);
 
   const Field robots = top.get("robots");
   robots.expect_map({"radius_m", "max_speed_mps", "dynamics", "unicycle", "starts"});
@@ -294,7 +303,8 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
   }
 
   if (auto comm = top.find("communication")) {
-    comm->expect_map({"range_m", "delay_steps", "drop_probability"});
+    comm->expect_map({"range_m", "delay_steps", "drop_probability", "beacons"});
+    if (auto v = comm->find("beacons")) sim.network.beacons = v->boolean();
     if (auto v = comm->find("range_m")) {
       sim.team.communication_range_m = v->positive();
     }
@@ -323,6 +333,21 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
     }
   }
 
+  if (auto faults = top.find("faults")) {
+    std::vector<bool> faulty(sim.starts.size(), false);
+    for (const Field& f : faults->items()) {
+      f.expect_map({"robot", "halt_at_s"});
+      const Field robot = f.get("robot");
+      const long long index = robot.integer();
+      if (index < 0 || index >= static_cast<long long>(sim.starts.size())) {
+        robot.fail(fmt::format("robot {} is not in 0..{}", index, sim.starts.size() - 1));
+      }
+      if (faulty[static_cast<std::size_t>(index)]) robot.fail("this robot already has a fault");
+      faulty[static_cast<std::size_t>(index)] = true;
+      sim.faults.push_back({static_cast<int>(index), f.get("halt_at_s").non_negative()});
+    }
+  }
+
   if (auto v = top.find("controller")) {
     s.controller = v->text();
     const std::vector<std::string> names = control::controller_names();
@@ -347,30 +372,8 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
     if (auto b = blocks->find("distributed_mpc")) read_params(*b, s.controllers.distributed_mpc);
   }
 
-  // Starting states: no robot inside an obstacle or overlapping another.
-  const double r = sim.team.robot_radius_m;
-  const Field start_list = robots.get("starts");
-  const std::vector<Field> start_items = start_list.items();
-  for (std::size_t i = 0; i < sim.starts.size(); ++i) {
-    const Vec2& p = sim.starts[i].position_m;
-    for (std::size_t o = 0; o < sim.obstacles.size(); ++o) {
-      const double d = geometry::signed_distance(sim.obstacles[o].shape_at_start(), p).distance_m;
-      if (d < r) {
-        start_items[i].fail(
-            fmt::format("robot {} starts {:.3f} m from obstacle {}, closer than its "
-                        "radius {} m (inside or touching it)",
-                        i, d, o, r));
-      }
-    }
-    for (std::size_t j = 0; j < i; ++j) {
-      const double d = (p - sim.starts[j].position_m).norm();
-      if (d < 2 * r) {
-        start_items[i].fail(
-            fmt::format("robot {} starts {:.3f} m from robot {}: the footprints "
-                        "(radius {} m) overlap",
-                        i, d, j, r));
-      }
-    }
+  if (const std::optional<StartProblem> problem = find_start_problem(sim)) {
+    robots.get("starts").items()[static_cast<std::size_t>(problem->robot)].fail(problem->message);
   }
   try {
     sim.validate();
@@ -378,6 +381,37 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
     top.fail(e.what());
   }
   return s;
+}
+
+std::optional<StartProblem> find_start_problem(const sim::SimulationSpec& spec) {
+  const double r = spec.team.robot_radius_m;
+  for (std::size_t i = 0; i < spec.starts.size(); ++i) {
+    const Vec2& p = spec.starts[i].position_m;
+    if (!p.allFinite()) {
+      return StartProblem{static_cast<int>(i), fmt::format("robot {} starts at a non-finite "
+                                                           "position",
+                                                           i)};
+    }
+    for (std::size_t o = 0; o < spec.obstacles.size(); ++o) {
+      const double d = geometry::signed_distance(spec.obstacles[o].shape_at_start(), p).distance_m;
+      if (d < r) {
+        return StartProblem{static_cast<int>(i),
+                            fmt::format("robot {} starts {:.3f} m from obstacle {}, closer than "
+                                        "its radius {} m (inside or touching it)",
+                                        i, d, o, r)};
+      }
+    }
+    for (std::size_t j = 0; j < i; ++j) {
+      const double d = (p - spec.starts[j].position_m).norm();
+      if (d < 2 * r) {
+        return StartProblem{static_cast<int>(i),
+                            fmt::format("robot {} starts {:.3f} m from robot {}: the footprints "
+                                        "(radius {} m) overlap",
+                                        i, d, j, r)};
+      }
+    }
+  }
+  return std::nullopt;
 }
 
 sim::ControllerFactory controller_factory(const Scenario& scenario,

@@ -50,6 +50,20 @@ void SimulationSpec::validate() const {
   if (!(goal_tolerance_m > 0.0)) fail("goal_tolerance_m must be > 0");
   if (!(deadlock_duration_s > 0.0)) fail("deadlock_duration_s must be > 0");
   network.validate();
+  std::vector<bool> faulty(static_cast<std::size_t>(std::max(0, team.size())), false);
+  for (const RobotFault& fault : faults) {
+    if (fault.robot < 0 || fault.robot >= team.size()) {
+      fail(fmt::format("fault names robot {}, not a robot of the team (0..{})", fault.robot,
+                       team.size() - 1));
+    }
+    if (!(fault.halt_at_s >= 0.0) || !std::isfinite(fault.halt_at_s)) {
+      fail("a fault's halt_at_s must be a finite time >= 0");
+    }
+    if (faulty[static_cast<std::size_t>(fault.robot)]) {
+      fail(fmt::format("robot {} has two faults", fault.robot));
+    }
+    faulty[static_cast<std::size_t>(fault.robot)] = true;
+  }
 }
 
 std::string_view to_string(StopReason reason) {
@@ -62,6 +76,9 @@ std::string_view to_string(StopReason reason) {
 }
 
 namespace {
+
+/// trajectory.csv's mode of a halted robot.
+constexpr std::string_view kHaltedMode = "halted";
 
 /// Relative excess over v_max below which a command is applied as it is (round-off).
 constexpr double kSpeedRoundOff = 1e-9;
@@ -133,6 +150,12 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
     points[i] = controlled_point(spec.dynamics, spec.unicycle, poses[i]);
   }
   std::vector<Vec2> velocities(count, Vec2::Zero());
+  // When each robot halts (+∞: never), and which have.
+  std::vector<double> halt_at_s(count, std::numeric_limits<double>::infinity());
+  for (const RobotFault& fault : spec.faults) {
+    halt_at_s[static_cast<std::size_t>(fault.robot)] = fault.halt_at_s;
+  }
+  std::vector<std::uint8_t> halted(count, 0);
   std::vector<std::vector<control::ObstacleEstimate>> perceived(count);
   std::vector<std::vector<Vec2>> sensed_robots(count);
   std::vector<geometry::Polygon> shapes;
@@ -161,6 +184,8 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
   for (int k = 0; k < spec.steps; ++k) {
     const double t = k * spec.dt_s;
     for (std::size_t i = 0; i < count; ++i) {
+      halted[i] = t >= halt_at_s[i] - 1e-9 ? 1 : 0;
+      if (halted[i] != 0) continue;
       messages[i].sender = static_cast<int>(i);
       messages[i].stamp_s = t;
       messages[i].position_m = points[i];
@@ -171,7 +196,7 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
       record.max_message_bytes = std::max(record.max_message_bytes, bytes);
       ++record.messages_sent;
     }
-    net.exchange(k, messages, points);
+    net.exchange(k, messages, points, halted);
     shapes.clear();
     obstacle_velocities.clear();
     obstacle_accelerations.clear();
@@ -182,6 +207,13 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
     }
     std::vector<RobotSample> samples(count);
     for (std::size_t i = 0; i < count; ++i) {
+      if (halted[i] != 0) {
+        outputs[i].command_mps.setZero();
+        samples[i].pose = poses[i];
+        samples[i].point_m = points[i];
+        samples[i].mode = kHaltedMode;
+        continue;
+      }
       perceived[i].clear();
       const auto perception_start = std::chrono::steady_clock::now();
       // Every robot scans in both modes: the raw points go to controllers that use them.
@@ -201,6 +233,9 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
         teammates.clear();
         for (const control::NeighborMessage& m : net.inbox(static_cast<int>(i))) {
           teammates.push_back({m.position_m, spec.team.robot_radius_m});
+        }
+        for (const control::Beacon& b : net.beacons(static_cast<int>(i))) {
+          teammates.push_back({b.position_at(t), spec.team.robot_radius_m});
         }
         trackers[i].update(scan, teammates, t);
         for (const perception::EstimatedObstacle& e : trackers[i].estimates()) {
@@ -235,6 +270,7 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
       in.self = {points[i], poses[i].heading_rad, velocities[i]};
       in.obstacles = perceived[i];
       in.inbox = net.inbox(static_cast<int>(i));
+      in.beacons = net.beacons(static_cast<int>(i));
       in.sensed_robots_m = sensed_robots[i];
       in.scan_points_m = scan_points[i];
       const auto start = std::chrono::steady_clock::now();
@@ -300,6 +336,7 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
   }
   record.messages_delivered = net.delivered();
   record.messages_lost = net.lost();
+  record.beacons_sent = net.beacons_sent();
   return record;
 }
 

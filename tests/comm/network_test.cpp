@@ -29,6 +29,44 @@ TEST(SimulatedNetwork, DeliversAlongEdgesOnly) {
   EXPECT_EQ(net.delivered(), 2);
 }
 
+TEST(SimulatedNetwork, BeaconsReachEveryTeammateInRangeNotOnlyNeighbours) {
+  SimulatedNetwork net(3, {{0, 1}}, {.range_m = 1.5}, 1);
+  std::vector<control::NeighborMessage> sent = messages(3, 0);
+  sent[2].position_m = {2, 0};
+  sent[2].velocity_mps = {0.1, 0};
+  net.exchange(0, sent, kLine);
+  // Robot 1 hears both others (robot 2 is no graph neighbour), robot 0 only robot 1 (2 m to 2).
+  ASSERT_EQ(net.beacons(1).size(), 2U);
+  EXPECT_EQ(net.beacons(1)[0].sender, 0);
+  EXPECT_EQ(net.beacons(1)[1].sender, 2);
+  EXPECT_EQ(net.beacons(1)[1].position_at(2.0), Vec2(2.2, 0));
+  ASSERT_EQ(net.beacons(0).size(), 1U);
+  EXPECT_EQ(net.beacons(0)[0].sender, 1);
+  EXPECT_EQ(net.beacons_sent(), 3);
+  EXPECT_EQ(net.inbox(1).size(), 1U);  // messages still only along the edge
+}
+
+TEST(SimulatedNetwork, BeaconsCanBeTurnedOff) {
+  SimulatedNetwork net(3, {{0, 1}}, {.beacons = false}, 1);
+  net.exchange(0, messages(3, 0), kLine);
+  EXPECT_TRUE(net.beacons(1).empty());
+  EXPECT_EQ(net.beacons_sent(), 0);
+  EXPECT_EQ(net.inbox(1).size(), 1U);
+}
+
+TEST(SimulatedNetwork, SilentRobotsSendNothing) {
+  SimulatedNetwork net(3, {{0, 1}, {1, 2}}, {}, 1);
+  const std::vector<std::uint8_t> silent{0, 1, 0};
+  net.exchange(0, messages(3, 0), kLine, silent);
+  EXPECT_TRUE(net.inbox(0).empty());
+  EXPECT_TRUE(net.inbox(2).empty());
+  EXPECT_EQ(net.inbox(1).size(), 2U);  // it still hears
+  for (const int robot : {0, 2}) {
+    for (const control::Beacon& b : net.beacons(robot)) EXPECT_NE(b.sender, 1);
+  }
+  EXPECT_EQ(net.beacons_sent(), 2);
+}
+
 TEST(SimulatedNetwork, RangeLimitsDelivery) {
   SimulatedNetwork net(3, {{0, 1}, {0, 2}}, {.range_m = 1.5}, 1);
   net.exchange(0, messages(3, 0), kLine);

@@ -81,6 +81,10 @@ TEST(Metrics, CountsContactsPerInstantAndPair) {
   EXPECT_NEAR(m.min_robot_robot_distance_m, -0.02, 1e-12);
   EXPECT_NEAR(m.min_robot_obstacle_distance_m, -0.5 - 0.05, 1e-12);
   EXPECT_EQ(m.collisions, 3);  // the pair at 0.1 s, both robots with the obstacle at 0.2 s
+  EXPECT_EQ(m.robot_contacts, 1);
+  EXPECT_EQ(m.static_obstacle_contacts, 2);
+  EXPECT_EQ(m.moving_obstacle_contacts, 0);
+  EXPECT_NEAR(m.min_static_obstacle_distance_m, -0.5 - 0.05, 1e-12);
   EXPECT_FALSE(m.reached_goal);
   EXPECT_FALSE(m.time_to_goal_s);
 }
@@ -106,7 +110,11 @@ TEST(Metrics, JsonHasExactlyTheDocumentedKeys) {
                                       "avg_formation_error_m",
                                       "min_robot_obstacle_distance_m",
                                       "min_robot_robot_distance_m",
+                                      "min_static_obstacle_distance_m",
                                       "collisions",
+                                      "static_obstacle_contacts",
+                                      "moving_obstacle_contacts",
+                                      "robot_contacts",
                                       "avg_solve_time_ms",
                                       "max_solve_time_ms",
                                       "avg_step_solve_time_ms",
@@ -120,6 +128,7 @@ TEST(Metrics, JsonHasExactlyTheDocumentedKeys) {
                                       "lost",
                                       "avg_bytes",
                                       "max_bytes",
+                                      "beacons_sent",
                                       "mode_time_fraction",
                                       "nominal",
                                       "slack"};

@@ -20,25 +20,35 @@ struct NetworkParams {
       std::numeric_limits<double>::infinity();  ///< max sender–receiver distance [m], > 0
   int delay_steps = 0;          ///< steps between sending and delivery, ≥ 0 (0: same step)
   double drop_probability = 0;  ///< chance that one message on one edge is lost, in [0, 1]
+  /// Every robot also broadcasts a Beacon that each teammate within range hears, with the same
+  /// delay and loss as messages; false is the paper's setting (graph neighbours only).
+  bool beacons = true;
 
   /// @throws safeform::Error naming the first field out of range.
   void validate() const;
 };
 
-/// Delivers robots' broadcasts to their graph neighbours.
+/// Delivers robots' messages to their graph neighbours and their beacons to every teammate in
+/// range.
 class SimulatedNetwork {
  public:
   /// @throws safeform::Error for invalid parameters or an edge naming a robot outside [0, robots).
   SimulatedNetwork(int robots, const std::vector<std::pair<int, int>>& edges, NetworkParams params,
                    std::uint64_t seed);
 
-  /// Sends every robot's message of step `step` (messages[i] from robot i, at positions[i]) and
-  /// fills each robot's inbox with what arrives at this step.
+  /// Sends every robot's message of step `step` (messages[i] from robot i, at positions[i]), and
+  /// its beacon (the message's sender, stamp, position and velocity) when beacons are on, and
+  /// fills each robot's inbox and beacon list with what arrives at this step. Robots with
+  /// `silent[i] != 0` (a halted robot; the span may be empty) send nothing.
   void exchange(int step, std::span<const control::NeighborMessage> messages,
-                std::span<const Vec2> positions_m);
+                std::span<const Vec2> positions_m, std::span<const std::uint8_t> silent = {});
 
   /// Messages robot i received in the last exchange.
   [[nodiscard]] std::span<const control::NeighborMessage> inbox(int robot) const;
+  /// Beacons robot i received in the last exchange.
+  [[nodiscard]] std::span<const control::Beacon> beacons(int robot) const;
+  /// Beacons sent so far (one per robot per step with beacons on, whoever hears it).
+  [[nodiscard]] long beacons_sent() const { return beacons_sent_; }
 
   /// Messages delivered so far.
   [[nodiscard]] long delivered() const { return delivered_; }
@@ -51,11 +61,20 @@ class SimulatedNetwork {
     int receiver = 0;
     control::NeighborMessage message;
   };
+  struct BeaconInFlight {
+    int deliver_step = 0;
+    int receiver = 0;
+    control::Beacon beacon;
+  };
   NetworkParams params_;
   std::vector<std::vector<int>> neighbors_;
   std::vector<std::vector<control::NeighborMessage>> inboxes_;
   std::vector<InFlight> in_flight_;
+  std::vector<std::vector<control::Beacon>> beacon_inboxes_;
+  std::vector<BeaconInFlight> beacons_in_flight_;
   Rng rng_;
+  Rng beacon_rng_;  // its own stream, so beacons leave the messages' drops unchanged
+  long beacons_sent_ = 0;
   long delivered_ = 0;
   long lost_ = 0;
 };

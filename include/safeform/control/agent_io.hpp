@@ -33,6 +33,20 @@ struct NeighborMessage {
   std::vector<double> payload;       ///< controller-specific fields
 };
 
+/// What every robot broadcasts each step to every teammate within R_c, graph neighbour or not:
+/// enough to know a teammate as a teammate (its lidar returns are removed from the scan).
+struct Beacon {
+  int sender = -1;                   ///< robot index of the sender
+  double stamp_s = 0.0;              ///< sender's time when it was sent [s]
+  Vec2 position_m = Vec2::Zero();    ///< sender's position [m]
+  Vec2 velocity_mps = Vec2::Zero();  ///< sender's last velocity [m/s]
+
+  /// The sender's position extrapolated with its velocity to `time_s` [m].
+  [[nodiscard]] Vec2 position_at(double time_s) const {
+    return position_m + (time_s - stamp_s) * velocity_mps;
+  }
+};
+
 /// The robot's own state.
 struct RobotState {
   Vec2 position_m = Vec2::Zero();    ///< position of the controlled point [m]
@@ -65,6 +79,8 @@ struct AgentInput {
   RobotState self;                              ///< own state
   std::span<const ObstacleEstimate> obstacles;  ///< perceived obstacles within sensing range
   std::span<const NeighborMessage> inbox;       ///< messages received this step
+  /// Beacons heard this step from teammates within R_c (empty with `communication.beacons: false`).
+  std::span<const Beacon> beacons;
   /// Centres of the other robots the robot senses within sensing range [m] (true positions until
   /// the perception issue lands). Collision avoidance reads these, not the inbox: a teammate that
   /// is not a graph neighbour must still be avoided.

@@ -35,9 +35,14 @@ struct RunMetrics {
   double avg_formation_error_m = 0.0;          ///< mean formation error over all instants [m]
   double min_robot_obstacle_distance_m = 0.0;  ///< min sd(p_i, P) − r over time [m]; < 0: collision
   double min_robot_robot_distance_m = 0.0;  ///< min ‖p_i − p_j‖ − 2r over time [m]; < 0: collision
-  int collisions = 0;              ///< (instant, pair) contacts, robot–robot and robot–obstacle
-  double avg_solve_time_ms = 0.0;  ///< mean controller step wall time per robot per step [ms]
-  double max_solve_time_ms = 0.0;  ///< largest controller step wall time [ms]
+  int collisions = 0;  ///< (instant, pair) contacts, robot–robot and robot–obstacle
+  int static_obstacle_contacts = 0;  ///< of those, with an obstacle that never moves
+  int moving_obstacle_contacts = 0;  ///< of those, with a moving obstacle
+  int robot_contacts = 0;            ///< of those, robot–robot
+  /// min sd(p_i, P) − r over time and the static obstacles only [m]; +∞ without one.
+  double min_static_obstacle_distance_m = 0.0;
+  double avg_solve_time_ms = 0.0;       ///< mean controller step wall time per robot per step [ms]
+  double max_solve_time_ms = 0.0;       ///< largest controller step wall time [ms]
   double avg_step_solve_time_ms = 0.0;  ///< mean over steps of the robots' summed step times [ms]
   double avg_perception_time_ms =
       0.0;  ///< mean scan-and-estimation wall time per robot per step [ms]
@@ -47,6 +52,7 @@ struct RunMetrics {
   double max_safety_slack_m = 0.0;      ///< the largest such slack [m]
   long messages_sent = 0;               ///< messages the robots sent
   long messages_lost = 0;               ///< of those, dropped or out of range
+  long beacons_sent = 0;                ///< beacons the robots sent (communication.beacons)
   double avg_message_bytes = 0.0;       ///< mean message size [bytes]
   long max_message_bytes = 0;           ///< largest message [bytes]
   /// Fraction of robot-steps spent in each controller mode (trajectory.csv's mode), by name,

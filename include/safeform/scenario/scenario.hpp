@@ -4,6 +4,7 @@
 /// is reported as `FILE:LINE: FIELD: message`.
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -18,6 +19,18 @@ struct Scenario {
   control::ControllerConfig controllers;  ///< parameter block of every controller
   std::string controller = "composed";    ///< controller used unless the caller picks one
 };
+
+/// Why a run may not start as given: a robot inside or touching an obstacle, or overlapping
+/// another robot.
+struct StartProblem {
+  int robot = 0;        ///< the first robot with a problem
+  std::string message;  ///< what is wrong, naming the robot and the obstacle or robot
+};
+
+/// The first start-state problem of `spec` (positions at t = 0), or nullopt when every robot is
+/// clear of the obstacles and of the other robots. Scenario files are checked with it, and so are
+/// starts moved after loading (`safeform run --start-jitter`).
+[[nodiscard]] std::optional<StartProblem> find_start_problem(const sim::SimulationSpec& spec);
 
 /// Builds the scenario's controller (its `controller`, or `override_name` when not empty) for
 /// each robot, with the scenario's parameter blocks.

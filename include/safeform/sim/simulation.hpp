@@ -30,6 +30,13 @@ enum class Perception : std::uint8_t {
 /// The perception mode named `name` ("oracle" or "lidar"); nullopt for any other name.
 [[nodiscard]] std::optional<Perception> parse_perception(std::string_view name);
 
+/// A robot that stops responding mid-run: from `halt_at_s` on, its controller no longer runs, it
+/// sends no messages or beacons and it stands still, an obstacle to the others.
+struct RobotFault {
+  int robot = 0;           ///< robot index
+  double halt_at_s = 0.0;  ///< when it stops [s], ≥ 0
+};
+
 /// Everything one run needs.
 struct SimulationSpec {
   std::string name;                                ///< scenario name, for reports
@@ -52,6 +59,7 @@ struct SimulationSpec {
   int trace_robot = -1;               ///< robot whose controller internals are recorded, or −1
   Perception perception = Perception::Oracle;  ///< how obstacles are perceived
   bool stop_at_goal = false;                   ///< end the run when the goal is reached
+  std::vector<RobotFault> faults;              ///< robots that stop responding, at most one each
 
   /// @throws safeform::Error naming the first inconsistent field.
   void validate() const;
@@ -88,6 +96,7 @@ struct RunRecord {
   /// per payload value), summed, and the largest.
   long long message_bytes_sent = 0;
   long messages_sent = 0;      ///< messages the robots sent (one per robot per step)
+  long beacons_sent = 0;       ///< beacons the robots sent (one per robot per step, if on)
   long max_message_bytes = 0;  ///< largest message [bytes]
   /// Controller internals of spec.trace_robot, one per step (trace[k] belongs to time_s[k]).
   std::vector<control::StepTrace> trace;
@@ -109,8 +118,8 @@ using ProgressCallback = std::function<void(int, int)>;
 /// Runs the loop. With Perception::Oracle each robot receives the true polygons within sensing
 /// range, with their true velocities and accelerations; with Perception::Lidar it receives what
 /// its own tracker estimated from its own scans (other robots' discs block the beams; returns of
-/// its graph neighbours, at the positions their messages give, are ignored). Either way it senses
-/// the true controlled points of the other robots within sensing range.
+/// the teammates it heard, at the positions their messages and beacons give, are ignored). Either
+/// way it senses the true controlled points of the other robots within sensing range.
 /// @throws safeform::Error if the spec is invalid.
 [[nodiscard]] RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& make,
                                        const ProgressCallback& progress = {});

@@ -1,0 +1,139 @@
+#include "safeform/campaign/store.hpp"
+
+#include <fmt/format.h>
+#include <sqlite3.h>
+
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "safeform/core/error.hpp"
+
+namespace safeform::campaign {
+namespace {
+
+// The columns before the metrics.json figures.
+const std::vector<std::string> kRunColumns{"scene",       "class",       "seed",
+                                           "stop_reason", "wall_time_s", "error"};
+
+// metrics.json's figures as (column, value): nested objects flattened to parent_child, except
+// mode_time_fraction (its keys are the modes a run used), which stays JSON text.
+void flatten(const nlohmann::ordered_json& object, const std::string& prefix,
+             std::vector<std::pair<std::string, nlohmann::ordered_json>>& out) {
+  for (const auto& [key, value] : object.items()) {
+    const std::string name = prefix.empty() ? key : prefix + "_" + key;
+    if (value.is_object() && key != "mode_time_fraction") {
+      flatten(value, name, out);
+    } else {
+      out.emplace_back(name, value);
+    }
+  }
+}
+
+std::vector<std::pair<std::string, nlohmann::ordered_json>> metric_values(
+    const metrics::RunMetrics& m) {
+  std::vector<std::pair<std::string, nlohmann::ordered_json>> out;
+  flatten(nlohmann::ordered_json::parse(metrics::to_json(m)), "", out);
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::string> run_columns() {
+  // A lidar run has every figure (the sensor's and the estimator's too).
+  metrics::RunMetrics full;
+  full.sensor = perception::LidarParams{};
+  full.max_outline_error_m = 0.0;
+  full.max_velocity_error_mps = 0.0;
+  std::vector<std::string> columns = kRunColumns;
+  for (const auto& [name, value] : metric_values(full)) columns.push_back(name);
+  return columns;
+}
+
+ResultStore::ResultStore(const std::filesystem::path& file) : file_(file) {
+  if (sqlite3_open(file.string().c_str(), &db_) != SQLITE_OK) {
+    const std::string message = db_ != nullptr ? sqlite3_errmsg(db_) : "out of memory";
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw Error(fmt::format("{}: cannot open the results database: {}", file.string(), message));
+  }
+  sqlite3_busy_timeout(db_, 10000);
+  std::string columns;
+  for (const std::string& c : run_columns()) columns += fmt::format("\"{}\", ", c);
+  try {
+    execute(fmt::format(
+        "CREATE TABLE IF NOT EXISTS runs ({}UNIQUE (scene, controller, perception))", columns));
+  } catch (const Error&) {
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw;
+  }
+}
+
+ResultStore::~ResultStore() {
+  sqlite3_close(db_);
+}
+
+void ResultStore::execute(const std::string& sql) {
+  char* message = nullptr;
+  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &message) != SQLITE_OK) {
+    const std::string text = message != nullptr ? message : "unknown error";
+    sqlite3_free(message);
+    throw Error(fmt::format("{}: {}", file_.string(), text));
+  }
+}
+
+void ResultStore::insert(const CampaignRun& run) {
+  std::map<std::string, nlohmann::ordered_json> values;
+  values["scene"] = run.scene.file.stem().string();
+  values["class"] = run.scene.scene_class;
+  values["seed"] = run.scene.seed;
+  values["stop_reason"] = run.stop_reason;
+  values["wall_time_s"] = run.wall_time_s;
+  values["error"] =
+      run.error.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(run.error);
+  for (auto& [name, value] : metric_values(run.metrics)) values[name] = value;
+  // The row's identity comes from the run, even when it failed before its metrics existed.
+  values["controller"] = run.controller;
+  values["perception"] = run.perception;
+
+  const std::vector<std::string> columns = run_columns();
+  std::string names;
+  std::string marks;
+  for (const std::string& c : columns) {
+    names += fmt::format("{}\"{}\"", names.empty() ? "" : ", ", c);
+    marks += marks.empty() ? "?" : ", ?";
+  }
+  const std::string sql = fmt::format("INSERT OR REPLACE INTO runs ({}) VALUES ({})", names, marks);
+  sqlite3_stmt* statement = nullptr;
+  if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &statement, nullptr) != SQLITE_OK) {
+    throw Error(fmt::format("{}: {}", file_.string(), sqlite3_errmsg(db_)));
+  }
+  for (std::size_t k = 0; k < columns.size(); ++k) {
+    const int index = static_cast<int>(k) + 1;
+    const auto found = values.find(columns[k]);
+    const nlohmann::ordered_json value =
+        found == values.end() ? nlohmann::ordered_json() : found->second;
+    if (value.is_null()) {
+      sqlite3_bind_null(statement, index);
+    } else if (value.is_boolean()) {
+      sqlite3_bind_int(statement, index, value.get<bool>() ? 1 : 0);
+    } else if (value.is_number_integer()) {
+      sqlite3_bind_int64(statement, index, value.get<std::int64_t>());
+    } else if (value.is_number_unsigned()) {
+      sqlite3_bind_int64(statement, index, static_cast<std::int64_t>(value.get<std::uint64_t>()));
+    } else if (value.is_number()) {
+      sqlite3_bind_double(statement, index, value.get<double>());
+    } else {
+      const std::string text = value.is_string() ? value.get<std::string>() : value.dump();
+      sqlite3_bind_text(statement, index, text.c_str(), static_cast<int>(text.size()),
+                        SQLITE_TRANSIENT);
+    }
+  }
+  const int status = sqlite3_step(statement);
+  sqlite3_finalize(statement);
+  if (status != SQLITE_DONE) {
+    throw Error(fmt::format("{}: cannot store the run: {}", file_.string(), sqlite3_errmsg(db_)));
+  }
+}
+
+}  // namespace safeform::campaign
