@@ -19,10 +19,10 @@ constexpr int kVariables = 5;  // u_x, u_y, δ₂ (connectivity), δ₃ (formati
 constexpr int kConnectivitySlack = 2;
 constexpr int kFormationSlack = 3;
 constexpr int kClfSlack = 4;
-constexpr int kSpeedRows = kSpeedFaces;          // octagon inscribed in ‖u‖ ≤ v_max
-constexpr double kFallbackWeight = 1e6;          // penalty of the H1 slack in the fallback QP
-constexpr double kToleranceTimeConstantS = 0.5;  // ε approaches its target no faster than this
-constexpr double kToleranceSnapM = 1e-4;         // ε this close to ε_nom / ε_max is there
+constexpr int kSpeedRows = kSpeedFaces;           // octagon inscribed in ‖u‖ ≤ v_max
+constexpr double kFallbackHardTolerance = 1e-12;  // b ≤ this: the zero command keeps the row
+constexpr double kToleranceTimeConstantS = 0.5;   // ε approaches its target no faster than this
+constexpr double kToleranceSnapM = 1e-4;          // ε this close to ε_nom / ε_max is there
 constexpr double kMinGate = 1e-6;
 constexpr double kDetourProbeM = 0.3;       // how far ahead a detour heading is probed
 constexpr int kDetourHeadings = 16;         // candidate detour headings
@@ -97,7 +97,7 @@ ComposedController::ComposedController(int robot, TeamSpec team, ComposedParams 
       team_(std::move(team)),
       params_(std::move(params)),
       solver_(kVariables, params_.reserved_rows + kSpeedRows + 1),
-      fallback_solver_(3, params_.reserved_rows + kSpeedRows),
+      fallback_solver_(2, 0),
       rows_(params_.reserved_rows + kSpeedRows + 1, kVariables),
       rhs_(params_.reserved_rows + kSpeedRows + 1),
       hessian_(Eigen::MatrixXd::Zero(kVariables, kVariables)),
@@ -285,7 +285,6 @@ void ComposedController::add_row(const barrier::CbfRow& row, int slack_column, d
     rows_.conservativeResize(rows, kVariables);
     rhs_.conservativeResize(rows);
     solver_ = qp::DenseQpSolver(kVariables, rows);
-    fallback_solver_ = qp::DenseQpSolver(3, rows);
   }
   rows_.row(row_count_).setZero();
   rows_(row_count_, 0) = gate * row.a.x();
@@ -303,7 +302,9 @@ void ComposedController::add_level_rows(const std::vector<Primitive>& level,
   if (level.empty()) return;
   if (!params_.compose_rows) {
     for (const Primitive& p : level) {
-      add_row(barrier::cbf_row(p.value, p.gain, p.share), slack_column, gate, p.info);
+      RowInfo info = p.info;
+      info.rate_gain_per_s = p.gain * p.share;
+      add_row(barrier::cbf_row(p.value, p.gain, p.share), slack_column, gate, info);
     }
     return;
   }
@@ -312,6 +313,7 @@ void ComposedController::add_level_rows(const std::vector<Primitive>& level,
   RowInfo info = level.front().info;
   info.index = -1;
   info.h = composed.h;
+  info.rate_gain_per_s = composed_gain * level.front().share;
   add_row(barrier::cbf_row(composed, composed_gain, level.front().share), slack_column, gate, info);
 }
 
@@ -341,43 +343,113 @@ void ComposedController::build_rows() {
   }
 }
 
+double fallback_slack_weight(FallbackPriority priority) {
+  switch (priority) {
+    case FallbackPriority::Hard: return kInfinity;
+    case FallbackPriority::Static: return 1e10;
+    case FallbackPriority::Moving: return 1e8;
+    case FallbackPriority::Sweep: return 1e6;
+    case FallbackPriority::Teammate: return 1e4;
+  }
+  return kInfinity;
+}
+
+FallbackPriority ComposedController::fallback_priority(const RowInfo& info, double rhs) const {
+  // The zero command satisfies a row a·u ≥ b exactly when b ≤ 0: braking keeps it, so no
+  // fallback ever gives it up.
+  if (info.level == RowLevel::Speed || rhs <= kFallbackHardTolerance) return FallbackPriority::Hard;
+  if (info.robot) return FallbackPriority::Teammate;
+  if (info.swept) return FallbackPriority::Sweep;
+  return info.moving ? FallbackPriority::Moving : FallbackPriority::Static;
+}
+
 bool ComposedController::solve_fallback(AgentOutput& out) {
-  // Least-violating safe command over x = (u, δ₁): the speed octagon stays hard, and safety rows
-  // are softened in three steps, sharing one slack δ₁ ≥ 0 of weight 1e6: first only the swept
-  // rows of moving obstacles, then every obstacle row, then the teammate rows too. (u = 0 satisfies
-  // every pair row whose h ≥ 0, so the second attempt is feasible unless a pair is already
-  // violated.)
-  int safety_rows = 0;
-  for (const RowInfo& info : row_info_) {
-    safety_rows += info.level == RowLevel::Safety || info.level == RowLevel::Speed ? 1 : 0;
+  // Least-violating safe command over x = (u, s₁ … s_k): the speed octagon and every safety row
+  // that u = 0 satisfies stay hard; each other safety row, normalised to m/s by its gradient's
+  // norm, gets a slack s ≥ 0 of its own with its priority's weight, capped where the zero
+  // command satisfies the row's barrier at contact (RowInfo::contact_margin) so that this one is
+  // hard. u = 0 with s = the violations is feasible, so this solves unless the data are unusable.
+  fallback_soft_.clear();
+  int hard_rows = 0;
+  for (int r = 0; r < row_count_; ++r) {
+    const RowInfo& info = row_info_[static_cast<std::size_t>(r)];
+    if (info.level != RowLevel::Safety && info.level != RowLevel::Speed) continue;
+    if (fallback_priority(info, rhs_[r]) == FallbackPriority::Hard) {
+      ++hard_rows;
+    } else {
+      fallback_soft_.push_back(r);
+    }
   }
-  qp::RowMatrix a(safety_rows, 3);
-  Eigen::VectorXd b(safety_rows);
-  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
-  h.diagonal() << 2.0, 2.0, 2.0 * kFallbackWeight;
-  const Eigen::Vector3d f(-2.0 * nominal_.x(), -2.0 * nominal_.y(), 0.0);
+  const int soft = static_cast<int>(fallback_soft_.size());
+  const int n = 2 + soft;
+  const int m = hard_rows + soft;
+  if (fallback_rows_.rows() < m || fallback_rows_.cols() < n) {
+    const int rows = std::max(m, static_cast<int>(fallback_rows_.rows()));
+    const int columns = std::max(n, static_cast<int>(fallback_rows_.cols()));
+    fallback_rows_.resize(rows, columns);
+    fallback_rhs_.resize(rows);
+    fallback_hessian_.resize(columns, columns);
+    fallback_linear_.resize(columns);
+    fallback_lower_.resize(columns);
+    fallback_upper_.resize(columns);
+    fallback_solver_ = qp::DenseQpSolver(columns, rows);
+  }
+  auto a = fallback_rows_.topLeftCorner(m, n);
+  a.setZero();
+  auto hessian = fallback_hessian_.topLeftCorner(n, n);
+  hessian.setZero();
+  hessian(0, 0) = hessian(1, 1) = 2.0;
+  auto linear = fallback_linear_.head(n);
+  linear.setZero();
+  linear.head<2>() = -2.0 * Eigen::Vector2d(nominal_);
   const double v = team_.max_speed_mps;
-  const Eigen::Vector3d lo(-v, -v, 0.0);
-  const Eigen::Vector3d hi(v, v, kInfinity);
-  for (int attempt = 0; attempt < 3; ++attempt) {
-    int m = 0;
-    for (int r = 0; r < row_count_; ++r) {
-      const RowInfo& info = row_info_[static_cast<std::size_t>(r)];
-      if (info.level != RowLevel::Safety && info.level != RowLevel::Speed) continue;
-      a(m, 0) = rows_(r, 0);
-      a(m, 1) = rows_(r, 1);
-      const bool soft = attempt == 0 ? info.swept : attempt == 1 ? !info.robot : true;
-      a(m, 2) = info.level == RowLevel::Safety && soft ? 1.0 : 0.0;
-      b[m] = rhs_[r];
-      ++m;
-    }
-    if (fallback_solver_.solve({h, f, a, b, lo, hi}) == qp::QpStatus::Solved) {
-      out.command_mps = Vec2(fallback_solver_.result().x[0], fallback_solver_.result().x[1]);
-      return true;
-    }
+  auto lower = fallback_lower_.head(n);
+  auto upper = fallback_upper_.head(n);
+  lower.setZero();
+  upper.setConstant(kInfinity);
+  lower.head<2>().setConstant(-v);
+  upper.head<2>().setConstant(v);
+  int row = 0;
+  for (int r = 0; r < row_count_; ++r) {
+    const RowInfo& info = row_info_[static_cast<std::size_t>(r)];
+    if (info.level != RowLevel::Safety && info.level != RowLevel::Speed) continue;
+    if (fallback_priority(info, rhs_[r]) != FallbackPriority::Hard) continue;
+    a(row, 0) = rows_(r, 0);
+    a(row, 1) = rows_(r, 1);
+    fallback_rhs_[row++] = rhs_[r];
   }
-  out.command_mps.setZero();
-  return false;
+  for (int k = 0; k < soft; ++k) {
+    const int r = fallback_soft_[static_cast<std::size_t>(k)];
+    const RowInfo& info = row_info_[static_cast<std::size_t>(r)];
+    const double norm = std::max(rows_.row(r).head<2>().norm(), 1e-12);
+    a(row, 0) = rows_(r, 0) / norm;
+    a(row, 1) = rows_(r, 1) / norm;
+    a(row, 2 + k) = 1.0;
+    fallback_rhs_[row++] = rhs_[r] / norm;
+    // The same barrier at contact is kept as a hard row when the zero command satisfies it: the
+    // slack is capped at the contact margin's share of the right-hand side.
+    const double cap = info.gate * info.rate_gain_per_s * info.contact_margin;
+    if (rhs_[r] - cap <= kFallbackHardTolerance) upper[2 + k] = cap / norm;
+    hessian(2 + k, 2 + k) = 2.0 * fallback_slack_weight(fallback_priority(
+                                      row_info_[static_cast<std::size_t>(r)], rhs_[r]));
+  }
+  out.safety_slack_m = 0.0;
+  if (fallback_solver_.solve({hessian, linear, a, fallback_rhs_.head(m), lower, upper}) !=
+      qp::QpStatus::Solved) {
+    out.command_mps.setZero();
+    return false;
+  }
+  const std::vector<double>& x = fallback_solver_.result().x;
+  out.command_mps = Vec2(x[0], x[1]);
+  for (int k = 0; k < soft; ++k) {
+    const int r = fallback_soft_[static_cast<std::size_t>(k)];
+    const RowInfo& info = row_info_[static_cast<std::size_t>(r)];
+    const double norm = rows_.row(r).head<2>().norm();
+    const double gain = info.rate_gain_per_s > 0.0 ? info.rate_gain_per_s : 1.0;
+    out.safety_slack_m = std::max(out.safety_slack_m,
+                                  x[static_cast<std::size_t>(2 + k)] * norm / (gain * info.gate));
+  }
+  return true;
 }
 
 Vec2 ComposedController::detour_heading(const AgentInput& in) {
@@ -452,12 +524,13 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   // anticipates it over dynamic_lookahead_s. The first still holds when the robot is already
   // inside the sweep, where the second only limits how fast it sinks.
   const auto add_obstacle = [&](std::size_t o, const barrier::BarrierValue& value, double gain,
-                                bool swept) {
+                                bool moving, bool swept) {
     Primitive p{value,
                 1.0,
                 gain,
                 1.0,
-                {RowLevel::Safety, static_cast<int>(o), false, false, value.h, 1.0, swept}};
+                {RowLevel::Safety, static_cast<int>(o), false, false, value.h, 1.0, swept, moving}};
+    p.info.contact_margin = params_.obstacle_margin_m;
     context_.obstacle_clearance_m = std::min(context_.obstacle_clearance_m, value.h);
     safety_.push_back(p);
   };
@@ -468,13 +541,13 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
     const double gain = moving ? params_.dynamic_obstacle_gain : params_.static_obstacle_gain;
     add_obstacle(
         o, barrier::obstacle_barrier(obstacle.polygon, obstacle.velocity_mps, position_, clearance),
-        gain, false);
+        gain, moving, false);
     if (moving) {
       add_obstacle(o,
                    barrier::swept_obstacle_barrier(obstacle.polygon, obstacle.velocity_mps,
                                                    obstacle.acceleration_mps2, position_, clearance,
                                                    params_.dynamic_lookahead_s),
-                   gain, true);
+                   gain, true, true);
     }
   }
   const double d_min = params_.robot_distance_m;
@@ -488,6 +561,7 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
                 0.5,
                 {RowLevel::Safety, static_cast<int>(k), false, true, 0.0, 1.0}};
     p.info.h = p.value.h;
+    p.info.contact_margin = std::max(0.0, d_min * d_min - 4.0 * radius * radius);
     context_.robot_clearance_m =
         std::min(context_.robot_clearance_m, (position_ - other).norm() - d_min);
     safety_.push_back(p);
@@ -621,6 +695,7 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   out.qp_rows = row_count_;
   out.mode = to_string(decision.mode);
   StepStatus result = StepStatus::Ok;
+  out.safety_slack_m = 0.0;
   fallback_ = status != qp::QpStatus::Solved;
   if (!fallback_) {
     const std::vector<double>& x = solver_.result().x;

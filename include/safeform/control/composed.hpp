@@ -17,7 +17,8 @@
 /// responsibility share = ½. With `compose_rows` each level is one composed row instead of one row
 /// per primitive. An infeasible QP falls back to the least-violating safe command, reported as
 /// SafeFallback: first with the teammate rows kept hard and the obstacle rows relaxed by one
-/// heavily penalised slack, then, if that is infeasible too, with every H1 row relaxed.
+/// slack per row that the zero command violates, weighted by priority (static obstacle > moving
+/// obstacle > its sweep > teammate); every row the zero command satisfies stays hard.
 
 #include <array>
 #include <memory>
@@ -113,12 +114,31 @@ enum class RowLevel : std::uint8_t { Safety, Connectivity, Formation, Goal, Spee
 struct RowInfo {
   RowLevel level = RowLevel::Safety;  ///< need level
   int index = -1;  ///< obstacle / sensed robot / neighbour index, −1 for composed or speed rows
-  bool upper = false;  ///< formation rows: the upper (stretch) barrier
-  bool robot = false;  ///< safety rows: a teammate (index into sensed robots), not an obstacle
-  double h = 0.0;      ///< the primitive's (or composition's) value
-  double gate = 1.0;   ///< Π Φ applied to the row
-  bool swept = false;  ///< safety rows: the swept (anticipating) barrier of a moving obstacle
+  bool upper = false;   ///< formation rows: the upper (stretch) barrier
+  bool robot = false;   ///< safety rows: a teammate (index into sensed robots), not an obstacle
+  double h = 0.0;       ///< the primitive's (or composition's) value
+  double gate = 1.0;    ///< Π Φ applied to the row
+  bool swept = false;   ///< safety rows: the swept (anticipating) barrier of a moving obstacle
+  bool moving = false;  ///< safety rows: of a moving obstacle (its barrier now or its sweep)
+  double rate_gain_per_s = 0.0;  ///< share·γ of the row: a slack s [m/s] concedes s / this of h
+  /// Safety rows: how far h is above the same barrier at contact (d_safe for an obstacle,
+  /// d_min² − (2r)² for a teammate), in h's units. A fallback relaxes the row by at most this,
+  /// so it gives up the safety margin but never approaches contact faster than the CBF allows.
+  double contact_margin = 0.0;
 };
+
+/// What an infeasible step's fallback relaxes, most protected first (docs/composed.md).
+enum class FallbackPriority : std::uint8_t {
+  Hard,      ///< a row the zero command satisfies, or the speed bound: never relaxed
+  Static,    ///< a static obstacle that the zero command violates (the robot is inside h < 0)
+  Moving,    ///< a moving obstacle's barrier now
+  Sweep,     ///< a moving obstacle's swept barrier
+  Teammate,  ///< a teammate pair row
+};
+
+/// The weight of one relaxed row's slack [per (m/s)²] in the fallback QP for each priority;
+/// each is 100× the next, so a lower priority yields first. Hard rows have none.
+[[nodiscard]] double fallback_slack_weight(FallbackPriority priority);
 
 /// The composed CBF-CLF-QP controller of one robot.
 class ComposedController final : public Controller {
@@ -137,6 +157,8 @@ class ComposedController final : public Controller {
   [[nodiscard]] ComposedMode mode() const { return context_.decision.mode; }
   /// The decision of the last step.
   [[nodiscard]] const ModeDecision& decision() const { return context_.decision; }
+  /// The priority each row of the last step would have in a fallback (row_info() order).
+  [[nodiscard]] FallbackPriority fallback_priority(const RowInfo& info, double rhs) const;
   /// The QP rows of the last step (A of A x ≥ b, x = (u, δ₂, δ₃, δ_clf)).
   [[nodiscard]] Eigen::Ref<const qp::RowMatrix> rows() const { return rows_.topRows(row_count_); }
   /// Right-hand sides of the last step's rows.
@@ -196,6 +218,11 @@ class ComposedController final : public Controller {
   std::vector<geometry::Disc> sight_discs_;
   qp::DenseQpSolver solver_;
   qp::DenseQpSolver fallback_solver_;
+  qp::RowMatrix fallback_rows_;  // solve_fallback's workspace, grown on demand
+  Eigen::VectorXd fallback_rhs_;
+  Eigen::MatrixXd fallback_hessian_;
+  Eigen::VectorXd fallback_linear_, fallback_lower_, fallback_upper_;
+  std::vector<int> fallback_soft_;  // rows of rows_ that get a slack, in slack order
   qp::RowMatrix rows_;
   Eigen::VectorXd rhs_;
   Eigen::MatrixXd hessian_;
