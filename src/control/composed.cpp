@@ -19,7 +19,8 @@ constexpr int kVariables = 5;  // u_x, u_y, δ₂ (connectivity), δ₃ (formati
 constexpr int kConnectivitySlack = 2;
 constexpr int kFormationSlack = 3;
 constexpr int kClfSlack = 4;
-constexpr int kSpeedRows = kSpeedFaces;           // octagon inscribed in ‖u‖ ≤ v_max
+constexpr int kSpeedRows = kSpeedFaces;  // octagon inscribed in ‖u‖ ≤ v_max
+constexpr double kBeaconMatchM = 0.05;   // a sensed teammate is the beacon this close to it
 constexpr double kFallbackHardTolerance = 1e-12;  // b ≤ this: the zero command keeps the row
 constexpr double kToleranceTimeConstantS = 0.5;   // ε approaches its target no faster than this
 constexpr double kToleranceSnapM = 1e-4;          // ε this close to ε_nom / ε_max is there
@@ -167,6 +168,8 @@ void ComposedController::reset() {
   best_goal_distance_m_ = 0.0;
   progress_time_s_ = 0.0;
   fallback_ = false;
+  escaping_ = false;
+  yielding_ = false;
   solution_.setZero();
 }
 
@@ -434,8 +437,9 @@ bool ComposedController::solve_fallback(AgentOutput& out) {
                                       row_info_[static_cast<std::size_t>(r)], rhs_[r]));
   }
   out.safety_slack_m = 0.0;
-  if (fallback_solver_.solve({hessian, linear, a, fallback_rhs_.head(m), lower, upper}) !=
-      qp::QpStatus::Solved) {
+  const qp::QpStatus status =
+      fallback_solver_.solve({hessian, linear, a, fallback_rhs_.head(m), lower, upper});
+  if (status != qp::QpStatus::Solved) {
     out.command_mps.setZero();
     return false;
   }
@@ -552,13 +556,27 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   }
   const double d_min = params_.robot_distance_m;
   const double range = team_.communication_range_m;
+  // Split responsibility: half each, unless a teammate escaping a mover asks for room. Then a
+  // robot that is not escaping itself yields (share 0: it may not close in at all), and the
+  // escaping robot takes the whole (share 1) with a teammate whose beacon says it yields and that
+  // is not escaping; the two shares still sum to 1. Two escaping robots keep half each.
+  bool yielding = false;
   for (std::size_t k = 0; k < in.sensed_robots_m.size(); ++k) {
     const Vec2& other = in.sensed_robots_m[k];
     if (!other.allFinite() || (position_ - other).norm() > range) continue;
+    double share = 0.5;
+    if (const control::Beacon* beacon = beacon_of(in, other)) {
+      if (beacon->escaping && !escaping_) {
+        share = 0.0;
+        yielding = true;
+      } else if (escaping_ && !beacon->escaping && beacon->yielding) {
+        share = 1.0;
+      }
+    }
     Primitive p{barrier::pair_barrier(position_, other, d_min),
                 2.0 * d_min,
                 params_.robot_gain,
-                0.5,
+                share,
                 {RowLevel::Safety, static_cast<int>(k), false, true, 0.0, 1.0}};
     p.info.h = p.value.h;
     p.info.contact_margin = std::max(0.0, d_min * d_min - 4.0 * radius * radius);
@@ -707,11 +725,30 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
     (void)solve_fallback(out);
     result = StepStatus::SafeFallback;
   }
+  // Escaping: inside a moving obstacle's margin or its sweep this step.
+  escaping_ = std::any_of(safety_.begin(), safety_.end(),
+                          [](const Primitive& p) { return p.info.moving && p.value.h < 0.0; });
+  yielding_ = yielding;
   write_outbox(out);
   return result;
 }
 
+const control::Beacon* ComposedController::beacon_of(const AgentInput& in, const Vec2& sensed_m) {
+  const control::Beacon* best = nullptr;
+  double best_m = kBeaconMatchM;
+  for (const control::Beacon& beacon : in.beacons) {
+    const double d = (beacon.position_at(in.time_s) - sensed_m).norm();
+    if (d < best_m) {
+      best_m = d;
+      best = &beacon;
+    }
+  }
+  return best;
+}
+
 void ComposedController::write_outbox(AgentOutput& out) const {
+  out.outbox.escaping = escaping_;
+  out.outbox.yielding = yielding_;
   std::vector<double>& p = out.outbox.payload;
   p.push_back(context_.self_pressed ? 1.0 : 0.0);
   p.push_back(static_cast<double>(links_.size()));

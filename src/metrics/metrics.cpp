@@ -71,6 +71,10 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
       const geometry::Polygon shape = obstacle.shape_at(t);
       for (const sim::RobotSample& r : robots) {
         const double d = geometry::signed_distance(shape, r.pose.position_m).distance_m - radius;
+        if (!obstacle.is_static() && r.mode == sim::kHaltedMode) {
+          m.halted_robot_contacts += d < 0.0 ? 1 : 0;  // it cannot act: not a controller's contact
+          continue;
+        }
         m.min_robot_obstacle_distance_m = std::min(m.min_robot_obstacle_distance_m, d);
         if (obstacle.is_static()) {
           m.min_static_obstacle_distance_m = std::min(m.min_static_obstacle_distance_m, d);
@@ -163,6 +167,7 @@ std::string to_json(const RunMetrics& m) {
   j["static_obstacle_contacts"] = m.static_obstacle_contacts;
   j["moving_obstacle_contacts"] = m.moving_obstacle_contacts;
   j["robot_contacts"] = m.robot_contacts;
+  j["halted_robot_contacts"] = m.halted_robot_contacts;
   j["avg_solve_time_ms"] = m.avg_solve_time_ms;
   j["max_solve_time_ms"] = m.max_solve_time_ms;
   j["avg_step_solve_time_ms"] = m.avg_step_solve_time_ms;

@@ -77,14 +77,12 @@ std::string_view to_string(StopReason reason) {
 
 namespace {
 
-/// trajectory.csv's mode of a halted robot.
-constexpr std::string_view kHaltedMode = "halted";
-
 /// Relative excess over v_max below which a command is applied as it is (round-off).
 constexpr double kSpeedRoundOff = 1e-9;
 
-/// A message's fixed part: sender (4 bytes), stamp, position and velocity (8 each per number).
-constexpr std::size_t kMessageHeaderBytes = 4 + 8 + 16 + 16;
+/// A message's fixed part: sender (4 bytes), stamp, position and velocity (8 each per number),
+/// the escaping and yielding flags (1 each).
+constexpr std::size_t kMessageHeaderBytes = 4 + 8 + 16 + 16 + 2;
 
 // Ground-truth errors of one lidar estimate against what the beams can hit (the obstacles and the
 // other robots' discs): how far its outline reaches outside all of them, and, for a moving
@@ -191,6 +189,8 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
       messages[i].position_m = points[i];
       messages[i].velocity_mps = velocities[i];
       messages[i].payload = outputs[i].outbox.payload;
+      messages[i].escaping = outputs[i].outbox.escaping;
+      messages[i].yielding = outputs[i].outbox.yielding;
       const auto bytes = static_cast<long>(kMessageHeaderBytes + 8 * messages[i].payload.size());
       record.message_bytes_sent += bytes;
       record.max_message_bytes = std::max(record.max_message_bytes, bytes);

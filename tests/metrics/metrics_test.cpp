@@ -115,6 +115,7 @@ TEST(Metrics, JsonHasExactlyTheDocumentedKeys) {
                                       "static_obstacle_contacts",
                                       "moving_obstacle_contacts",
                                       "robot_contacts",
+                                      "halted_robot_contacts",
                                       "avg_solve_time_ms",
                                       "max_solve_time_ms",
                                       "avg_step_solve_time_ms",

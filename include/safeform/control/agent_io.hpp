@@ -31,6 +31,8 @@ struct NeighborMessage {
   Vec2 position_m = Vec2::Zero();    ///< sender's position [m]
   Vec2 velocity_mps = Vec2::Zero();  ///< sender's last command [m/s]
   std::vector<double> payload;       ///< controller-specific fields
+  bool escaping = false;             ///< the sender is escaping a moving obstacle and asks for room
+  bool yielding = false;             ///< the sender makes room for an escaping teammate
 };
 
 /// What every robot broadcasts each step to every teammate within R_c, graph neighbour or not:
@@ -40,6 +42,8 @@ struct Beacon {
   double stamp_s = 0.0;              ///< sender's time when it was sent [s]
   Vec2 position_m = Vec2::Zero();    ///< sender's position [m]
   Vec2 velocity_mps = Vec2::Zero();  ///< sender's last velocity [m/s]
+  bool escaping = false;             ///< the sender is escaping a moving obstacle and asks for room
+  bool yielding = false;             ///< the sender makes room for an escaping teammate
 
   /// The sender's position extrapolated with its velocity to `time_s` [m].
   [[nodiscard]] Vec2 position_at(double time_s) const {
@@ -94,7 +98,8 @@ struct AgentInput {
 /// What a controller step returns besides its status.
 struct AgentOutput {
   Vec2 command_mps = Vec2::Zero();  ///< velocity command u_i [m/s]
-  NeighborMessage outbox;  ///< message to broadcast (sender/stamp/position filled by caller)
+  NeighborMessage outbox;  ///< message to broadcast (sender/stamp/position filled by caller;
+                           ///< the controller sets escaping and yielding)
   std::string_view mode = "nominal";              ///< active behaviour, for logs
   qp::QpStatus qp_status = qp::QpStatus::NotRun;  ///< outcome of this step's QP
   int qp_iterations = 0;                          ///< active-set changes of this step's QP

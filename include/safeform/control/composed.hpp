@@ -201,6 +201,9 @@ class ComposedController final : public Controller {
   [[nodiscard]] Vec2 detour_heading(const AgentInput& in);
   [[nodiscard]] bool solve_fallback(AgentOutput& out);
   void write_outbox(AgentOutput& out) const;
+  /// The beacon heard from the teammate sensed at `sensed_m` (nearest within kBeaconMatchM of its
+  /// extrapolated position), or null.
+  [[nodiscard]] static const control::Beacon* beacon_of(const AgentInput& in, const Vec2& sensed_m);
   /// The level's log-sum-exp AND of its primitives brought to metres.
   [[nodiscard]] barrier::BarrierValue compose(const std::vector<Primitive>& level);
 
@@ -245,6 +248,8 @@ class ComposedController final : public Controller {
   bool detour_tangent_ = false;
   bool detour_active_ = false;
   bool fallback_ = false;
+  bool escaping_ = false;  // inside a moving obstacle's margin or sweep: asks teammates for room
+  bool yielding_ = false;  // made room for an escaping teammate this step
 };
 
 }  // namespace safeform::control

@@ -39,6 +39,9 @@ struct RunMetrics {
   int static_obstacle_contacts = 0;  ///< of those, with an obstacle that never moves
   int moving_obstacle_contacts = 0;  ///< of those, with a moving obstacle
   int robot_contacts = 0;            ///< of those, robot–robot
+  /// Contacts of a moving obstacle with a robot halted by a fault (it cannot act): counted here,
+  /// not in collisions.
+  int halted_robot_contacts = 0;
   /// min sd(p_i, P) − r over time and the static obstacles only [m]; +∞ without one.
   double min_static_obstacle_distance_m = 0.0;
   double avg_solve_time_ms = 0.0;       ///< mean controller step wall time per robot per step [ms]

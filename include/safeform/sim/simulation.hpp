@@ -65,6 +65,9 @@ struct SimulationSpec {
   void validate() const;
 };
 
+/// The mode recorded for a robot that a RobotFault has halted.
+inline constexpr std::string_view kHaltedMode = "halted";
+
 /// Why a run ended.
 enum class StopReason : std::uint8_t { StepLimit, GoalReached, Deadlock };
 
@@ -92,7 +95,7 @@ struct RunRecord {
   StopReason stop = StopReason::StepLimit;
   long messages_delivered = 0;  ///< by the network
   long messages_lost = 0;       ///< dropped or out of range
-  /// Bytes of every message sent (44-byte header: sender, stamp, position, velocity; then 8 bytes
+  /// Bytes of every message sent (46-byte header: sender, stamp, position, velocity, two flags; then 8 bytes
   /// per payload value), summed, and the largest.
   long long message_bytes_sent = 0;
   long messages_sent = 0;      ///< messages the robots sent (one per robot per step)
