@@ -527,8 +527,12 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   // A moving obstacle gives two rows: its barrier now (eq. 9), and the swept barrier that
   // anticipates it over dynamic_lookahead_s. The first still holds when the robot is already
   // inside the sweep, where the second only limits how fast it sinks.
-  const auto add_obstacle = [&](std::size_t o, const barrier::BarrierValue& value, double gain,
+  // An obstacle receding from the robot earns no credit: only ∂h/∂t ≤ 0 is kept, so a wrong
+  // velocity estimate (a static wall whose pieces re-segment as the viewpoint moves) never lets
+  // the robot close in faster than it could on a static obstacle.
+  const auto add_obstacle = [&](std::size_t o, barrier::BarrierValue value, double gain,
                                 bool moving, bool swept) {
+    value.dh_dt = std::min(value.dh_dt, 0.0);
     Primitive p{value,
                 1.0,
                 gain,

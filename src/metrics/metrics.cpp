@@ -71,7 +71,7 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
       const geometry::Polygon shape = obstacle.shape_at(t);
       for (const sim::RobotSample& r : robots) {
         const double d = geometry::signed_distance(shape, r.pose.position_m).distance_m - radius;
-        if (!obstacle.is_static() && r.mode == sim::kHaltedMode) {
+        if (!obstacle.is_static() && r.halted) {
           m.halted_robot_contacts += d < 0.0 ? 1 : 0;  // it cannot act: not a controller's contact
           continue;
         }

@@ -212,6 +212,7 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
         samples[i].pose = poses[i];
         samples[i].point_m = points[i];
         samples[i].mode = kHaltedMode;
+        samples[i].halted = true;
         continue;
       }
       perceived[i].clear();
@@ -284,7 +285,8 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
                     outputs[i].mode,
                     std::chrono::duration<double>(stop - start).count(),
                     perception_time_s,
-                    outputs[i].safety_slack_m};
+                    outputs[i].safety_slack_m,
+                    false};
       if (static_cast<int>(i) == spec.trace_robot) {
         controllers[i]->trace(record.trace.emplace_back());
       }
@@ -328,6 +330,7 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
       for (std::size_t i = 0; i < count; ++i) {
         final_state[i].pose = poses[i];
         final_state[i].point_m = points[i];
+        final_state[i].halted = halted[i] != 0;
       }
       record.time_s.push_back(t_next);
       record.samples.push_back(std::move(final_state));

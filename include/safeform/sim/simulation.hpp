@@ -85,6 +85,7 @@ struct RobotSample {
   double solve_time_s = 0.0;                             ///< wall time of the controller step [s]
   double perception_time_s = 0.0;  ///< wall time of the robot's scan and obstacle estimation [s]
   double safety_slack_m = 0.0;     ///< slack the controller put on a safety constraint [m]
+  bool halted = false;             ///< a RobotFault has stopped the robot
 };
 
 /// The recorded run: samples[k][i] is robot i at time_s[k]. The last instant is the final state,
