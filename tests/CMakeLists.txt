@@ -44,6 +44,10 @@ safeform_add_test(scenario_test scenario scenario/scenario_test.cpp)
 target_compile_definitions(scenario_test PRIVATE
                            SAFEFORM_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 
+find_package(SQLite3 REQUIRED)
+safeform_add_test(campaign_test campaign campaign/campaign_test.cpp)
+target_link_libraries(campaign_test PRIVATE SQLite::SQLite3 fmt::fmt)
+
 add_test(NAME layering COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layering)
 set_tests_properties(layering PROPERTIES LABELS meta)
 if(SAFEFORM_BUILD_APPS)

@@ -324,6 +324,125 @@ TEST(Composed, DisturbedIntoTheMarginItBacksOutOrFallsBackOutward) {
   EXPECT_LE(s.out.command_mps.norm(), 0.2 + 1e-9);
 }
 
+// Every row the fallback treats as hard holds at its command.
+void expect_hard_rows_hold(const ComposedController& c, const Vec2& u) {
+  for (std::size_t r = 0; r < c.row_info().size(); ++r) {
+    const RowInfo& info = c.row_info()[r];
+    const double b = c.rhs()[static_cast<Eigen::Index>(r)];
+    if (info.level != RowLevel::Safety && info.level != RowLevel::Speed) continue;
+    if (c.fallback_priority(info, b) != FallbackPriority::Hard) continue;
+    const auto row = c.rows().row(static_cast<Eigen::Index>(r));
+    EXPECT_GE(row[0] * u.x() + row[1] * u.y(), b - 1e-9) << "row " << r;
+  }
+}
+
+TEST(Composed, FallbackPrioritiesAreOrdered) {
+  EXPECT_GT(fallback_slack_weight(FallbackPriority::Static),
+            fallback_slack_weight(FallbackPriority::Moving));
+  EXPECT_GT(fallback_slack_weight(FallbackPriority::Moving),
+            fallback_slack_weight(FallbackPriority::Sweep));
+  EXPECT_GT(fallback_slack_weight(FallbackPriority::Sweep),
+            fallback_slack_weight(FallbackPriority::Teammate));
+}
+
+TEST(Composed, FallbackNeverGivesUpAStaticRowThatTheZeroCommandKeeps) {
+  ComposedController c(0, pair_team());
+  Step s;
+  // A static block 0.15 m north (h = 0.02: u_y ≤ γh = 0.04) and a block 0.2 m south closing in
+  // at 0.6 m/s, three times v_max (h = 0.07: u_y ≥ −0.14 + 0.6 = 0.46): infeasible.
+  const geometry::Polygon north({{-1.0, 0.15}, {1.0, 0.15}, {1.0, 1.0}, {-1.0, 1.0}});
+  const geometry::Polygon south({{-0.2, -0.6}, {0.2, -0.6}, {0.2, -0.2}, {-0.2, -0.2}});
+  s.obstacles = {{north, Vec2::Zero(), Vec2::Zero(), 0.0, 1.0},
+                 {south, Vec2(0.0, 0.6), Vec2::Zero(), 0.0, 1.0}};
+  ASSERT_EQ(s.run(c, 0.0), StepStatus::SafeFallback);
+  EXPECT_LE(s.out.command_mps.y(), 0.04 + 1e-9);  // the static row holds
+  EXPECT_GT(s.out.command_mps.y(), 0.04 - 1e-6);  // and it gets as far from the mover as it allows
+  expect_hard_rows_hold(c, s.out.command_mps);
+  EXPECT_GT(s.out.safety_slack_m, 0.0);
+  int soft_moving = 0;
+  for (std::size_t r = 0; r < c.row_info().size(); ++r) {
+    const FallbackPriority p =
+        c.fallback_priority(c.row_info()[r], c.rhs()[static_cast<Eigen::Index>(r)]);
+    soft_moving += p == FallbackPriority::Moving || p == FallbackPriority::Sweep ? 1 : 0;
+    if (c.row_info()[r].level == RowLevel::Safety && !c.row_info()[r].moving) {
+      EXPECT_EQ(p, FallbackPriority::Hard);
+    }
+  }
+  EXPECT_EQ(soft_moving, 2);  // the mover's barrier now and its sweep
+}
+
+TEST(Composed, FallbackKeepsATeammateRowThatTheZeroCommandKeeps) {
+  ComposedController c(0, pair_team());
+  Step s;
+  s.inbox = {message_from_1(0.0)};
+  // Inside a static block's margin (face 0.1 m north: h = −0.03, u_y ≤ −0.06), a teammate
+  // 0.16 m south (h = 0.16² − 0.15² > 0: 0.32·u_y ≥ −h, u_y ≥ −0.0097): infeasible. The
+  // teammate's row, which the zero command keeps, stays hard; the static row is relaxed.
+  const geometry::Polygon north({{-1.0, 0.1}, {1.0, 0.1}, {1.0, 1.0}, {-1.0, 1.0}});
+  s.obstacles = {{north, Vec2::Zero(), Vec2::Zero(), 0.0, 1.0}};
+  s.sensed = {Vec2(0.0, -0.16)};
+  ASSERT_EQ(s.run(c, 0.0), StepStatus::SafeFallback);
+  const double h = 0.16 * 0.16 - 0.15 * 0.15;
+  EXPECT_GE(0.32 * s.out.command_mps.y(), -h - 1e-9);
+  EXPECT_LT(s.out.command_mps.y(), 0.0);
+  expect_hard_rows_hold(c, s.out.command_mps);
+}
+
+TEST(Composed, FallbackRelaxesATeammateRowOnlyDownToContact) {
+  ComposedController c(0, pair_team());
+  Step s;
+  s.inbox = {message_from_1(0.0)};
+  // As above with the teammate already inside d_min (0.12 m: h < 0, soft), still clear of
+  // contact at 2r = 0.1 m. Its row may be relaxed, but not below the same barrier at contact:
+  // 0.24·u_y ≥ −½γ(0.12² − 0.1²), u_y ≥ −0.0183, where the static row's far heavier slack
+  // pushes it.
+  const geometry::Polygon north({{-1.0, 0.1}, {1.0, 0.1}, {1.0, 1.0}, {-1.0, 1.0}});
+  s.obstacles = {{north, Vec2::Zero(), Vec2::Zero(), 0.0, 1.0}};
+  s.sensed = {Vec2(0.0, -0.12)};
+  ASSERT_EQ(s.run(c, 0.0), StepStatus::SafeFallback);
+  const double contact_rate = -(0.12 * 0.12 - 0.1 * 0.1) / 0.24;
+  EXPECT_GE(s.out.command_mps.y(), contact_rate - 1e-9);
+  EXPECT_LT(s.out.command_mps.y(), contact_rate + 1e-4);
+  int teammate_rows = 0;
+  for (std::size_t r = 0; r < c.row_info().size(); ++r) {
+    if (c.row_info()[r].robot) {
+      ++teammate_rows;
+      EXPECT_EQ(c.fallback_priority(c.row_info()[r], c.rhs()[static_cast<Eigen::Index>(r)]),
+                FallbackPriority::Teammate);
+    }
+  }
+  EXPECT_EQ(teammate_rows, 1);
+}
+
+TEST(Composed, YieldsToAnEscapingTeammateAndTakesTheWholeShareWhenEscaping) {
+  ComposedController c(0, pair_team());
+  Step s;
+  s.inbox = {message_from_1(0.0)};
+  s.sensed = {Vec2(0.0, -0.2)};
+  std::vector<Beacon> beacons{{1, 0.0, Vec2(0.0, -0.2), Vec2::Zero(), true, false}};
+  AgentInput in;
+  in.time_s = 0.0;
+  in.inbox = s.inbox;
+  in.sensed_robots_m = s.sensed;
+  in.beacons = beacons;
+  ASSERT_EQ(c.step(in, s.out), StepStatus::Ok);
+  EXPECT_TRUE(s.out.outbox.yielding);
+  EXPECT_FALSE(s.out.outbox.escaping);
+  const auto pair_rhs = [&] {
+    for (std::size_t r = 0; r < c.row_info().size(); ++r) {
+      if (c.row_info()[r].robot) return c.rhs()[static_cast<Eigen::Index>(r)];
+    }
+    return std::numeric_limits<double>::quiet_NaN();
+  };
+  EXPECT_EQ(pair_rhs(), 0.0);  // share 0: it may not close in at all
+  beacons[0].escaping = false;
+  in.time_s = 0.1;
+  ASSERT_EQ(c.step(in, s.out), StepStatus::Ok);
+  EXPECT_FALSE(s.out.outbox.yielding);
+  const double h = 0.2 * 0.2 - 0.15 * 0.15;
+  EXPECT_NEAR(pair_rhs(), 0.5 * -2.0 * h, 1e-12);  // half each again
+}
+
 // One robot, a square block exactly on the line to its goal: the plain CBF-QP stalls against
 // it (u_nom anti-parallel to ∇h), the composed controller detects the stall and goes round.
 sim::SimulationSpec blocked_spec() {

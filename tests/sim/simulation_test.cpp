@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "safeform/control/registry.hpp"
 #include "safeform/core/error.hpp"
 #include "safeform/metrics/metrics.hpp"
@@ -112,6 +114,77 @@ TEST(Simulation, UnicyclesStayInsideWheelLimits) {
   }
   const metrics::RunMetrics m = metrics::compute_metrics(spec, record, "distributed_cbf");
   EXPECT_EQ(m.collisions, 0);
+}
+
+// Three robots in a row, 0.3 m apart and already at their slots; only robots 0 and 1 are graph
+// neighbours. Robot 0 sees robot 2 with its lidar.
+SimulationSpec three_in_a_row() {
+  SimulationSpec spec;
+  spec.name = "three_in_a_row";
+  spec.dt_s = 0.1;
+  spec.steps = 20;
+  spec.team.formation_offsets_m = {{-0.3, 0.0}, {0.0, 0.0}, {0.0, 0.3}};
+  spec.team.formation_edges = {{0, 1}};
+  spec.team.robot_radius_m = 0.045;
+  spec.team.communication_range_m = 1.0;
+  for (const Vec2& offset : spec.team.formation_offsets_m) {
+    spec.starts.push_back(Pose2{.position_m = offset, .heading_rad = 0.0});
+  }
+  spec.team.goal_m = Vec2(-0.1, 0.1);  // the centre: at the goal from the start
+  spec.perception = Perception::Lidar;
+  spec.trace_robot = 0;
+  return spec;
+}
+
+// Obstacle rows in robot 0's last traced step.
+int traced_obstacle_rows(const RunRecord& record) {
+  int rows = 0;
+  for (const control::TracedRow& row : record.trace.back().rows) {
+    rows += row.label.rfind("safety obstacle", 0) == 0 ? 1 : 0;
+  }
+  return rows;
+}
+
+TEST(Simulation, BeaconsRemoveEveryHeardTeammateFromTheScan) {
+  SimulationSpec spec = three_in_a_row();
+  const RunRecord with = run_simulation(spec, by_name("composed"));
+  EXPECT_EQ(traced_obstacle_rows(with), 0);  // robot 2 is heard, so it is no obstacle
+  EXPECT_EQ(with.beacons_sent, 3L * spec.steps);
+  spec.network.beacons = false;  // the paper's setting: only graph neighbours are removed
+  const RunRecord without = run_simulation(spec, by_name("composed"));
+  EXPECT_GT(traced_obstacle_rows(without), 0);
+  EXPECT_EQ(without.beacons_sent, 0);
+}
+
+TEST(Simulation, AHaltedRobotStandsStillAndFallsSilent) {
+  SimulationSpec spec = square_team();
+  spec.steps = 100;
+  spec.faults = {{2, 3.0}};
+  const RunRecord record = run_simulation(spec, by_name("composed"));
+  const auto halt_step = static_cast<std::size_t>(std::lround(3.0 / spec.dt_s));
+  const Vec2 stopped = record.samples[halt_step][2].pose.position_m;
+  for (std::size_t k = halt_step; k < record.samples.size(); ++k) {
+    EXPECT_EQ(record.samples[k][2].pose.position_m, stopped);
+    EXPECT_TRUE(record.samples[k][2].halted);
+    if (k + 1 < record.samples.size()) {
+      EXPECT_EQ(record.samples[k][2].mode, kHaltedMode);
+    }
+  }
+  EXPECT_FALSE(record.samples[halt_step - 1][2].halted);
+  EXPECT_NE(record.samples[halt_step - 1][2].pose.position_m, stopped);  // it moved before
+  // Four robots send every step until robot 2 stops at step 30.
+  EXPECT_EQ(record.messages_sent, 4L * 30 + 3L * (spec.steps - 30));
+  EXPECT_EQ(record.beacons_sent, record.messages_sent);
+}
+
+TEST(Simulation, RejectsInvalidFaults) {
+  SimulationSpec spec = square_team();
+  spec.faults = {{4, 1.0}};
+  EXPECT_THROW(spec.validate(), Error);
+  spec.faults = {{1, -1.0}};
+  EXPECT_THROW(spec.validate(), Error);
+  spec.faults = {{1, 1.0}, {1, 2.0}};
+  EXPECT_THROW(spec.validate(), Error);
 }
 
 TEST(Simulation, RejectsInconsistentSpecs) {
