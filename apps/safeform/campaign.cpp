@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 
 #include "run.hpp"
@@ -33,13 +34,18 @@ int run_campaign_cli(const CampaignCliOptions& options) {
       });
   const std::string table = campaign::summary_table(runs);
   const int contact = campaign::runs_with_contact(runs);
+  const auto failures =
+      std::count_if(runs.begin(), runs.end(), [](const campaign::CampaignRun& run) {
+        return campaign::is_safety_failure(run);
+      });
   const std::string report = fmt::format(
-      "safeform campaign: {} runs ({} scenes from seed {}), {} with a contact or an error\n\n{}",
-      runs.size(), c.runs, c.seed, contact, table);
+      "safeform campaign: {} runs ({} scenes from seed {}), {} with a contact or an error, {} "
+      "below the safety bar (any contact but with movers faster than the robots)\n\n{}",
+      runs.size(), c.runs, c.seed, contact, failures, table);
   write_file(c.out_dir / "summary.md", report);
   fmt::print("{}", report);
   fmt::print("wrote {} scenes, campaign.sqlite and summary.md to {}\n", c.runs, c.out_dir.string());
-  return options.fail_on_contact && contact > 0 ? 1 : 0;
+  return options.fail_on_contact && failures > 0 ? 1 : 0;
 }
 
 }  // namespace safeform::app

@@ -16,12 +16,12 @@ struct CampaignCliOptions {
   std::string perception;                ///< empty: the scenes' (lidar); else oracle or lidar
   int jobs = 0;                          ///< parallel runs; 0: one per hardware thread
   std::string out_dir = "out/campaign";  ///< scenes/, campaign.sqlite and summary.md go here
-  bool fail_on_contact = false;          ///< exit 1 when any run has a contact
+  bool fail_on_contact = false;  ///< exit 1 when a run fails campaign::is_safety_failure
 };
 
 /// Runs the campaign with progress on stderr, prints the summary per class and controller and
-/// writes DIR/summary.md. @returns 0, or 1 with fail_on_contact when a run had a contact (or
-/// failed).
+/// writes DIR/summary.md. @returns 0, or 1 with fail_on_contact when a run breaks the safety bar
+/// (campaign::is_safety_failure).
 /// @throws safeform::Error for invalid options or unwritable outputs.
 int run_campaign_cli(const CampaignCliOptions& options);
 

@@ -85,7 +85,8 @@ int run_cli(int argc, char** argv) {
                            "Parallel runs (default: one per hardware thread)");
   campaign_cmd->add_option("--out", campaign.out_dir, "Output folder")->capture_default_str();
   campaign_cmd->add_flag("--fail-on-contact", campaign.fail_on_contact,
-                         "Exit 1 when any run has a contact (for CI)");
+                         "Exit 1 on any contact (or error) but with movers faster than the "
+                         "robots (for CI)");
 
   std::string validate_path;
   CLI::App* validate_cmd =

@@ -130,6 +130,13 @@ std::vector<CampaignRun> run_campaign(const CampaignOptions& options,
   return runs;
 }
 
+bool is_safety_failure(const CampaignRun& run) {
+  if (!run.error.empty()) return true;
+  const metrics::RunMetrics& m = run.metrics;
+  if (m.static_obstacle_contacts > 0 || m.robot_contacts > 0) return true;
+  return m.moving_obstacle_contacts > 0 && !scene_class(run.scene.scene_class).fast_movers;
+}
+
 int runs_with_contact(const std::vector<CampaignRun>& runs) {
   return static_cast<int>(std::count_if(runs.begin(), runs.end(), has_contact));
 }

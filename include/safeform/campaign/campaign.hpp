@@ -70,4 +70,10 @@ using CampaignProgress = std::function<void(int, int, const CampaignRun&)>;
 /// Runs with at least one contact (or an error).
 [[nodiscard]] int runs_with_contact(const std::vector<CampaignRun>& runs);
 
+/// Whether a run breaks the campaign's safety bar (`--fail-on-contact`): an error, any contact with
+/// a static obstacle or a teammate, or any contact with a mover in a class whose movers are at
+/// most v_max. Contacts with movers faster than the robots (SceneClass::fast_movers) are reported
+/// but not failures: no command may escape them.
+[[nodiscard]] bool is_safety_failure(const CampaignRun& run);
+
 }  // namespace safeform::campaign
