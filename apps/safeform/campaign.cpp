@@ -34,10 +34,9 @@ int run_campaign_cli(const CampaignCliOptions& options) {
       });
   const std::string table = campaign::summary_table(runs);
   const int contact = campaign::runs_with_contact(runs);
-  const auto failures =
-      std::count_if(runs.begin(), runs.end(), [](const campaign::CampaignRun& run) {
-        return campaign::is_safety_failure(run);
-      });
+  const auto failures = std::count_if(
+      runs.begin(), runs.end(),
+      [](const campaign::CampaignRun& run) { return campaign::is_safety_failure(run); });
   const std::string report = fmt::format(
       "safeform campaign: {} runs ({} scenes from seed {}), {} with a contact or an error, {} "
       "below the safety bar (any contact but with movers faster than the robots)\n\n{}",

@@ -16,7 +16,7 @@ struct CampaignCliOptions {
   std::string perception;                ///< empty: the scenes' (lidar); else oracle or lidar
   int jobs = 0;                          ///< parallel runs; 0: one per hardware thread
   std::string out_dir = "out/campaign";  ///< scenes/, campaign.sqlite and summary.md go here
-  bool fail_on_contact = false;  ///< exit 1 when a run fails campaign::is_safety_failure
+  bool fail_on_contact = false;          ///< exit 1 when a run fails campaign::is_safety_failure
 };
 
 /// Runs the campaign with progress on stderr, prints the summary per class and controller and

@@ -16,6 +16,19 @@ BarrierValue obstacle_barrier(const geometry::Polygon& polygon, const Vec2& velo
   return {sd.distance_m - clearance_m, sd.gradient, -sd.gradient.dot(velocity_mps)};
 }
 
+BarrierValue edge_barrier(const Vec2& a_m, const Vec2& b_m, const Vec2& velocity_mps,
+                          const Vec2& position_m, double clearance_m) {
+  const Vec2 edge = b_m - a_m;
+  const double length2 = edge.squaredNorm();
+  const double t =
+      length2 > 0.0 ? std::clamp((position_m - a_m).dot(edge) / length2, 0.0, 1.0) : 0.0;
+  const Vec2 away = position_m - (a_m + t * edge);
+  const double distance = away.norm();
+  const Vec2 gradient =
+      distance > 0.0 ? Vec2(away / distance) : Vec2(-edge.y(), edge.x()).normalized();
+  return {distance - clearance_m, gradient, -gradient.dot(velocity_mps)};
+}
+
 BarrierValue swept_obstacle_barrier(const geometry::Polygon& polygon, const Vec2& velocity_mps,
                                     const Vec2& acceleration_mps2, const Vec2& position_m,
                                     double clearance_m, double lookahead_s) {

@@ -20,6 +20,7 @@ constexpr int kConnectivitySlack = 2;
 constexpr int kFormationSlack = 3;
 constexpr int kClfSlack = 4;
 constexpr int kSpeedRows = kSpeedFaces;  // octagon inscribed in ‖u‖ ≤ v_max
+constexpr double kEdgeBandM = 0.3;       // a concave obstacle's edges this much farther get rows
 constexpr double kBeaconMatchM = 0.05;   // a sensed teammate is the beacon this close to it
 constexpr double kFallbackHardTolerance = 1e-12;  // b ≤ this: the zero command keeps the row
 constexpr double kToleranceTimeConstantS = 0.5;   // ε approaches its target no faster than this
@@ -545,11 +546,26 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   for (std::size_t o = 0; o < in.obstacles.size(); ++o) {
     const ObstacleEstimate& obstacle = in.obstacles[o];
     const bool moving = obstacle.velocity_mps.squaredNorm() > 0.0;
-    const double clearance = radius + params_.obstacle_margin_m + obstacle.margin_m;
+    // A mover faster than the robot may turn toward it at any time, and then the robot, backing
+    // off at v_max, loses (v − v_max) per second: over the look-ahead that is kept as margin.
+    const double outrun_m = std::max(0.0, obstacle.velocity_mps.norm() - team_.max_speed_mps) *
+                            params_.dynamic_lookahead_s;
+    const double clearance = radius + params_.obstacle_margin_m + obstacle.margin_m + outrun_m;
     const double gain = moving ? params_.dynamic_obstacle_gain : params_.static_obstacle_gain;
-    add_obstacle(
-        o, barrier::obstacle_barrier(obstacle.polygon, obstacle.velocity_mps, position_, clearance),
-        gain, moving, false);
+    const barrier::BarrierValue whole =
+        barrier::obstacle_barrier(obstacle.polygon, obstacle.velocity_mps, position_, clearance);
+    if (obstacle.polygon.is_convex() || whole.h + clearance <= 0.0) {
+      add_obstacle(o, whole, gain, moving, false);
+    } else {
+      // Outside a non-convex polygon: one row per edge near enough to matter, so that both walls
+      // of a notch hold (the polygon's own gradient sees only the nearest).
+      const std::vector<Vec2>& v = obstacle.polygon.vertices();
+      for (std::size_t e = 0; e < v.size(); ++e) {
+        const barrier::BarrierValue edge = barrier::edge_barrier(
+            v[e], v[(e + 1) % v.size()], obstacle.velocity_mps, position_, clearance);
+        if (edge.h <= whole.h + kEdgeBandM) add_obstacle(o, edge, gain, moving, false);
+      }
+    }
     if (moving) {
       add_obstacle(o,
                    barrier::swept_obstacle_barrier(obstacle.polygon, obstacle.velocity_mps,

@@ -172,4 +172,17 @@ Polygon Polygon::transformed(const Pose2& X_AB) const {
   return {Trusted{}, std::move(moved), area_m2_};
 }
 
+bool Polygon::is_convex() const {
+  const std::size_t n = vertices_.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec2& a = vertices_[i];
+    const Vec2& b = vertices_[(i + 1) % n];
+    const Vec2& c = vertices_[(i + 2) % n];
+    const Vec2 u = b - a;
+    const Vec2 w = c - b;
+    if (u.x() * w.y() - u.y() * w.x() < 0.0) return false;
+  }
+  return true;
+}
+
 }  // namespace safeform::geometry

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -62,6 +63,26 @@ TEST(Barrier, ObstacleMatchesFiniteDifferencesOnRandomPolygons) {
     ++checked;
   }
   EXPECT_GT(checked, 200);
+}
+
+TEST(Barrier, EdgeMatchesFiniteDifferencesAndTheSegmentDistance) {
+  Rng rng(13);
+  for (int trial = 0; trial < 200; ++trial) {
+    const Vec2 a(rng.uniform(-1, 1), rng.uniform(-1, 1));
+    const Vec2 b(rng.uniform(-1, 1), rng.uniform(-1, 1));
+    const Vec2 velocity(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5));
+    const Vec2 p(rng.uniform(-2, 2), rng.uniform(-2, 2));
+    const double clearance = rng.uniform(0.0, 0.2);
+    const Field field = [&](const Vec2& q, double t) {
+      return edge_barrier(a + velocity * t, b + velocity * t, velocity, q, clearance);
+    };
+    // The distance by brute force along the segment.
+    double nearest = std::numeric_limits<double>::infinity();
+    for (int k = 0; k <= 20000; ++k)
+      nearest = std::min(nearest, (p - (a + (b - a) * (k / 20000.0))).norm());
+    EXPECT_NEAR(field(p, 0.0).h, nearest - clearance, 1e-4);
+    expect_matches_finite_differences(field, p, 1e-6);
+  }
 }
 
 TEST(Barrier, SweptObstacleMatchesFiniteDifferencesAndContainsTheSweep) {

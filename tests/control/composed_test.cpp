@@ -336,6 +336,40 @@ void expect_hard_rows_hold(const ComposedController& c, const Vec2& u) {
   }
 }
 
+TEST(Composed, EveryNearbyWallOfAConcaveObstacleGetsItsOwnRow) {
+  ComposedController c(0, pair_team());
+  Step s;
+  s.inbox = {message_from_1(0.0)};
+  s.sensed = {Vec2(0.4, 0.0)};
+  // A U opening west, the robot at the origin inside its mouth: walls 0.2 m north and south, the
+  // back wall 0.5 m east. One sd row would hold only the nearest wall.
+  const geometry::Polygon u({{-0.5, -0.3},
+                             {0.6, -0.3},
+                             {0.6, 0.3},
+                             {-0.5, 0.3},
+                             {-0.5, 0.2},
+                             {0.5, 0.2},
+                             {0.5, -0.2},
+                             {-0.5, -0.2}});
+  ASSERT_FALSE(u.is_convex());
+  s.obstacles = {{u, Vec2::Zero(), Vec2::Zero(), 0.0, 1.0}};
+  ASSERT_EQ(s.run(c, 0.0), StepStatus::Ok);
+  bool north = false;
+  bool south = false;
+  int rows = 0;
+  for (std::size_t r = 0; r < c.row_info().size(); ++r) {
+    if (c.row_info()[r].level != RowLevel::Safety || c.row_info()[r].robot) continue;
+    ++rows;
+    const auto row = c.rows().row(static_cast<Eigen::Index>(r));
+    north = north || row[1] < -0.99;  // ∇h points south, away from the north wall
+    south = south || row[1] > 0.99;
+  }
+  EXPECT_TRUE(north);
+  EXPECT_TRUE(south);
+  EXPECT_GE(rows, 3);
+  EXPECT_LE(rows, 8);
+}
+
 TEST(Composed, FallbackPrioritiesAreOrdered) {
   EXPECT_GT(fallback_slack_weight(FallbackPriority::Static),
             fallback_slack_weight(FallbackPriority::Moving));

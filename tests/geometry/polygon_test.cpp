@@ -44,6 +44,15 @@ TEST(Polygon, AcceptsConcaveAndCollinearVertices) {
   EXPECT_DOUBLE_EQ(with_midpoint.area_m2(), 1.0);
 }
 
+TEST(Polygon, TellsConvexFromConcave) {
+  EXPECT_TRUE(Polygon({{0, 0}, {1, 0}, {1, 1}, {0, 1}}).is_convex());
+  EXPECT_TRUE(Polygon({{0, 0}, {0.5, 0}, {1, 0}, {1, 1}, {0, 1}}).is_convex());  // collinear
+  EXPECT_TRUE(Polygon({{0, 1}, {1, 1}, {1, 0}, {0, 0}}).is_convex());            // given clockwise
+  EXPECT_FALSE(Polygon({{0, 0}, {2, 0}, {2, 1}, {1, 0.5}, {0, 1}}).is_convex());
+  EXPECT_FALSE(Polygon({{0, 0}, {1, 0}, {1, 1}, {0.8, 1}, {0.8, 0.2}, {0.2, 0.2}, {0.2, 1}, {0, 1}})
+                   .is_convex());
+}
+
 TEST(Polygon, EachInvalidInputHasItsOwnError) {
   constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
   constexpr double kInf = std::numeric_limits<double>::infinity();

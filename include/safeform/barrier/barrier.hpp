@@ -40,6 +40,13 @@ struct CbfRow {
                                             const Vec2& velocity_mps, const Vec2& position_m,
                                             double clearance_m);
 
+/// Edge barrier: h = dist(p_i, [a, b]) − clearance_m for one edge of a polygon moving rigidly
+/// with `velocity_mps`, with ∂h/∂t = −∇hᵀv_obs. A robot outside a non-convex polygon is kept
+/// outside by one such row per nearby edge: the polygon's signed distance has one gradient, so a
+/// single row cannot hold both walls of a concave notch. @pre p_i is not on the segment.
+[[nodiscard]] BarrierValue edge_barrier(const Vec2& a_m, const Vec2& b_m, const Vec2& velocity_mps,
+                                        const Vec2& position_m, double clearance_m);
+
 /// Swept obstacle barrier: the obstacle barrier of the region the polygon sweeps over the next
 /// `lookahead_s` seconds at constant velocity, conv(P ∪ P + T·v_obs), so that a robot keeps out of
 /// a moving obstacle's path, not only clear of where it is now (an obstacle faster than the robot

@@ -52,6 +52,9 @@ class Polygon {
   /// Bounding box of the vertices [m].
   [[nodiscard]] const Aabb& bounds() const { return bounds_; }
 
+  /// True when no vertex turns clockwise (every interior angle ≤ π). O(n).
+  [[nodiscard]] bool is_convex() const;
+
   /// The convex hull of `points_m` as a polygon, or nothing when the hull has fewer than three
   /// vertices or an area of at most `min_area_m2`. The hull is simple and counter-clockwise by
   /// construction, so it is not validated again.
