@@ -25,6 +25,7 @@ constexpr double kMaxSpeedMps = 0.2;
 constexpr double kMarginM = 0.08;        // composed's obstacle_margin_m
 constexpr double kRobotDistanceM = 0.1;  // composed's robot_distance_m (d_min)
 constexpr double kDtS = 0.1;
+constexpr double kProjectionDistanceM = 0.05;  // the Robotarium unicycle's look-ahead ℓ
 constexpr double kClearanceWidthM = 2.0 * (kRadiusM + kMarginM);  // one robot's clearance width
 constexpr double kStartClearanceM = kRadiusM + kMarginM + 0.1;    // statics from the starts
 constexpr double kMoverStartClearanceM = kRadiusM + kMarginM + 0.15;
@@ -108,6 +109,7 @@ std::vector<Vec2> rotated(std::vector<Vec2> points, double angle_rad, const Vec2
 std::vector<Vec2> convex_shape(Rng& rng, const Vec2& centre) {
   const auto count = static_cast<int>(rng.uniform_int(3, 7));
   std::vector<double> angles;
+  angles.reserve(static_cast<std::size_t>(count));
   for (int k = 0; k < count; ++k) {
     // One angle per sector keeps every sector below π, so the centre stays inside.
     angles.push_back(2.0 * std::numbers::pi * (k + rng.uniform(0.15, 0.85)) / count);
@@ -115,6 +117,7 @@ std::vector<Vec2> convex_shape(Rng& rng, const Vec2& centre) {
   const double a = rng.uniform(0.1, 0.3);
   const double b = a * rng.uniform(0.5, 1.0);
   std::vector<Vec2> points;
+  points.reserve(angles.size());
   for (const double t : angles) points.emplace_back(a * std::cos(t), b * std::sin(t));
   return rotated(points, rng.uniform(0.0, std::numbers::pi), centre);
 }
@@ -227,8 +230,9 @@ std::optional<Obstacle> draw_mover(Rng& rng, const Box& box, double speed_mps, i
         "{{type: oscillation, axis: [{:.4f}, {:.4f}], amplitude_m: {:.4f}, period_s: {:.4f}, "
         "phase_rad: {:.4f}}}",
         axis.x(), axis.y(), amplitude, period, phase);
-    for (int k = 0; k <= kSamples; ++k)
+    for (int k = 0; k <= kSamples; ++k) {
       path.push_back(amplitude * std::sin(phase + 2.0 * std::numbers::pi * k / kSamples) * axis);
+    }
   } else if (type == 1) {
     std::vector<Vec2> waypoints{centre};
     const auto legs = rng.uniform_int(2, 4);
@@ -249,6 +253,7 @@ std::optional<Obstacle> draw_mover(Rng& rng, const Box& box, double speed_mps, i
     const double travel = speed_mps * duration_s;
     const Vec2 shift(0.0, side * rng.uniform(0.5, 1.5));
     std::vector<Vec2> moved;
+    moved.reserve(vertices.size());
     for (const Vec2& v : vertices) moved.push_back(v + shift);
     motion = fmt::format("{{type: constant_velocity, velocity_mps: [{:.4f}, {:.4f}]}}",
                          velocity.x(), velocity.y());
@@ -501,11 +506,14 @@ std::string to_yaml(const Scene& s, std::string_view class_name, std::uint64_t s
     y += fmt::format("  - name: {}\n    vertices_m: {}\n", o.name, point_list(o.vertices));
     if (!o.motion.empty()) y += fmt::format("    motion: {}\n", o.motion);
   }
+  // Unicycles steer a point ℓ ahead of the axle: d_min covers both bodies and both look-aheads.
+  const double d_min =
+      s.unicycle ? 2.0 * (kRadiusM + kProjectionDistanceM) + 0.01 : kRobotDistanceM;
   y += fmt::format(
       "controller: composed\ncontrollers:\n  composed:\n    robot_distance_m: {}\n"
       "    obstacle_margin_m: {}\n  distributed_cbf:\n    pair_distance_m: {}\n"
       "    obstacle_margin_m: {}\n",
-      kRobotDistanceM, kMarginM, kRobotDistanceM, kMarginM);
+      d_min, kMarginM, d_min, kMarginM);
   return y;
 }
 
@@ -523,6 +531,7 @@ const SceneClass& scene_class(std::string_view name) {
     if (c.name == name) return c;
   }
   std::vector<std::string_view> names;
+  names.reserve(kClasses.size());
   for (const SceneClass& c : kClasses) names.push_back(c.name);
   throw Error(fmt::format("unknown scene class '{}' (known: {})", name, fmt::join(names, ", ")));
 }

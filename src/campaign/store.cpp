@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <sqlite3.h>
 
+#include <array>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -12,15 +13,17 @@ namespace safeform::campaign {
 namespace {
 
 // The columns before the metrics.json figures.
-const std::vector<std::string> kRunColumns{"scene",       "class",       "seed",
-                                           "stop_reason", "wall_time_s", "error"};
+const std::array<const char*, 6> kRunColumns{"scene",       "class",       "seed",
+                                             "stop_reason", "wall_time_s", "error"};
 
 // metrics.json's figures as (column, value): nested objects flattened to parent_child, except
 // mode_time_fraction (its keys are the modes a run used), which stays JSON text.
 void flatten(const nlohmann::ordered_json& object, const std::string& prefix,
              std::vector<std::pair<std::string, nlohmann::ordered_json>>& out) {
   for (const auto& [key, value] : object.items()) {
-    const std::string name = prefix.empty() ? key : prefix + "_" + key;
+    std::string name = prefix;
+    if (!name.empty()) name += "_";
+    name += key;
     if (value.is_object() && key != "mode_time_fraction") {
       flatten(value, name, out);
     } else {
@@ -44,7 +47,7 @@ std::vector<std::string> run_columns() {
   full.sensor = perception::LidarParams{};
   full.max_outline_error_m = 0.0;
   full.max_velocity_error_mps = 0.0;
-  std::vector<std::string> columns = kRunColumns;
+  std::vector<std::string> columns(kRunColumns.begin(), kRunColumns.end());
   for (const auto& [name, value] : metric_values(full)) columns.push_back(name);
   return columns;
 }

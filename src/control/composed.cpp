@@ -452,7 +452,7 @@ bool ComposedController::solve_fallback(AgentOutput& out) {
     const double norm = rows_.row(r).head<2>().norm();
     const double gain = info.rate_gain_per_s > 0.0 ? info.rate_gain_per_s : 1.0;
     out.safety_slack_m = std::max(out.safety_slack_m,
-                                  x[static_cast<std::size_t>(2 + k)] * norm / (gain * info.gate));
+                                  x[static_cast<std::size_t>(k) + 2] * norm / (gain * info.gate));
   }
   return true;
 }

@@ -372,6 +372,22 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
     if (auto b = blocks->find("distributed_mpc")) read_params(*b, s.controllers.distributed_mpc);
   }
 
+  // A unicycle's controlled point is ℓ ahead of its axle: two points d apart keep bodies only
+  // d − 2ℓ apart, so composed's d_min must cover both footprints and both look-aheads.
+  if (sim.dynamics == sim::Dynamics::Unicycle) {
+    const double needed = 2.0 * (sim.team.robot_radius_m + sim.unicycle.projection_distance_m);
+    if (s.controllers.composed.robot_distance_m < needed) {
+      const std::optional<Field> block = top.find("controllers");
+      const std::optional<Field> composed = block ? block->find("composed") : std::nullopt;
+      const std::optional<Field> key = composed ? composed->find("robot_distance_m") : std::nullopt;
+      (key ? *key : robots.get("dynamics"))
+          .fail(fmt::format("composed's robot_distance_m ({} m) must be at least 2(radius + "
+                            "projection_distance_m) = {} m with unicycles: the controlled points "
+                            "are {} m ahead of the axles, and closer points let the bodies touch",
+                            s.controllers.composed.robot_distance_m, needed,
+                            sim.unicycle.projection_distance_m));
+    }
+  }
   if (const std::optional<StartProblem> problem = find_start_problem(sim)) {
     robots.get("starts").items()[static_cast<std::size_t>(problem->robot)].fail(problem->message);
   }

@@ -101,6 +101,17 @@ TEST(Scenario, EachProblemNamesFileLineAndField) {
       error_of(replace(kValid, "offsets_m: [[-0.15, 0], [0.15, 0]]", "offsets_m: [[0, 0]]")),
       HasSubstr("formation.offsets_m: 1 offsets for 2 robots"));
   EXPECT_THAT(error_of("name: [unclosed"), HasSubstr("test.yaml:1: YAML syntax error"));
+  EXPECT_THAT(
+      error_of(replace(kValid, "robot_gain: 3", "robot_gain: 3, robot_distance_m: 0.15")
+                   .replace(kValid.find("  max_speed_mps: 0.2\n"), 0, "  dynamics: unicycle\n")),
+      HasSubstr("test.yaml:18: controllers.composed.robot_distance_m: composed's "
+                "robot_distance_m (0.15 m) must be at least 2(radius + "
+                "projection_distance_m) = 0.2 m with unicycles"));
+  EXPECT_THAT(
+      error_of(replace(kValid, "steps: 50", "steps: 50\nfaults: [{robot: 2, halt_at_s: 1}]")),
+      HasSubstr("test.yaml:4: faults[0].robot: robot 2 is not in 0..1"));
+  EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\ncommunication: {beacons: 3}")),
+              HasSubstr("communication.beacons: expected true or false"));
   EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\ncontroller: magic")),
               HasSubstr("controller: unknown controller 'magic' (valid: composed, distributed_cbf, "
                         "distributed_mpc, rigid_elastic)"));
