@@ -19,9 +19,10 @@ constexpr int kVariables = 5;  // u_x, u_y, δ₂ (connectivity), δ₃ (formati
 constexpr int kConnectivitySlack = 2;
 constexpr int kFormationSlack = 3;
 constexpr int kClfSlack = 4;
-constexpr int kSpeedRows = kSpeedFaces;  // octagon inscribed in ‖u‖ ≤ v_max
-constexpr double kEdgeBandM = 0.3;       // a concave obstacle's edges this much farther get rows
-constexpr double kBeaconMatchM = 0.05;   // a sensed teammate is the beacon this close to it
+constexpr int kSpeedRows = kSpeedFaces;     // octagon inscribed in ‖u‖ ≤ v_max
+constexpr double kEdgeBandM = 0.3;          // a concave obstacle's edges this much farther get rows
+constexpr double kBeaconMatchM = 0.05;      // a sensed teammate is the beacon this close to it
+constexpr double kContactOverMargin = 1e4;  // a contact slack's weight over its margin slack's
 constexpr double kFallbackHardTolerance = 1e-12;  // b ≤ this: the zero command keeps the row
 constexpr double kToleranceTimeConstantS = 0.5;   // ε approaches its target no faster than this
 constexpr double kToleranceSnapM = 1e-4;          // ε this close to ε_nom / ε_max is there
@@ -350,31 +351,44 @@ void ComposedController::build_rows() {
 double fallback_slack_weight(FallbackPriority priority) {
   switch (priority) {
     case FallbackPriority::Hard: return kInfinity;
-    case FallbackPriority::Static: return 1e10;
-    case FallbackPriority::Moving: return 1e8;
-    case FallbackPriority::Sweep: return 1e6;
-    case FallbackPriority::Teammate: return 1e4;
+    case FallbackPriority::Static: return 1e6;
+    case FallbackPriority::Moving: return 1e5;
+    case FallbackPriority::Sweep: return 1e4;
+    case FallbackPriority::Teammate: return 1e3;
   }
   return kInfinity;
 }
 
+double fallback_contact_weight(FallbackPriority priority) {
+  return kContactOverMargin * fallback_slack_weight(priority);
+}
+
+double ComposedController::contact_cap(const RowInfo& info) const {
+  return info.gate * info.rate_gain_per_s * info.contact_margin;
+}
+
 FallbackPriority ComposedController::fallback_priority(const RowInfo& info, double rhs) const {
-  // The zero command satisfies a row a·u ≥ b exactly when b ≤ 0: braking keeps it, so no
-  // fallback ever gives it up.
-  if (info.level == RowLevel::Speed || rhs <= kFallbackHardTolerance) return FallbackPriority::Hard;
+  // A row whose barrier is above its whole safety margin (h ≥ the contact margin) stays hard:
+  // braking keeps it with the margin to spare, and relaxing it could not help this step.
+  if (info.level == RowLevel::Speed || rhs + contact_cap(info) <= kFallbackHardTolerance) {
+    return FallbackPriority::Hard;
+  }
   if (info.robot) return FallbackPriority::Teammate;
   if (info.swept) return FallbackPriority::Sweep;
   return info.moving ? FallbackPriority::Moving : FallbackPriority::Static;
 }
 
 bool ComposedController::solve_fallback(AgentOutput& out) {
-  // Least-violating safe command over x = (u, s₁ … s_k): the speed octagon and every safety row
-  // that u = 0 satisfies stay hard; each other safety row, normalised to m/s by its gradient's
-  // norm, gets a slack s ≥ 0 of its own with its priority's weight, capped where the zero
-  // command satisfies the row's barrier at contact (RowInfo::contact_margin) so that this one is
-  // hard. u = 0 with s = the violations is feasible, so this solves unless the data are unusable.
+  // Least-violating safe command over x = (u, slacks): the speed octagon, and every safety row
+  // whose barrier is above its safety margin, stay hard. Each other safety row, normalised to m/s
+  // by its gradient's norm, gets a margin slack of its own, 0 ≤ s ≤ the contact margin's share
+  // (contact_cap), at its priority's weight; where the zero command violates even the barrier at
+  // contact it also gets a contact slack, 10⁴ times heavier. So the fallback gives up safety
+  // margins, by priority, before it lets anything come closer to contact than the CBF allows, and
+  // u = 0 with the slacks at the violations is always feasible.
   fallback_soft_.clear();
   int hard_rows = 0;
+  int contact_slacks = 0;
   for (int r = 0; r < row_count_; ++r) {
     const RowInfo& info = row_info_[static_cast<std::size_t>(r)];
     if (info.level != RowLevel::Safety && info.level != RowLevel::Speed) continue;
@@ -382,10 +396,11 @@ bool ComposedController::solve_fallback(AgentOutput& out) {
       ++hard_rows;
     } else {
       fallback_soft_.push_back(r);
+      contact_slacks += rhs_[r] - contact_cap(info) > kFallbackHardTolerance ? 1 : 0;
     }
   }
   const int soft = static_cast<int>(fallback_soft_.size());
-  const int n = 2 + soft;
+  const int n = 2 + soft + contact_slacks;
   const int m = hard_rows + soft;
   if (fallback_rows_.rows() < m || fallback_rows_.cols() < n) {
     const int rows = std::max(m, static_cast<int>(fallback_rows_.rows()));
@@ -422,20 +437,23 @@ bool ComposedController::solve_fallback(AgentOutput& out) {
     a(row, 1) = rows_(r, 1);
     fallback_rhs_[row++] = rhs_[r];
   }
+  int contact_column = 2 + soft;
   for (int k = 0; k < soft; ++k) {
     const int r = fallback_soft_[static_cast<std::size_t>(k)];
     const RowInfo& info = row_info_[static_cast<std::size_t>(r)];
+    const FallbackPriority priority = fallback_priority(info, rhs_[r]);
     const double norm = std::max(rows_.row(r).head<2>().norm(), 1e-12);
     a(row, 0) = rows_(r, 0) / norm;
     a(row, 1) = rows_(r, 1) / norm;
     a(row, 2 + k) = 1.0;
+    upper[2 + k] = contact_cap(info) / norm;
+    hessian(2 + k, 2 + k) = 2.0 * fallback_slack_weight(priority);
+    if (rhs_[r] - contact_cap(info) > kFallbackHardTolerance) {
+      a(row, contact_column) = 1.0;
+      hessian(contact_column, contact_column) = 2.0 * fallback_contact_weight(priority);
+      ++contact_column;
+    }
     fallback_rhs_[row++] = rhs_[r] / norm;
-    // The same barrier at contact is kept as a hard row when the zero command satisfies it: the
-    // slack is capped at the contact margin's share of the right-hand side.
-    const double cap = info.gate * info.rate_gain_per_s * info.contact_margin;
-    if (rhs_[r] - cap <= kFallbackHardTolerance) upper[2 + k] = cap / norm;
-    hessian(2 + k, 2 + k) = 2.0 * fallback_slack_weight(fallback_priority(
-                                      row_info_[static_cast<std::size_t>(r)], rhs_[r]));
   }
   out.safety_slack_m = 0.0;
   const qp::QpStatus status =
@@ -446,13 +464,13 @@ bool ComposedController::solve_fallback(AgentOutput& out) {
   }
   const std::vector<double>& x = fallback_solver_.result().x;
   out.command_mps = Vec2(x[0], x[1]);
+  // The largest relaxation, as the barrier value it concedes: the row's shortfall at the command.
   for (int k = 0; k < soft; ++k) {
     const int r = fallback_soft_[static_cast<std::size_t>(k)];
     const RowInfo& info = row_info_[static_cast<std::size_t>(r)];
-    const double norm = rows_.row(r).head<2>().norm();
+    const double shortfall = rhs_[r] - (rows_(r, 0) * x[0] + rows_(r, 1) * x[1]);
     const double gain = info.rate_gain_per_s > 0.0 ? info.rate_gain_per_s : 1.0;
-    out.safety_slack_m = std::max(out.safety_slack_m,
-                                  x[static_cast<std::size_t>(k) + 2] * norm / (gain * info.gate));
+    out.safety_slack_m = std::max(out.safety_slack_m, shortfall / (gain * info.gate));
   }
   return true;
 }

@@ -379,46 +379,62 @@ TEST(Composed, FallbackPrioritiesAreOrdered) {
             fallback_slack_weight(FallbackPriority::Teammate));
 }
 
-TEST(Composed, FallbackNeverGivesUpAStaticRowThatTheZeroCommandKeeps) {
+TEST(Composed, FallbackKeepsEveryRowAboveItsMarginHard) {
   ComposedController c(0, pair_team());
   Step s;
-  // A static block 0.15 m north (h = 0.02: u_y ≤ γh = 0.04) and a block 0.2 m south closing in
-  // at 0.6 m/s, three times v_max (h = 0.07: u_y ≥ −0.14 + 0.6 = 0.46): infeasible.
+  // A static block 0.3 m north (h = 0.17, above its 0.08 m margin: hard) and a block 0.2 m south
+  // closing in at 0.6 m/s, three times v_max: infeasible.
+  const geometry::Polygon north({{-1.0, 0.3}, {1.0, 0.3}, {1.0, 1.0}, {-1.0, 1.0}});
+  const geometry::Polygon south({{-0.2, -0.6}, {0.2, -0.6}, {0.2, -0.2}, {-0.2, -0.2}});
+  s.obstacles = {{north, Vec2::Zero(), Vec2::Zero(), 0.0, 1.0},
+                 {south, Vec2(0.0, 0.6), Vec2::Zero(), 0.0, 1.0}};
+  ASSERT_EQ(s.run(c, 0.0), StepStatus::SafeFallback);
+  expect_hard_rows_hold(c, s.out.command_mps);
+  EXPECT_GT(s.out.command_mps.y(), 0.18);  // away from the mover as fast as the octagon allows
+  EXPECT_GT(s.out.safety_slack_m, 0.0);
+  for (std::size_t r = 0; r < c.row_info().size(); ++r) {
+    const RowInfo& info = c.row_info()[r];
+    const FallbackPriority p = c.fallback_priority(info, c.rhs()[static_cast<Eigen::Index>(r)]);
+    if (info.level == RowLevel::Safety && !info.moving) {
+      EXPECT_EQ(p, FallbackPriority::Hard);
+    }
+    if (info.moving) {
+      EXPECT_NE(p, FallbackPriority::Hard);
+    }
+  }
+}
+
+TEST(Composed, FallbackGivesUpAStaticMarginBeforeAMoverReachesContactNeverTheStaticContact) {
+  ComposedController c(0, pair_team());
+  Step s;
+  // The static block now 0.15 m north (h = 0.02, within its margin: u_y ≤ γh = 0.04 keeps the
+  // margin, u_y ≤ γ(h + 0.08) = 0.2 the barrier at contact), the mover as above: escaping the
+  // mover is worth the static margin, never the static contact.
   const geometry::Polygon north({{-1.0, 0.15}, {1.0, 0.15}, {1.0, 1.0}, {-1.0, 1.0}});
   const geometry::Polygon south({{-0.2, -0.6}, {0.2, -0.6}, {0.2, -0.2}, {-0.2, -0.2}});
   s.obstacles = {{north, Vec2::Zero(), Vec2::Zero(), 0.0, 1.0},
                  {south, Vec2(0.0, 0.6), Vec2::Zero(), 0.0, 1.0}};
   ASSERT_EQ(s.run(c, 0.0), StepStatus::SafeFallback);
-  EXPECT_LE(s.out.command_mps.y(), 0.04 + 1e-9);  // the static row holds
-  EXPECT_GT(s.out.command_mps.y(), 0.04 - 1e-6);  // and it gets as far from the mover as it allows
+  EXPECT_LE(s.out.command_mps.y(), 0.2 + 1e-9);
+  EXPECT_GT(s.out.command_mps.y(), 0.04 + 0.1);
   expect_hard_rows_hold(c, s.out.command_mps);
-  EXPECT_GT(s.out.safety_slack_m, 0.0);
-  int soft_moving = 0;
-  for (std::size_t r = 0; r < c.row_info().size(); ++r) {
-    const FallbackPriority p =
-        c.fallback_priority(c.row_info()[r], c.rhs()[static_cast<Eigen::Index>(r)]);
-    soft_moving += p == FallbackPriority::Moving || p == FallbackPriority::Sweep ? 1 : 0;
-    if (c.row_info()[r].level == RowLevel::Safety && !c.row_info()[r].moving) {
-      EXPECT_EQ(p, FallbackPriority::Hard);
-    }
-  }
-  EXPECT_EQ(soft_moving, 2);  // the mover's barrier now and its sweep
 }
 
-TEST(Composed, FallbackKeepsATeammateRowThatTheZeroCommandKeeps) {
+TEST(Composed, FallbackGivesUpATeammateMarginBeforeAStaticOneButNotItsContact) {
   ComposedController c(0, pair_team());
   Step s;
   s.inbox = {message_from_1(0.0)};
-  // Inside a static block's margin (face 0.1 m north: h = −0.03, u_y ≤ −0.06), a teammate
-  // 0.16 m south (h = 0.16² − 0.15² > 0: 0.32·u_y ≥ −h, u_y ≥ −0.0097): infeasible. The
-  // teammate's row, which the zero command keeps, stays hard; the static row is relaxed.
+  // Inside a static block's margin (face 0.1 m north: h = −0.03, u_y ≤ −0.06 restores it), a
+  // teammate 0.16 m south (h = 0.16² − 0.15², within its margin d_min² − (2r)²): infeasible.
+  // The teammate's margin goes first, down to its barrier at contact:
+  // 0.32·u_y ≥ −γ·½·(h + 0.15² − 0.1²)·2, u_y ≥ −0.0488.
   const geometry::Polygon north({{-1.0, 0.1}, {1.0, 0.1}, {1.0, 1.0}, {-1.0, 1.0}});
   s.obstacles = {{north, Vec2::Zero(), Vec2::Zero(), 0.0, 1.0}};
   s.sensed = {Vec2(0.0, -0.16)};
   ASSERT_EQ(s.run(c, 0.0), StepStatus::SafeFallback);
-  const double h = 0.16 * 0.16 - 0.15 * 0.15;
-  EXPECT_GE(0.32 * s.out.command_mps.y(), -h - 1e-9);
-  EXPECT_LT(s.out.command_mps.y(), 0.0);
+  const double contact_h = 0.16 * 0.16 - 0.1 * 0.1;
+  EXPECT_GE(0.32 * s.out.command_mps.y(), -contact_h - 1e-9);
+  EXPECT_LT(0.32 * s.out.command_mps.y(), -contact_h + 1e-5);
   expect_hard_rows_hold(c, s.out.command_mps);
 }
 

@@ -17,8 +17,9 @@
 /// responsibility share = ½. With `compose_rows` each level is one composed row instead of one row
 /// per primitive. An infeasible QP falls back to the least-violating safe command, reported as
 /// SafeFallback: first with the teammate rows kept hard and the obstacle rows relaxed by one
-/// slack per row that the zero command violates, weighted by priority (static obstacle > moving
-/// obstacle > its sweep > teammate); every row the zero command satisfies stays hard.
+/// margin slack per row within its safety margin, weighted by priority (static obstacle > moving
+/// obstacle > its sweep > teammate), and a far heavier contact slack where even the barrier at
+/// contact is violated by the zero command.
 
 #include <array>
 #include <memory>
@@ -129,16 +130,20 @@ struct RowInfo {
 
 /// What an infeasible step's fallback relaxes, most protected first (docs/composed.md).
 enum class FallbackPriority : std::uint8_t {
-  Hard,      ///< a row the zero command satisfies, or the speed bound: never relaxed
-  Static,    ///< a static obstacle that the zero command violates (the robot is inside h < 0)
-  Moving,    ///< a moving obstacle's barrier now
-  Sweep,     ///< a moving obstacle's swept barrier
-  Teammate,  ///< a teammate pair row
+  Hard,      ///< the speed bound, or a row whose barrier is above its whole safety margin
+  Static,    ///< a static obstacle's row within its margin
+  Moving,    ///< a moving obstacle's barrier now, within its margin
+  Sweep,     ///< a moving obstacle's swept barrier, within its margin
+  Teammate,  ///< a teammate pair row within its margin
 };
 
-/// The weight of one relaxed row's slack [per (m/s)²] in the fallback QP for each priority;
-/// each is 100× the next, so a lower priority yields first. Hard rows have none.
+/// The weight of a relaxed row's margin slack [per (m/s)²] in the fallback QP for each
+/// priority; each is 10× the next, so a lower priority yields first. Hard rows have none.
 [[nodiscard]] double fallback_slack_weight(FallbackPriority priority);
+
+/// The weight of a row's contact slack, used only where the zero command violates even the row's
+/// barrier at contact: 10⁴ × its margin weight, so every margin is given up before any contact.
+[[nodiscard]] double fallback_contact_weight(FallbackPriority priority);
 
 /// The composed CBF-CLF-QP controller of one robot.
 class ComposedController final : public Controller {
@@ -157,8 +162,11 @@ class ComposedController final : public Controller {
   [[nodiscard]] ComposedMode mode() const { return context_.decision.mode; }
   /// The decision of the last step.
   [[nodiscard]] const ModeDecision& decision() const { return context_.decision; }
-  /// The priority each row of the last step would have in a fallback (row_info() order).
+  /// The priority a row of the last step (its info and right-hand side) has in a fallback.
   [[nodiscard]] FallbackPriority fallback_priority(const RowInfo& info, double rhs) const;
+  /// How far a fallback may relax a row before it reaches the row's barrier at contact, in the
+  /// row's right-hand-side units: gate·share·γ·contact_margin.
+  [[nodiscard]] double contact_cap(const RowInfo& info) const;
   /// The QP rows of the last step (A of A x ≥ b, x = (u, δ₂, δ₃, δ_clf)).
   [[nodiscard]] Eigen::Ref<const qp::RowMatrix> rows() const { return rows_.topRows(row_count_); }
   /// Right-hand sides of the last step's rows.
