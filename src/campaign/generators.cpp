@@ -155,17 +155,14 @@ double distance_to_points(const geometry::Polygon& shape, const std::vector<Vec2
 }
 
 // Adds an obstacle if its footprint keeps the clearances of a feasible scene: from the starts and
-// slot goals, and from every other obstacle (a robot's clearance width between static blocks and
-// movers' sweeps, so that no mover ever closes a gap narrower than a robot).
+// slot goals, and `gap_m` from every other obstacle's footprint (for a mover, a robot's clearance
+// width and 5 cm from every static block and every other mover's path, so that no mover ever
+// closes a gap narrower than a robot).
 bool try_add(Scene& scene, Obstacle obstacle, double start_clearance_m, double gap_m) {
-  const bool moving = !obstacle.motion.empty();
   if (distance_to_points(obstacle.footprint, scene.starts) < start_clearance_m) return false;
   if (distance_to_points(obstacle.footprint, slot_goals(scene)) < kGoalClearanceM) return false;
   for (const Obstacle& other : scene.obstacles) {
-    const bool both_moving = moving && !other.motion.empty();
-    if (clearance(obstacle.footprint, other.footprint) < (both_moving ? 0.02 : gap_m)) {
-      return false;
-    }
+    if (clearance(obstacle.footprint, other.footprint) < gap_m) return false;
   }
   scene.obstacles.push_back(std::move(obstacle));
   return true;
