@@ -6,6 +6,7 @@
 #include <array>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <string_view>
 
 #include "safeform/core/error.hpp"
 
@@ -13,8 +14,8 @@ namespace safeform::campaign {
 namespace {
 
 // The columns before the metrics.json figures.
-const std::array<const char*, 6> kRunColumns{"scene",       "class",       "seed",
-                                             "stop_reason", "wall_time_s", "error"};
+constexpr std::array<std::string_view, 6> kRunColumns{"scene",       "class",       "seed",
+                                                      "stop_reason", "wall_time_s", "error"};
 
 // metrics.json's figures as (column, value): nested objects flattened to parent_child, except
 // mode_time_fraction (its keys are the modes a run used), which stays JSON text.

@@ -379,16 +379,32 @@ TEST(Composed, FallbackPrioritiesAreOrdered) {
             fallback_slack_weight(FallbackPriority::Teammate));
 }
 
-TEST(Composed, FallbackKeepsEveryRowAboveItsMarginHard) {
-  ComposedController c(0, pair_team());
-  Step s;
-  // A static block 0.3 m north (h = 0.17, above its 0.08 m margin: hard) and a block 0.2 m south
-  // closing in at 0.6 m/s, three times v_max: infeasible.
-  const geometry::Polygon north({{-1.0, 0.3}, {1.0, 0.3}, {1.0, 1.0}, {-1.0, 1.0}});
+// A static wall whose face is `wall_face_m` north of the robot and a block 0.2 m south closing in
+// at 0.6 m/s, three times v_max (h = 0.07: u_y ≥ −0.14 + 0.6 = 0.46): infeasible. The step's
+// status is returned; the step is in `s`.
+StepStatus wall_north_fast_mover_south(ComposedController& c, Step& s, double wall_face_m) {
+  const geometry::Polygon north({{-1.0, wall_face_m}, {1.0, wall_face_m}, {1.0, 1.0}, {-1.0, 1.0}});
   const geometry::Polygon south({{-0.2, -0.6}, {0.2, -0.6}, {0.2, -0.2}, {-0.2, -0.2}});
   s.obstacles = {{north, Vec2::Zero(), Vec2::Zero(), 0.0, 1.0},
                  {south, Vec2(0.0, 0.6), Vec2::Zero(), 0.0, 1.0}};
-  ASSERT_EQ(s.run(c, 0.0), StepStatus::SafeFallback);
+  return s.run(c, 0.0);
+}
+
+// Inside a static wall's margin (face 0.1 m north: h = −0.03, u_y ≤ −0.06 restores it), with a
+// teammate `teammate_m` south: infeasible for the teammates below.
+StepStatus wall_north_teammate_south(ComposedController& c, Step& s, double teammate_m) {
+  s.inbox = {message_from_1(0.0)};
+  const geometry::Polygon north({{-1.0, 0.1}, {1.0, 0.1}, {1.0, 1.0}, {-1.0, 1.0}});
+  s.obstacles = {{north, Vec2::Zero(), Vec2::Zero(), 0.0, 1.0}};
+  s.sensed = {Vec2(0.0, -teammate_m)};
+  return s.run(c, 0.0);
+}
+
+TEST(Composed, FallbackKeepsEveryRowAboveItsMarginHard) {
+  ComposedController c(0, pair_team());
+  Step s;
+  // The wall 0.3 m north: h = 0.17, above its 0.08 m margin, so its row is hard.
+  ASSERT_EQ(wall_north_fast_mover_south(c, s, 0.3), StepStatus::SafeFallback);
   expect_hard_rows_hold(c, s.out.command_mps);
   EXPECT_GT(s.out.command_mps.y(), 0.18);  // away from the mover as fast as the octagon allows
   EXPECT_GT(s.out.safety_slack_m, 0.0);
@@ -407,14 +423,10 @@ TEST(Composed, FallbackKeepsEveryRowAboveItsMarginHard) {
 TEST(Composed, FallbackGivesUpAStaticMarginBeforeAMoverReachesContactNeverTheStaticContact) {
   ComposedController c(0, pair_team());
   Step s;
-  // The static block now 0.15 m north (h = 0.02, within its margin: u_y ≤ γh = 0.04 keeps the
-  // margin, u_y ≤ γ(h + 0.08) = 0.2 the barrier at contact), the mover as above: escaping the
-  // mover is worth the static margin, never the static contact.
-  const geometry::Polygon north({{-1.0, 0.15}, {1.0, 0.15}, {1.0, 1.0}, {-1.0, 1.0}});
-  const geometry::Polygon south({{-0.2, -0.6}, {0.2, -0.6}, {0.2, -0.2}, {-0.2, -0.2}});
-  s.obstacles = {{north, Vec2::Zero(), Vec2::Zero(), 0.0, 1.0},
-                 {south, Vec2(0.0, 0.6), Vec2::Zero(), 0.0, 1.0}};
-  ASSERT_EQ(s.run(c, 0.0), StepStatus::SafeFallback);
+  // The wall 0.15 m north (h = 0.02, within its margin: u_y ≤ γh = 0.04 keeps the margin,
+  // u_y ≤ γ(h + 0.08) = 0.2 the barrier at contact): escaping the mover is worth the static
+  // margin, never the static contact.
+  ASSERT_EQ(wall_north_fast_mover_south(c, s, 0.15), StepStatus::SafeFallback);
   EXPECT_LE(s.out.command_mps.y(), 0.2 + 1e-9);
   EXPECT_GT(s.out.command_mps.y(), 0.04 + 0.1);
   expect_hard_rows_hold(c, s.out.command_mps);
@@ -423,15 +435,9 @@ TEST(Composed, FallbackGivesUpAStaticMarginBeforeAMoverReachesContactNeverTheSta
 TEST(Composed, FallbackGivesUpATeammateMarginBeforeAStaticOneButNotItsContact) {
   ComposedController c(0, pair_team());
   Step s;
-  s.inbox = {message_from_1(0.0)};
-  // Inside a static block's margin (face 0.1 m north: h = −0.03, u_y ≤ −0.06 restores it), a
-  // teammate 0.16 m south (h = 0.16² − 0.15², within its margin d_min² − (2r)²): infeasible.
-  // The teammate's margin goes first, down to its barrier at contact:
-  // 0.32·u_y ≥ −γ·½·(h + 0.15² − 0.1²)·2, u_y ≥ −0.0488.
-  const geometry::Polygon north({{-1.0, 0.1}, {1.0, 0.1}, {1.0, 1.0}, {-1.0, 1.0}});
-  s.obstacles = {{north, Vec2::Zero(), Vec2::Zero(), 0.0, 1.0}};
-  s.sensed = {Vec2(0.0, -0.16)};
-  ASSERT_EQ(s.run(c, 0.0), StepStatus::SafeFallback);
+  // The teammate 0.16 m south (h = 0.16² − 0.15², within its margin d_min² − (2r)²). Its margin
+  // goes first, down to its barrier at contact: 0.32·u_y ≥ −(0.16² − 0.1²), u_y ≥ −0.0488.
+  ASSERT_EQ(wall_north_teammate_south(c, s, 0.16), StepStatus::SafeFallback);
   const double contact_h = 0.16 * 0.16 - 0.1 * 0.1;
   EXPECT_GE(0.32 * s.out.command_mps.y(), -contact_h - 1e-9);
   EXPECT_LT(0.32 * s.out.command_mps.y(), -contact_h + 1e-5);
@@ -441,15 +447,10 @@ TEST(Composed, FallbackGivesUpATeammateMarginBeforeAStaticOneButNotItsContact) {
 TEST(Composed, FallbackRelaxesATeammateRowOnlyDownToContact) {
   ComposedController c(0, pair_team());
   Step s;
-  s.inbox = {message_from_1(0.0)};
-  // As above with the teammate already inside d_min (0.12 m: h < 0, soft), still clear of
-  // contact at 2r = 0.1 m. Its row may be relaxed, but not below the same barrier at contact:
-  // 0.24·u_y ≥ −½γ(0.12² − 0.1²), u_y ≥ −0.0183, where the static row's far heavier slack
-  // pushes it.
-  const geometry::Polygon north({{-1.0, 0.1}, {1.0, 0.1}, {1.0, 1.0}, {-1.0, 1.0}});
-  s.obstacles = {{north, Vec2::Zero(), Vec2::Zero(), 0.0, 1.0}};
-  s.sensed = {Vec2(0.0, -0.12)};
-  ASSERT_EQ(s.run(c, 0.0), StepStatus::SafeFallback);
+  // The teammate already inside d_min (0.12 m: h < 0), still clear of contact at 2r = 0.1 m. Its
+  // row may be relaxed, but not below the same barrier at contact:
+  // 0.24·u_y ≥ −½γ(0.12² − 0.1²), u_y ≥ −0.0183, where the static row's heavier slack pushes it.
+  ASSERT_EQ(wall_north_teammate_south(c, s, 0.12), StepStatus::SafeFallback);
   const double contact_rate = -(0.12 * 0.12 - 0.1 * 0.1) / 0.24;
   EXPECT_GE(s.out.command_mps.y(), contact_rate - 1e-9);
   EXPECT_LT(s.out.command_mps.y(), contact_rate + 1e-4);
