@@ -66,6 +66,17 @@ if(SAFEFORM_BUILD_APPS)
   add_test(NAME cli_table1_unknown_controller COMMAND safeform_cli table1 --controllers nope
                    --out ${CMAKE_CURRENT_BINARY_DIR}/cli_table1_bad)
   set_tests_properties(cli_table1_unknown_controller PROPERTIES LABELS cli WILL_FAIL TRUE)
+  # A start moved by --start-jitter is checked again: overlapping footprints are an error (exit 2).
+  add_test(NAME cli_start_jitter_rechecks_starts
+           COMMAND safeform_cli run ${PROJECT_SOURCE_DIR}/scenarios/table1_o2_n20.yaml
+                   --start-jitter 0.5 --steps 5 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_jitter)
+  set_tests_properties(cli_start_jitter_rechecks_starts PROPERTIES LABELS cli
+                       PASS_REGULAR_EXPRESSION "--start-jitter 0.5 m \\(seed 1\\): robot [0-9]+ starts .* overlap")
+  add_test(NAME cli_campaign_small
+           COMMAND safeform_cli campaign --runs 11 --jobs 2 --fail-on-contact
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/cli_campaign)
+  set_tests_properties(cli_campaign_small PROPERTIES LABELS cli
+                       PASS_REGULAR_EXPRESSION "11 runs \\(11 scenes from seed 1\\), 0 with a contact")
   add_test(NAME cli_tree COMMAND safeform_cli tree ${PROJECT_SOURCE_DIR}/trees/formation.xml)
   set_tests_properties(cli_tree PROPERTIES LABELS cli
                        PASS_REGULAR_EXPRESSION "valid: 1 tree.*IsObstacleTooClose \"ObstacleTooClose\\?\"")
