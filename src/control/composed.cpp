@@ -23,14 +23,13 @@ constexpr int kSpeedRows = kSpeedFaces;     // octagon inscribed in ‖u‖ ≤ 
 constexpr double kEdgeBandM = 0.3;          // a concave obstacle's edges this much farther get rows
 constexpr double kBeaconMatchM = 0.05;      // a sensed teammate is the beacon this close to it
 constexpr double kContactOverMargin = 1e4;  // a contact slack's weight over its margin slack's
-constexpr double kFallbackHardTolerance = 1e-12;  // b ≤ this: the zero command keeps the row
+constexpr double kFallbackHardTolerance = 1e-12;  // round-off of the fallback's row tests
 constexpr double kToleranceTimeConstantS = 0.5;   // ε approaches its target no faster than this
 constexpr double kToleranceSnapM = 1e-4;          // ε this close to ε_nom / ε_max is there
-constexpr double kMinGate = 1e-6;
-constexpr double kDetourProbeM = 0.3;       // how far ahead a detour heading is probed
-constexpr int kDetourHeadings = 16;         // candidate detour headings
+constexpr double kMinGate = 1e-6;                 // rows gated below this are dropped
+constexpr double kDetourProbeM = 0.3;             // how far ahead a detour heading is probed
+constexpr int kDetourHeadings = 16;               // candidate detour headings
 constexpr double kDetourTangentBias = 1.5;  // tangential / goal-ward ratio round a moving obstacle
-                                            // // rows gated below this are dropped
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 }  // namespace
