@@ -326,12 +326,15 @@ TEST(Composed, DisturbedIntoTheMarginItBacksOutOrFallsBackOutward) {
 
 // Every row the fallback treats as hard holds at its command.
 void expect_hard_rows_hold(const ComposedController& c, const Vec2& u) {
+  // rows() and rhs() are views: keep them alive while they are read.
+  const Eigen::Ref<const qp::RowMatrix> rows = c.rows();
+  const Eigen::Ref<const Eigen::VectorXd> rhs = c.rhs();
   for (std::size_t r = 0; r < c.row_info().size(); ++r) {
     const RowInfo& info = c.row_info()[r];
-    const double b = c.rhs()[static_cast<Eigen::Index>(r)];
+    const double b = rhs[static_cast<Eigen::Index>(r)];
     if (info.level != RowLevel::Safety && info.level != RowLevel::Speed) continue;
     if (c.fallback_priority(info, b) != FallbackPriority::Hard) continue;
-    const auto row = c.rows().row(static_cast<Eigen::Index>(r));
+    const auto row = rows.row(static_cast<Eigen::Index>(r));
     EXPECT_GE(row[0] * u.x() + row[1] * u.y(), b - 1e-9) << "row " << r;
   }
 }
@@ -356,18 +359,20 @@ TEST(Composed, EveryNearbyWallOfAConcaveObstacleGetsItsOwnRow) {
   ASSERT_EQ(s.run(c, 0.0), StepStatus::Ok);
   bool north = false;
   bool south = false;
-  int rows = 0;
+  int obstacle_rows = 0;
+  // rows() is a view: keep it alive while its rows are read.
+  const Eigen::Ref<const qp::RowMatrix> rows = c.rows();
   for (std::size_t r = 0; r < c.row_info().size(); ++r) {
     if (c.row_info()[r].level != RowLevel::Safety || c.row_info()[r].robot) continue;
-    ++rows;
-    const auto row = c.rows().row(static_cast<Eigen::Index>(r));
+    ++obstacle_rows;
+    const auto row = rows.row(static_cast<Eigen::Index>(r));
     north = north || row[1] < -0.99;  // ∇h points south, away from the north wall
     south = south || row[1] > 0.99;
   }
   EXPECT_TRUE(north);
   EXPECT_TRUE(south);
-  EXPECT_GE(rows, 3);
-  EXPECT_LE(rows, 8);
+  EXPECT_GE(obstacle_rows, 3);
+  EXPECT_LE(obstacle_rows, 8);
 }
 
 TEST(Composed, FallbackPrioritiesAreOrdered) {
