@@ -77,19 +77,16 @@ struct Scene {
   double time_factor = 1.0;                     // allowed time as a multiple of the usual
 };
 
-// How far polygon b is from polygon a: negative when they overlap or one holds the other.
+// How far polygon b is from polygon a: negative when their boundaries meet or one holds the other.
 double clearance(const geometry::Polygon& a, const geometry::Polygon& b) {
-  const auto crosses = [](const Vec2& p, const Vec2& q, const Vec2& r, const Vec2& s) {
-    const auto side = [](const Vec2& o, const Vec2& u, const Vec2& w) {
-      return (u - o).x() * (w - o).y() - (u - o).y() * (w - o).x();
-    };
-    return side(p, q, r) * side(p, q, s) < 0.0 && side(r, s, p) * side(r, s, q) < 0.0;
-  };
   const auto& va = a.vertices();
   const auto& vb = b.vertices();
   for (std::size_t i = 0; i < va.size(); ++i) {
     for (std::size_t j = 0; j < vb.size(); ++j) {
-      if (crosses(va[i], va[(i + 1) % va.size()], vb[j], vb[(j + 1) % vb.size()])) return -1.0;
+      if (geometry::segments_touch(va[i], va[(i + 1) % va.size()], vb[j],
+                                   vb[(j + 1) % vb.size()])) {
+        return -1.0;
+      }
     }
   }
   double d = kInfinity;

@@ -25,20 +25,6 @@ bool within_segment_box(const Vec2& a, const Vec2& b, const Vec2& c) {
          std::min(a.y(), b.y()) <= c.y() && c.y() <= std::max(a.y(), b.y());
 }
 
-// Closed segments [p1, p2] and [q1, q2] share at least one point.
-bool segments_touch(const Vec2& p1, const Vec2& p2, const Vec2& q1, const Vec2& q2) {
-  const double o1 = orientation(p1, p2, q1);
-  const double o2 = orientation(p1, p2, q2);
-  const double o3 = orientation(q1, q2, p1);
-  const double o4 = orientation(q1, q2, p2);
-  if (((o1 > 0 && o2 < 0) || (o1 < 0 && o2 > 0)) && ((o3 > 0 && o4 < 0) || (o3 < 0 && o4 > 0))) {
-    return true;
-  }
-  return (o1 == 0 && within_segment_box(p1, p2, q1)) ||
-         (o2 == 0 && within_segment_box(p1, p2, q2)) ||
-         (o3 == 0 && within_segment_box(q1, q2, p1)) || (o4 == 0 && within_segment_box(q1, q2, p2));
-}
-
 std::string edge_name(std::size_t i, std::size_t n) {
   return fmt::format("edge {} (vertex {} to {})", i, i, (i + 1) % n);
 }
@@ -95,6 +81,19 @@ void validate(const std::vector<Vec2>& v) {
 }
 
 }  // namespace
+
+bool segments_touch(const Vec2& p1, const Vec2& p2, const Vec2& q1, const Vec2& q2) {
+  const double o1 = orientation(p1, p2, q1);
+  const double o2 = orientation(p1, p2, q2);
+  const double o3 = orientation(q1, q2, p1);
+  const double o4 = orientation(q1, q2, p2);
+  if (((o1 > 0 && o2 < 0) || (o1 < 0 && o2 > 0)) && ((o3 > 0 && o4 < 0) || (o3 < 0 && o4 > 0))) {
+    return true;
+  }
+  return (o1 == 0 && within_segment_box(p1, p2, q1)) ||
+         (o2 == 0 && within_segment_box(p1, p2, q2)) ||
+         (o3 == 0 && within_segment_box(q1, q2, p1)) || (o4 == 0 && within_segment_box(q1, q2, p2));
+}
 
 Aabb Aabb::around(const std::vector<Vec2>& points) {
   Aabb box{points.front(), points.front()};
@@ -175,12 +174,9 @@ Polygon Polygon::transformed(const Pose2& X_AB) const {
 bool Polygon::is_convex() const {
   const std::size_t n = vertices_.size();
   for (std::size_t i = 0; i < n; ++i) {
-    const Vec2& a = vertices_[i];
-    const Vec2& b = vertices_[(i + 1) % n];
-    const Vec2& c = vertices_[(i + 2) % n];
-    const Vec2 u = b - a;
-    const Vec2 w = c - b;
-    if (u.x() * w.y() - u.y() * w.x() < 0.0) return false;
+    if (orientation(vertices_[i], vertices_[(i + 1) % n], vertices_[(i + 2) % n]) < 0.0) {
+      return false;
+    }
   }
   return true;
 }

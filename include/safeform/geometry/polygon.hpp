@@ -30,6 +30,10 @@ struct Aabb {
 /// non-zero area, and no two edges that touch or cross except neighbours at their shared vertex.
 /// Vertices are stored counter-clockwise (a clockwise input is reversed) and the ring is closed
 /// implicitly.
+/// True when the closed segments [p1, p2] and [q1, q2] share at least one point (crossing,
+/// touching, or overlapping when collinear); exact orientation tests, no tolerance.
+[[nodiscard]] bool segments_touch(const Vec2& p1, const Vec2& p2, const Vec2& q1, const Vec2& q2);
+
 class Polygon {
  public:
   /// Validates and stores the vertices [m].
