@@ -385,14 +385,14 @@ bool ComposedController::solve_fallback(AgentOutput& out) {
   // contact it also gets a contact slack, 10⁴ times heavier. So the fallback gives up safety
   // margins, by priority, before it lets anything come closer to contact than the CBF allows, and
   // u = 0 with the slacks at the violations is always feasible.
+  fallback_hard_.clear();
   fallback_soft_.clear();
-  int hard_rows = 0;
   int contact_slacks = 0;
   for (int r = 0; r < row_count_; ++r) {
     const RowInfo& info = row_info_[static_cast<std::size_t>(r)];
     if (info.level != RowLevel::Safety && info.level != RowLevel::Speed) continue;
     if (fallback_priority(info, rhs_[r]) == FallbackPriority::Hard) {
-      ++hard_rows;
+      fallback_hard_.push_back(r);
     } else {
       fallback_soft_.push_back(r);
       contact_slacks += rhs_[r] - contact_cap(info) > kFallbackHardTolerance ? 1 : 0;
@@ -400,7 +400,7 @@ bool ComposedController::solve_fallback(AgentOutput& out) {
   }
   const int soft = static_cast<int>(fallback_soft_.size());
   const int n = 2 + soft + contact_slacks;
-  const int m = hard_rows + soft;
+  const int m = static_cast<int>(fallback_hard_.size()) + soft;
   if (fallback_rows_.rows() < m || fallback_rows_.cols() < n) {
     const int rows = std::max(m, static_cast<int>(fallback_rows_.rows()));
     const int columns = std::max(n, static_cast<int>(fallback_rows_.cols()));
@@ -428,10 +428,7 @@ bool ComposedController::solve_fallback(AgentOutput& out) {
   lower.head<2>().setConstant(-v);
   upper.head<2>().setConstant(v);
   int row = 0;
-  for (int r = 0; r < row_count_; ++r) {
-    const RowInfo& info = row_info_[static_cast<std::size_t>(r)];
-    if (info.level != RowLevel::Safety && info.level != RowLevel::Speed) continue;
-    if (fallback_priority(info, rhs_[r]) != FallbackPriority::Hard) continue;
+  for (const int r : fallback_hard_) {
     a(row, 0) = rows_(r, 0);
     a(row, 1) = rows_(r, 1);
     fallback_rhs_[row++] = rhs_[r];
@@ -454,7 +451,6 @@ bool ComposedController::solve_fallback(AgentOutput& out) {
     }
     fallback_rhs_[row++] = rhs_[r] / norm;
   }
-  out.safety_slack_m = 0.0;
   const qp::QpStatus status =
       fallback_solver_.solve({hessian, linear, a, fallback_rhs_.head(m), lower, upper});
   if (status != qp::QpStatus::Solved) {
@@ -463,7 +459,8 @@ bool ComposedController::solve_fallback(AgentOutput& out) {
   }
   const std::vector<double>& x = fallback_solver_.result().x;
   out.command_mps = Vec2(x[0], x[1]);
-  // The largest relaxation, as the barrier value it concedes: the row's shortfall at the command.
+  // The largest relaxation, as the barrier value it concedes: the row's shortfall at the command
+  // (step() has set safety_slack_m to 0).
   for (int k = 0; k < soft; ++k) {
     const int r = fallback_soft_[static_cast<std::size_t>(k)];
     const RowInfo& info = row_info_[static_cast<std::size_t>(r)];

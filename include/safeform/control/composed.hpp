@@ -233,6 +233,7 @@ class ComposedController final : public Controller {
   Eigen::VectorXd fallback_rhs_;
   Eigen::MatrixXd fallback_hessian_;
   Eigen::VectorXd fallback_linear_, fallback_lower_, fallback_upper_;
+  std::vector<int> fallback_hard_;  // rows of rows_ the fallback keeps hard
   std::vector<int> fallback_soft_;  // rows of rows_ that get a slack, in slack order
   qp::RowMatrix rows_;
   Eigen::VectorXd rhs_;
