@@ -59,7 +59,8 @@ std::string trajectory_csv(const sim::RunRecord& record) {
   return csv;
 }
 
-// One JSON object per step: time, mode, status, the controller's named values and its QP rows.
+// One JSON object per step: time, mode, status, the controller's named values, its QP rows and
+// the obstacles it was given.
 // Non-finite values (an empty level's +∞) are written as null.
 std::string trace_jsonl(const sim::RunRecord& record, int robot) {
   const auto number = [](double v) {
@@ -85,6 +86,18 @@ std::string trace_jsonl(const sim::RunRecord& record, int robot) {
                       {"active", row.multiplier > 0.0}});
     }
     line["rows"] = rows;
+    nlohmann::ordered_json obstacles = nlohmann::ordered_json::array();
+    for (const control::ObstacleEstimate& o : record.trace[k].obstacles) {
+      nlohmann::ordered_json vertices = nlohmann::ordered_json::array();
+      for (const Vec2& v : o.polygon.vertices()) vertices.push_back({v.x(), v.y()});
+      obstacles.push_back(
+          {{"vertices_m", vertices},
+           {"velocity_mps", {o.velocity_mps.x(), o.velocity_mps.y()}},
+           {"acceleration_mps2", {o.acceleration_mps2.x(), o.acceleration_mps2.y()}},
+           {"margin_m", o.margin_m},
+           {"confidence", o.confidence}});
+    }
+    line["obstacles"] = obstacles;
     out += line.dump();
     out += '\n';
   }

@@ -11,6 +11,10 @@
 namespace safeform::perception {
 namespace {
 
+/// A cluster's end whose range, extrapolated one beam on, comes this close to the sensor's range
+/// may continue out of range (range noise) [m].
+constexpr double kRangeLimitBandM = 0.03;
+
 /// Distance from p to the line through a and b (to a when a == b).
 double distance_to_chord(const Vec2& p, const Vec2& a, const Vec2& b) {
   const Vec2 ab = b - a;
@@ -141,6 +145,26 @@ std::vector<Cluster> cluster_scan(const Scan& scan, std::span<const geometry::Di
     last_range = r;
   }
   if (!current.beams.empty()) close();
+  // Whether the end beam `end` of a cluster, continued by `step` (±1) and preceded by `inner`,
+  // is a silhouette. Continued at the rate its range grows toward the end, the surface may leave
+  // the sensor's range at the next beam.
+  const auto silhouette = [&](std::size_t end, std::size_t inner, int step) {
+    const double r = scan.ranges_m[end];
+    const double growth = std::max(0.0, r - scan.ranges_m[inner]);
+    if (r + growth + kRangeLimitBandM > scan.max_range_m) return false;
+    const auto next = static_cast<std::ptrdiff_t>(end) + step;
+    const auto count = static_cast<std::ptrdiff_t>(beams);
+    if (!full_circle && (next < 0 || next >= count)) return false;  // the field of view's edge
+    const auto k = static_cast<std::size_t>((next + count) % count);
+    if (!scan.hit(k)) return true;
+    return usable[k] && scan.ranges_m[k] > r;  // a teammate or a nearer return occludes it
+  };
+  for (Cluster& c : clusters) {
+    const std::size_t n = c.beams.size();
+    c.first_is_silhouette =
+        silhouette(c.beams.front(), c.beams[std::min<std::size_t>(1, n - 1)], -1);
+    c.last_is_silhouette = silhouette(c.beams.back(), c.beams[n >= 2 ? n - 2 : 0], +1);
+  }
   return clusters;
 }
 

@@ -63,6 +63,7 @@ void Lidar::scan(const Pose2& body_pose, std::span<const geometry::Polygon> poly
   out.sensor_pose = {body_pose.transform(params_.mount_offset_m),
                      body_pose.heading_rad + params_.mount_yaw_rad};
   out.angle_step_rad = params_.field_of_view_rad / beams;
+  out.max_range_m = params_.max_range_m;
   out.first_angle_rad =
       full_circle ? -std::numbers::pi : -0.5 * params_.field_of_view_rad + 0.5 * out.angle_step_rad;
   out.ranges_m.assign(static_cast<std::size_t>(beams), Scan::kNoReturn);

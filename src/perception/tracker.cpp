@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 
 #include "safeform/core/error.hpp"
 #include "safeform/geometry/lattice_index.hpp"
@@ -119,6 +120,7 @@ void TrackerParams::validate() const {
   require_parameter(static_speed_mps >= 0.0, "perception", "static_speed_mps", ">= 0");
   require_parameter(min_updates_moving >= 1, "perception", "min_updates_moving", ">= 1");
   require_parameter(mover_confirm_s >= 0.0, "perception", "mover_confirm_s", ">= 0");
+  require_parameter(mover_release_s > 0.0, "perception", "mover_release_s", "> 0");
   require_parameter(memory_s > 0.0, "perception", "memory_s", "> 0");
   require_parameter(memory_cell_m > 0.0, "perception", "memory_cell_m", "> 0");
 }
@@ -140,7 +142,6 @@ void ObstacleTracker::compute_surfels(const std::vector<Vec2>& points, double ti
   // The normal of each inner return is the minor axis of the returns within normal_radius_m of it
   // along the boundary. The windows' moments come from prefix sums, taken relative to the first
   // return to keep them small.
-  surfels_.clear();
   if (points.size() < 3) return;
   const std::size_t n = points.size();
   prefix_.assign(n + 1, PrefixMoments{});
@@ -197,7 +198,8 @@ void ObstacleTracker::predict(TrackState& state, double dt_s) const {
 
 ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
                                                        const std::vector<Vec2>& points,
-                                                       const Vec2& centroid_shift_m, double dt_s) {
+                                                       const std::optional<Vec2>& shift_m,
+                                                       double dt_s) {
   const Vec2 predicted = state.state.head<2>();
   // Each matched return measures the normal offset with the noise of two returns (the scan's and
   // the model's).
@@ -329,13 +331,17 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
   const Eigen::Matrix2d registration_information = a / noise_m2;
   weight.topLeftCorner<2, 2>() = registration_information;
   weighted.head<2>() = (a * predicted + b) / noise_m2;
-  // The centroid's shift since the last scan measures the mean velocity v − a·dt/2 in every
-  // direction, but coarsely, and biased when what is in view changes. It is weighed in only where
-  // the registration is weak (along a flat face, or for a small cluster), each principal
-  // direction by c / (c + λ) for the centroid's information c, so that it bounds the drift of
-  // directions the surface leaves unobserved. Jumps (merges, splits) are left out.
+  // Directions the registration leaves unmeasured get a mean-velocity measurement of weight
+  // c / (c + λ) per principal direction, for the information c of one shift, so that they do not
+  // drift: the shift of what moves with the obstacle, short of jumps (re-segmentation). Without
+  // one, the visible part is bounded by occlusions or the range limit and slides with the
+  // viewpoint: a face without visible ends cannot show its motion along itself, so a registered
+  // surface is taken to be at rest along its weak directions, and a cluster too small to
+  // register keeps its prediction.
   const Vec2 predicted_shift = dt_s * (h.bottomRows<2>() * state.state);
-  if (dt_s > 0.0 && (centroid_shift_m - predicted_shift).norm() <= params_.centroid_gate_m) {
+  const bool shift_measures =
+      shift_m && (*shift_m - predicted_shift).norm() <= params_.centroid_gate_m;
+  if (dt_s > 0.0 && (shift_measures || (registrable && !shift_m))) {
     const double c = 1.0 / (params_.centroid_sigma_m * params_.centroid_sigma_m);
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> principal;
     principal.computeDirect(registration_information);
@@ -347,7 +353,7 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
     }
     const Eigen::Matrix2d velocity_weight = dt_s * dt_s * shift_weight;  // on the mean velocity
     weight.bottomRightCorner<2, 2>() = velocity_weight;
-    weighted.tail<2>() = velocity_weight * (centroid_shift_m / dt_s);
+    if (shift_measures) weighted.tail<2>() = velocity_weight * (*shift_m / dt_s);
   }
   // With P the covariance, H the measured quantities and W their information:
   // P⁺ = (P⁻¹ + HᵀWH)⁻¹ = P − PHᵀS⁻¹WHP and x⁺ = x + PHᵀS⁻¹(w − WHx), S = I + WHPHᵀ,
@@ -387,9 +393,170 @@ void ObstacleTracker::remember_surface(TrackState& state, const std::vector<Surf
   std::erase_if(state.model, [&](const Surfel& m) { return time_s - m.seen_s > params_.memory_s; });
 }
 
+Vec2 ObstacleTracker::predicted_origin(const TrackState& state, double time_s) {
+  const double dt = time_s - state.track.last_seen_s;
+  return state.state.head<2>() + dt * state.state.segment<2>(2) +
+         0.5 * dt * dt * state.state.segment<2>(4);
+}
+
+void ObstacleTracker::predict_model_boxes(double time_s) {
+  model_boxes_.clear();
+  const double gate = params_.registration_gate_m;
+  for (const TrackState& state : states_) {
+    Eigen::AlignedBox2d box;  // (empty for an empty model)
+    const Vec2 origin = predicted_origin(state, time_s);
+    for (const Surfel& m : state.model) box.extend(origin + m.point_m);
+    if (!box.isEmpty()) {
+      box.min().array() -= gate;
+      box.max().array() += gate;
+    }
+    model_boxes_.push_back(box);
+  }
+}
+
+void ObstacleTracker::find_explaining_tracks(const std::vector<Cluster>& clusters,
+                                             std::span<const char> needed, double time_s) {
+  explainer_.assign(clusters.size(), {});
+  const double gate = params_.registration_gate_m;
+  const double cell = params_.model_cell_m;
+  const int reach_cells = static_cast<int>(std::ceil(gate / cell - 1e-9));
+  for (std::size_t c = 0; c < clusters.size(); ++c) {
+    if (needed[c]) explainer_[c].assign(clusters[c].points_m.size(), Explained{});
+  }
+  for (std::size_t s = 0; s < states_.size(); ++s) {
+    const TrackState& state = states_[s];
+    const Eigen::AlignedBox2d& box = model_boxes_[s];
+    if (box.isEmpty()) continue;
+    const Vec2 origin = predicted_origin(state, time_s);
+    bool indexed = false;
+    for (std::size_t c = 0; c < clusters.size(); ++c) {
+      if (!needed[c]) continue;
+      const std::vector<Vec2>& points = clusters[c].points_m;
+      std::vector<Explained>& best = explainer_[c];
+      for (std::size_t p = 0; p < points.size(); ++p) {
+        if (!box.contains(points[p])) continue;
+        if (!indexed) {
+          model_points_.clear();
+          for (const Surfel& m : state.model) model_points_.push_back(m.point_m);
+          if (!model_index_.build(model_points_, cell, reach_cells)) break;  // too wide: skipped
+          indexed = true;
+        }
+        const Vec2 local = points[p] - origin;
+        double nearest_squared = gate * gate;
+        model_index_.for_each_cell_near(local, reach_cells, [&](std::size_t, const Vec2& at) {
+          nearest_squared = std::min(nearest_squared, (local - at).squaredNorm());
+        });
+        if (!(nearest_squared < gate * gate)) continue;
+        Explained& e = best[p];
+        if (nearest_squared < e.distance_squared_m2) {
+          e = {static_cast<int>(s), nearest_squared, e.state};
+        } else if (e.other < 0) {
+          e.other = static_cast<int>(s);
+        }
+      }
+    }
+  }
+}
+
+std::vector<int> ObstacleTracker::claims(std::size_t cluster) const {
+  std::vector<int> counts(states_.size(), 0);
+  for (const Explained& e : explainer_[cluster]) {
+    if (e.state >= 0) ++counts[static_cast<std::size_t>(e.state)];
+  }
+  return counts;
+}
+
+void ObstacleTracker::split_merged(std::vector<Cluster>& clusters, std::vector<int>& owner,
+                                   double time_s) {
+  owner.assign(clusters.size(), -1);
+  // Clusters whose returns reach into the models of two tracks or more.
+  std::vector<char> needed(clusters.size(), 0);
+  bool any = false;
+  for (std::size_t c = 0; c < clusters.size(); ++c) {
+    Eigen::AlignedBox2d extent;
+    for (const Vec2& p : clusters[c].points_m) extent.extend(p);
+    int near = 0;
+    for (const Eigen::AlignedBox2d& box : model_boxes_) {
+      near += !box.isEmpty() && box.intersects(extent) ? 1 : 0;
+    }
+    needed[c] = near >= 2 ? 1 : 0;
+    any = any || needed[c];
+  }
+  if (!any) return;
+  find_explaining_tracks(clusters, needed, time_s);
+  std::vector<Cluster> result;
+  std::vector<int> result_owner;
+  for (std::size_t c = 0; c < clusters.size(); ++c) {
+    Cluster& cluster = clusters[c];
+    const std::vector<int> counts = needed[c] ? claims(c) : std::vector<int>{};
+    const auto claimed = [&](int s) { return s >= 0 && counts[static_cast<std::size_t>(s)] > 0; };
+    const auto claimants = std::count_if(counts.begin(), counts.end(), [](int n) { return n > 0; });
+    if (claimants < 2) {
+      result.push_back(std::move(cluster));
+      result_owner.push_back(-1);
+      continue;
+    }
+    // Each return that one claimant alone explains is its; runs of the others between two runs of
+    // one claimant are its too, and between runs of two claimants they are cut at their widest
+    // step (where one surface ends and the other begins). Leading and trailing ones go with
+    // their neighbouring run.
+    const std::vector<Explained>& best = explainer_[c];
+    const std::vector<Vec2>& returns = cluster.points_m;
+    std::vector<int> label(best.size(), -1);
+    for (std::size_t p = 0; p < best.size(); ++p) {
+      if (claimed(best[p].state) && !claimed(best[p].other)) label[p] = best[p].state;
+    }
+    std::size_t previous = label.size();  // the last labelled return so far, if any
+    for (std::size_t p = 0; p < label.size(); ++p) {
+      if (label[p] < 0) continue;
+      const std::size_t from = previous == label.size() ? 0 : previous;
+      std::size_t cut = p;  // returns [from, cut) take the earlier label, [cut, p) this one
+      if (previous != label.size() && label[previous] != label[p]) {
+        double widest = -1.0;
+        for (std::size_t q = previous + 1; q <= p; ++q) {
+          const double step = (returns[q] - returns[q - 1]).squaredNorm();
+          if (step > widest) {
+            widest = step;
+            cut = q;
+          }
+        }
+      } else if (previous == label.size()) {
+        cut = 0;
+      }
+      for (std::size_t q = from; q < p; ++q) {
+        if (label[q] < 0) label[q] = q < cut ? label[previous] : label[p];
+      }
+      previous = p;
+    }
+    for (std::size_t q = previous + 1; q < label.size(); ++q) label[q] = label[previous];
+    for (std::size_t p = 0; p < label.size();) {
+      Cluster piece;
+      std::size_t q = p;
+      for (; q < label.size() && label[q] == label[p]; ++q) {
+        piece.beams.push_back(cluster.beams[q]);
+        piece.points_m.push_back(cluster.points_m[q]);
+      }
+      piece.max_range_m = cluster.max_range_m;
+      // Where it touches another obstacle in view, an end is no silhouette.
+      piece.first_is_silhouette = p == 0 && cluster.first_is_silhouette;
+      piece.last_is_silhouette = q == label.size() && cluster.last_is_silhouette;
+      result.push_back(std::move(piece));  // (however small: its track is known)
+      result_owner.push_back(label[p]);
+      p = q;
+    }
+  }
+  clusters = std::move(result);
+  owner = std::move(result_owner);
+}
+
 void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> teammates,
                              double time_s) {
-  const std::vector<Cluster> clusters = cluster_scan(scan, teammates, params_.clusters);
+  std::vector<Cluster> clusters = cluster_scan(scan, teammates, params_.clusters);
+  // A cluster that several tracks' models explain (obstacles that now touch in view) is split
+  // between them.
+  predict_model_boxes(time_s);
+  std::vector<int> cluster_state;
+  split_merged(clusters, cluster_state, time_s);
   std::vector<Vec2> centres;
   centres.reserve(clusters.size());
   for (const Cluster& c : clusters) centres.push_back(centroid(c.points_m));
@@ -400,9 +567,15 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     std::size_t cluster;
     std::size_t state;
   };
+  std::vector<char> state_taken(states_.size(), 0);
+  for (const int s : cluster_state) {
+    if (s >= 0) state_taken[static_cast<std::size_t>(s)] = 1;
+  }
   std::vector<Pair> pairs;
   for (std::size_t c = 0; c < clusters.size(); ++c) {
+    if (cluster_state[c] >= 0) continue;
     for (std::size_t s = 0; s < states_.size(); ++s) {
+      if (state_taken[s]) continue;
       const Track& t = states_[s].track;
       const Vec2 predicted = t.centroid_m + (time_s - t.last_seen_s) * t.velocity_mps;
       const double d = (centres[c] - predicted).norm();
@@ -412,55 +585,141 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
   std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
     return a.distance < b.distance || (a.distance == b.distance && a.cluster < b.cluster);
   });
-  std::vector<int> cluster_state(clusters.size(), -1);
-  std::vector<char> state_taken(states_.size(), 0);
   for (const Pair& p : pairs) {
     if (cluster_state[p.cluster] >= 0 || state_taken[p.state]) continue;
     cluster_state[p.cluster] = static_cast<int>(p.state);
     state_taken[p.state] = 1;
   }
+  // A cluster left over that a track's model explains is a piece of it (the track split in view:
+  // something passes in front of it), and moves with it.
+  {
+    std::vector<char> needed(clusters.size(), 0);
+    bool any = false;
+    for (std::size_t c = 0; c < clusters.size(); ++c) {
+      needed[c] = cluster_state[c] < 0 ? 1 : 0;
+      any = any || needed[c];
+    }
+    if (any) {
+      find_explaining_tracks(clusters, needed, time_s);
+      for (std::size_t c = 0; c < clusters.size(); ++c) {
+        if (!needed[c]) continue;
+        const std::vector<int> counts = claims(c);
+        const auto best = std::max_element(counts.begin(), counts.end());
+        const auto size = static_cast<int>(clusters[c].points_m.size());
+        if (best != counts.end() && *best >= std::min(params_.min_registration_points, size) &&
+            *best >= kMinMatchedFraction * static_cast<double>(size)) {
+          cluster_state[c] = static_cast<int>(best - counts.begin());
+        }
+      }
+    }
+  }
+  for (std::size_t c = 0; c < clusters.size(); ++c) {  // the rest start new tracks
+    if (cluster_state[c] >= 0) continue;
+    TrackState fresh;
+    fresh.track = {.id = next_id_++,
+                   .centroid_m = centres[c],
+                   .updates = 0,
+                   .last_seen_s = time_s,
+                   .slow_since_s = time_s};
+    cluster_state[c] = static_cast<int>(states_.size());
+    states_.push_back(std::move(fresh));
+  }
 
+  // Each track seen now is updated with all its clusters' returns.
   const Vec2 sensor = scan.sensor_pose.position_m;
+  std::vector<std::vector<std::size_t>> clusters_of(states_.size());
   for (std::size_t c = 0; c < clusters.size(); ++c) {
-    const std::vector<Vec2>& points = clusters[c].points_m;
-    compute_surfels(points, time_s);
+    clusters_of[static_cast<std::size_t>(cluster_state[c])].push_back(c);
+  }
+  std::vector<Vec2> returns;
+  for (std::size_t s = 0; s < states_.size(); ++s) {
+    if (clusters_of[s].empty()) continue;
+    returns.clear();
+    surfels_.clear();
+    for (const std::size_t c : clusters_of[s]) {
+      const std::vector<Vec2>& piece = clusters[c].points_m;
+      returns.insert(returns.end(), piece.begin(), piece.end());
+      compute_surfels(piece, time_s);
+    }
+    // The track's outer ends in view, and whether each is the obstacle's silhouette.
+    const Cluster& first = clusters[clusters_of[s].front()];
+    const Cluster& last = clusters[clusters_of[s].back()];
+    const ViewEnds ends{first.points_m.front(), last.points_m.back(), first.first_is_silhouette,
+                        last.last_is_silhouette};
+    const Vec2 centre = centroid(returns);
     const std::vector<Surfel>& seen = surfels_;
-    if (cluster_state[c] < 0) {  // a new track
-      TrackState fresh;
-      fresh.track = {.id = next_id_++,
-                     .centroid_m = centres[c],
-                     .updates = 1,
-                     .last_seen_s = time_s,
-                     .slow_since_s = time_s};
-      restart(fresh, centres[c], seen, time_s, false);
-      cluster_state[c] = static_cast<int>(states_.size());
-      states_.push_back(std::move(fresh));
+    TrackState& state = states_[s];
+    Track& t = state.track;
+    if (t.updates == 0) {  // a new track
+      restart(state, centre, seen, time_s, false);
+      state.ends = ends;
+      t.updates = 1;
       continue;
     }
-    TrackState& state = states_[static_cast<std::size_t>(cluster_state[c])];
-    Track& t = state.track;
     const double dt = time_s - t.last_seen_s;
+    const Vector6d prior = state.state;
+    const Matrix6d prior_covariance = state.covariance;
     predict(state, dt);
-    const Vec2 centroid_shift = centres[c] - t.centroid_m;
-    if (correct(state, points, centroid_shift, dt) == Registration::Mismatch) {
-      // The scan no longer fits the model: the outline changed (an occlusion, a merge), or the
-      // motion estimate ran off. Start the model again from this scan, and the motion estimate
-      // too unless the centroid moved as the last velocity predicted (a mover keeps its velocity).
-      const bool motion_fits =
-          (centroid_shift - dt * t.velocity_mps).norm() <= params_.centroid_gate_m;
-      restart(state, centres[c], seen, time_s, motion_fits);
+    // What measures the motion the registration leaves unmeasured: the centroid's shift where one
+    // cluster is bounded by silhouette ends on both sides (the whole visible outline moves with
+    // the obstacle), else the mean shift of its silhouette ends seen in this scan and the last.
+    std::optional<Vec2> shift;
+    if (clusters_of[s].size() == 1 && ends.first_is_silhouette && ends.last_is_silhouette) {
+      shift = centre - t.centroid_m;
+    } else {
+      Vec2 sum = Vec2::Zero();
+      int count = 0;
+      if (ends.first_is_silhouette && state.ends.first_is_silhouette) {
+        sum += ends.first_m - state.ends.first_m;
+        ++count;
+      }
+      if (ends.last_is_silhouette && state.ends.last_is_silhouette) {
+        sum += ends.last_m - state.ends.last_m;
+        ++count;
+      }
+      if (count > 0) shift = sum / count;
+    }
+    if (correct(state, returns, shift, dt) != Registration::Mismatch) {
+      state.mismatched = false;
+    } else {
+      // The scan does not fit the model where the motion estimate predicts it: the outline
+      // changed (an occlusion), or the estimate ran off (a reversal, a phantom). The first time,
+      // the model starts again from this scan, and a moving track keeps its motion. When the scan
+      // after that does not fit either, the motion estimate is at fault: the scan is registered
+      // again from where the track was last seen, its motion unknown.
+      bool registered = false;
+      if (state.mismatched) {
+        state.state = prior;
+        state.state.tail<4>().setZero();
+        state.covariance = prior_covariance;
+        state.covariance.bottomRows<4>().setZero();
+        state.covariance.rightCols<4>().setZero();
+        const double sv = params_.initial_velocity_sigma_mps;
+        const double sa = params_.initial_acceleration_sigma_mps2;
+        state.covariance.diagonal().tail<4>() << sv * sv, sv * sv, sa * sa, sa * sa;
+        predict(state, dt);
+        registered = correct(state, returns, shift, dt) != Registration::Mismatch;
+        if (!registered) state.state.tail<4>() = prior.tail<4>();
+      }
+      if (!registered) restart(state, centre, seen, time_s, t.moving);
+      state.mismatched = !registered;
     }
     if (const double speed = state.state.segment<2>(2).norm(); speed > params_.max_speed_mps) {
       state.state.segment<2>(2) *= params_.max_speed_mps / speed;
     }
     remember_surface(state, seen, time_s);
-    t.centroid_m = centres[c];
+    state.ends = ends;
+    t.centroid_m = centre;
     t.velocity_mps = state.state.segment<2>(2);
     t.acceleration_mps2 = state.state.segment<2>(4);
     t.last_seen_s = time_s;
     ++t.updates;
-    // Hysteresis: moving above static_speed_mps·2, static again below static_speed_mps.
+    // Hysteresis: moving above static_speed_mps·2, static again below static_speed_mps. A
+    // confirmed mover stays moving until it has been slow for mover_release_s.
     const double speed = t.velocity_mps.norm();
+    if (speed >= params_.static_speed_mps) t.slow_since_s = time_s;
+    const bool released = time_s - t.slow_since_s >= params_.mover_release_s;
+    if (released) t.confirmed_mover = false;
     const bool was_moving = t.moving;
     t.moving =
         t.confirmed_mover ||
@@ -468,7 +727,6 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
          (t.moving ? speed > params_.static_speed_mps : speed > 2.0 * params_.static_speed_mps));
     if (t.moving && !was_moving) t.moving_since_s = time_s;
     t.confirmed_mover = t.moving && time_s - t.moving_since_s >= params_.mover_confirm_s;
-    if (speed >= params_.static_speed_mps) t.slow_since_s = time_s;
   }
   // Memory: static tracks remember their returns (one per cell, newest wins); moving tracks keep
   // only the current scan. Tracks unseen for memory_s are dropped.

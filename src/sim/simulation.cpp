@@ -288,7 +288,9 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
                     outputs[i].safety_slack_m,
                     false};
       if (static_cast<int>(i) == spec.trace_robot) {
-        controllers[i]->trace(record.trace.emplace_back());
+        control::StepTrace& traced = record.trace.emplace_back();
+        controllers[i]->trace(traced);
+        traced.obstacles.assign(in.obstacles.begin(), in.obstacles.end());
       }
     }
     bool all_slow = true;

@@ -1,9 +1,12 @@
 // The tracker on synthetic scans with known answers: velocity after k scans (constant velocity and
-// oscillation), static classification from a moving sensor, memory build-up and decay.
+// oscillation), track identity and motion through a split and a merge in view, static
+// classification from a moving sensor, memory build-up and decay.
 #include "safeform/perception/tracker.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -29,7 +32,33 @@ struct Rig {
     lidar.scan(sensor, std::span(&world_shape, 1), {}, rng, scan);
     tracker.update(scan, {}, t);
   }
+  /// A scan of several shapes and of teammates (whose returns the tracker drops).
+  void observe(const Pose2& sensor, std::span<const geometry::Polygon> shapes,
+               std::span<const geometry::Disc> teammates, double t) {
+    lidar.scan(sensor, shapes, teammates, rng, scan);
+    tracker.update(scan, teammates, t);
+  }
 };
+
+/// The estimates whose pieces are nearer `shape` than any of `others`, and within 7 cm of it (a
+/// piece is its visible face pushed thickness_m = 5 cm back from the sensor), judged by the mean
+/// of their vertices.
+std::vector<EstimatedObstacle> estimates_on(const ObstacleTracker& tracker,
+                                            const geometry::Polygon& shape,
+                                            std::span<const geometry::Polygon> others = {}) {
+  std::vector<EstimatedObstacle> on;
+  for (const EstimatedObstacle& e : tracker.estimates()) {
+    Vec2 mean = Vec2::Zero();
+    for (const Vec2& v : e.polygon.vertices()) mean += v;
+    mean /= static_cast<double>(e.polygon.vertices().size());
+    const double d = geometry::signed_distance(shape, mean).distance_m;
+    const bool nearest = std::all_of(others.begin(), others.end(), [&](const auto& other) {
+      return geometry::signed_distance(other, mean).distance_m > d;
+    });
+    if (nearest && d <= 0.07) on.push_back(e);
+  }
+  return on;
+}
 
 TEST(Tracker, ConstantVelocityIsEstimatedWithinABoundAfterTenScans) {
   Rig rig;
@@ -186,6 +215,90 @@ TEST(Tracker, MotionAlongAFaceWithoutVisibleEndsIsNotInvented) {
     ASSERT_EQ(rig.tracker.tracks().size(), 1U);
     EXPECT_LT(rig.tracker.tracks()[0].velocity_mps.norm(), 0.1) << t;
   }
+}
+
+TEST(Tracker, AMoverSplitInViewKeepsItsIdentityAndItsMotion) {
+  // A 0.6 m bar crosses in front of the sensor at 0.15 m/s, behind a teammate: the teammate's
+  // shadow splits its returns into two clusters for more than 2 s, and slides along it. Every
+  // piece of it stays the same track and carries its motion.
+  Rig rig;
+  const Vec2 velocity(0.15, -0.03);
+  const geometry::Polygon bar({{-0.3, -0.1}, {0.3, -0.1}, {0.3, 0.1}, {-0.3, 0.1}});
+  const geometry::Disc teammate{Vec2(0.0, 0.0), 0.045};
+  const Pose2 sensor{Vec2(0.0, -1.0), 0.0};
+  int split_scans = 0;
+  int mover_id = -1;
+  for (int k = 0; k < 40; ++k) {
+    const double t = 0.1 * k;
+    const geometry::Polygon square = bar.transformed(Pose2{Vec2(-0.45, 0.35) + velocity * t, 0.0});
+    rig.observe(sensor, std::span(&square, 1), std::span(&teammate, 1), t);
+    const std::vector<EstimatedObstacle> on = estimates_on(rig.tracker, square);
+    ASSERT_FALSE(on.empty()) << t;
+    if (k == 10) mover_id = on.front().track;
+    std::vector<int> ids;
+    for (const EstimatedObstacle& e : on) ids.push_back(e.track);
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    ASSERT_EQ(ids.size(), 1U) << "the square is one track at t = " << t;
+    if (k < 10) continue;
+    EXPECT_EQ(ids.front(), mover_id) << t;
+    std::size_t clusters = cluster_scan(rig.scan, std::span(&teammate, 1), {}).size();
+    split_scans += clusters >= 2 ? 1 : 0;
+    for (const EstimatedObstacle& e : on) {
+      EXPECT_LT((e.velocity_mps - velocity).norm(), 0.1) << t;
+    }
+  }
+  EXPECT_GE(split_scans, 15);  // the split did happen
+}
+
+TEST(Tracker, AMoverMergedInViewWithAWallKeepsItsMotionAndTheWallStaysStatic) {
+  // A square slides up past the right end of a wall, 2 cm from it, its front face passing the
+  // wall's: while the two faces are at nearly the same range their returns form one cluster. The
+  // wall stays static and the square keeps its identity and motion throughout.
+  Rig rig;
+  const Vec2 velocity(0.0, 0.1);
+  const geometry::Polygon wall({{-0.8, 0.0}, {0.0, 0.0}, {0.0, 0.2}, {-0.8, 0.2}});
+  const Pose2 sensor{Vec2(-0.1, -1.0), 0.0};
+  int merged_scans = 0;
+  int mover_id = -1;
+  int wall_id = -1;
+  for (int k = 0; k < 50; ++k) {
+    const double t = 0.1 * k;
+    const geometry::Polygon square =
+        kSquare.transformed(Pose2{Vec2(0.12, -0.4) + velocity * t, 0.0});
+    const std::array shapes{wall, square};
+    rig.observe(sensor, shapes, {}, t);
+    const std::vector<EstimatedObstacle> on_square =
+        estimates_on(rig.tracker, square, std::span(&wall, 1));
+    const std::vector<EstimatedObstacle> on_wall =
+        estimates_on(rig.tracker, wall, std::span(&square, 1));
+    ASSERT_FALSE(on_square.empty()) << t;
+    ASSERT_FALSE(on_wall.empty()) << t;
+    if (k == 15) {
+      mover_id = on_square.front().track;
+      wall_id = on_wall.front().track;
+    }
+    merged_scans += cluster_scan(rig.scan, {}, {}).size() == 1 ? 1 : 0;
+    if (k < 15) continue;
+    // (Where the two touch in view, the wall may remember a return of the square's corner as its
+    // own for a while: a static piece, conservative.)
+    int mover_pieces = 0;
+    for (const EstimatedObstacle& e : on_square) {
+      if (e.track == wall_id) {
+        EXPECT_EQ(e.velocity_mps, Vec2::Zero()) << t;
+        continue;
+      }
+      EXPECT_EQ(e.track, mover_id) << t;
+      EXPECT_LT((e.velocity_mps - velocity).norm(), 0.05) << t;
+      ++mover_pieces;
+    }
+    EXPECT_GT(mover_pieces, 0) << t;
+    for (const EstimatedObstacle& e : on_wall) {
+      EXPECT_EQ(e.track, wall_id) << t;
+      EXPECT_EQ(e.velocity_mps, Vec2::Zero()) << t;
+    }
+  }
+  EXPECT_GE(merged_scans, 5);  // the merge did happen
 }
 
 TEST(Tracker, StaticObstacleSeenFromAPassingRobotStaysStatic) {

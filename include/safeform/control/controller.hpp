@@ -23,6 +23,7 @@ struct TracedRow {
 struct StepTrace {
   std::vector<std::pair<std::string, double>> values;  ///< named scalars (h, slacks, ε, ...)
   std::vector<TracedRow> rows;                         ///< the QP rows
+  std::vector<ObstacleEstimate> obstacles;             ///< the obstacles the step was given
 };
 
 /// One robot's controller. A step reads only its AgentInput and writes a caller-owned

@@ -50,11 +50,17 @@ struct Cluster {
   std::vector<Vec2> points_m;      ///< their world points [m]
   double max_range_m = 0.0;        ///< farthest return in the cluster [m]
   int missing_beams = 0;           ///< gaps bridged inside the cluster
+  /// Whether its first (last) return is the obstacle's silhouette: past it the beams return from
+  /// farther away, or nothing within a range limit it is well short of. An end next to a nearer
+  /// return or a teammate (occluded), or near the range limit, may not be the obstacle's end, and
+  /// moves with the viewpoint.
+  bool first_is_silhouette = false;
+  bool last_is_silhouette = false;  ///< see first_is_silhouette
 };
 
 /// Splits `scan` into clusters. Returns within teammate_margin_m of a `teammates` disc are dropped
 /// first and count as gaps (teammates are handled by the inter-robot barriers). For a full-circle
-/// scan a cluster may wrap past the last beam.
+/// scan a cluster may wrap past the last beam. A field of view's edge is an occluded end.
 [[nodiscard]] std::vector<Cluster> cluster_scan(const Scan& scan,
                                                 std::span<const geometry::Disc> teammates,
                                                 const ClusterParams& params);

@@ -42,11 +42,12 @@ struct LidarParams {
 /// One scan. Beam k points at sensor heading + first_angle_rad + k·angle_step_rad; its range is
 /// +∞ for no return (nothing within range, or a dropout).
 struct Scan {
-  Pose2 sensor_pose;             ///< sensor pose in the world frame when the scan was taken
-  double first_angle_rad = 0.0;  ///< angle of beam 0 relative to the sensor heading [rad]
-  double angle_step_rad = 0.0;   ///< angle between consecutive beams [rad]
-  std::vector<double> ranges_m;  ///< one per beam [m]; +∞ for no return
-  std::vector<Vec2> directions;  ///< world unit direction of each beam
+  Pose2 sensor_pose;               ///< sensor pose in the world frame when the scan was taken
+  double first_angle_rad = 0.0;    ///< angle of beam 0 relative to the sensor heading [rad]
+  double angle_step_rad = 0.0;     ///< angle between consecutive beams [rad]
+  std::vector<double> ranges_m;    ///< one per beam [m]; +∞ for no return
+  std::vector<Vec2> directions;    ///< world unit direction of each beam
+  double max_range_m = kNoReturn;  ///< the sensor's range: nothing beyond it returns [m]
 
   /// Whether beam k returned.
   [[nodiscard]] bool hit(std::size_t k) const { return ranges_m[k] < kNoReturn; }

@@ -1,18 +1,27 @@
 #pragma once
 /// @file
-/// One robot's obstacle estimator. Clusters of each scan are associated with tracks (nearest
-/// predicted centroid, gated). Each track keeps a model of its surface in its own frame, built up
-/// from every scan it was seen in (returns with local normals, one per cell, with decay). Each scan
-/// is registered against that model (point-to-line ICP), which measures the track's position
-/// without the bias a change of viewpoint gives a centroid; along a flat face seen without its ends
-/// the motion is unobservable and the prediction stands. A constant-acceleration Kalman filter
-/// turns the positions, and the centroid's shift where the surface leaves a direction unmeasured,
-/// into velocity and acceleration. Static tracks also
-/// remember, in the world frame, what earlier scans saw of them, so partly observed geometry is
-/// reported as it builds up.
+/// One robot's obstacle estimator. Clusters of each scan are associated with tracks: a cluster
+/// that the surface models of two tracks explain (obstacles touching in view) is first split
+/// between them, the clusters are matched one to one to the nearest predicted centroid (gated),
+/// and a cluster left over that a track's model explains is one more piece of that track (it is
+/// split in view, say by a teammate passing in front), so re-segmentation never starts a new
+/// track and never resets a mover's motion. Each track keeps a model of its surface in its own
+/// frame, built up from every scan it was seen in (returns with local normals, one per cell, with
+/// decay). Each scan is registered against that model (point-to-line ICP), which measures the
+/// track's position without the bias a change of viewpoint gives a centroid; a scan that fits
+/// neither where the motion predicts it nor, the next time, from where it was last seen restarts
+/// the model. A constant-acceleration Kalman filter turns the positions into velocity and
+/// acceleration. Along a flat face the registration leaves a direction unmeasured: there the shift
+/// of the silhouette (the centroid of a cluster bounded by silhouette ends, else those ends) is the
+/// measurement, and without a silhouette end in view the face is taken to be at rest along itself.
+/// Static tracks also remember, in the world frame, what earlier scans saw of them, so partly
+/// observed geometry is reported as it builds up.
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
+#include <limits>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -34,10 +43,10 @@ struct TrackerParams {
                                       ///< predicted position) do not measure it [m], > 0
   double normal_radius_m = 0.08;    ///< local normals fit the returns within this distance [m], > 0
   int min_registration_points = 5;  ///< with fewer matched returns the position is predicted, ≥ 1
-  double centroid_sigma_m =
-      0.02;  ///< noise of a centroid shift between scans, as a motion measurement [m], > 0
-  double centroid_gate_m =
-      0.08;  ///< larger centroid jumps (merges, splits) are not motion measurements [m], > 0
+  double centroid_sigma_m = 0.02;   ///< noise of a silhouette's (centroid's or end's) shift between
+                                   ///< scans, as a motion measurement [m], > 0
+  double centroid_gate_m = 0.08;  ///< larger jumps of a silhouette's shift from its prediction
+                                  ///< (re-segmentation) are not motion measurements [m], > 0
   double model_cell_m = 0.02;   ///< the surface model keeps one return per cell of this size [m]
   double jerk_density = 0.003;  ///< white-jerk process noise density of the filter [m²/s⁵], > 0
   double initial_velocity_sigma_mps = 0.3;  ///< velocity standard deviation of a new track, > 0
@@ -47,10 +56,11 @@ struct TrackerParams {
   double static_speed_mps = 0.03;  ///< moving above 2× this, static again below it [m/s]
   int min_updates_moving = 3;      ///< updates before a track may be classified moving, ≥ 1
   double mover_confirm_s =
-      1.0;  ///< a track moving this long stays moving for good: a mover that slows to reverse
-            ///< keeps its velocity and acceleration estimate [s], ≥ 0
-  double memory_s = 3.0;        ///< remembered points of static tracks fade over this [s]
-  double memory_cell_m = 0.03;  ///< remembered points are kept one per cell of this size [m]
+      1.0;  ///< a track moving this long stays moving until it is released: a mover that slows to
+            ///< reverse keeps its velocity and acceleration estimate [s], ≥ 0
+  double mover_release_s = 3.0;  ///< a confirmed mover slow this long is static again [s], > 0
+  double memory_s = 3.0;         ///< remembered points of static tracks fade over this [s]
+  double memory_cell_m = 0.03;   ///< remembered points are kept one per cell of this size [m]
 
   /// @throws safeform::Error naming the first field out of range.
   void validate() const;
@@ -76,7 +86,7 @@ struct Track {
   double last_seen_s = 0.0;               ///< time of the last associated scan [s]
   bool moving = false;                    ///< classified moving
   double moving_since_s = 0.0;            ///< since when it has been classified moving [s]
-  bool confirmed_mover = false;  ///< moved for mover_confirm_s: classified moving from then on
+  bool confirmed_mover = false;  ///< moved for mover_confirm_s: classified moving until released
   double slow_since_s = 0.0;     ///< since when it has been slower than static_speed_mps [s]
 };
 
@@ -109,8 +119,16 @@ class ObstacleTracker {
   };
   using Matrix6d = Eigen::Matrix<double, 6, 6>;
   using Vector6d = Eigen::Matrix<double, 6, 1>;
+  struct ViewEnds {  // a track's outer returns in one scan (scan order), and which are silhouettes
+    Vec2 first_m = Vec2::Zero();
+    Vec2 last_m = Vec2::Zero();
+    bool first_is_silhouette = false;
+    bool last_is_silhouette = false;
+  };
   struct TrackState {
     Track track;
+    ViewEnds ends;              // in the last scan it was seen in
+    bool mismatched = false;    // the last scan did not fit the model where predicted
     Vector6d state;             // position of the model frame, velocity, acceleration
     Matrix6d covariance;        // of state
     std::vector<Surfel> model;  // surface model, in the model frame
@@ -120,16 +138,32 @@ class ObstacleTracker {
   /// Sets surfels_ to the returns of one cluster with their local normals (the end returns are
   /// left out).
   void compute_surfels(const std::vector<Vec2>& points, double time_s);
+  /// Where the state's model frame is predicted to be at time_s.
+  static Vec2 predicted_origin(const TrackState& state, double time_s);
+  /// Sets model_boxes_ to each track's model bounds at its predicted position at time_s, padded by
+  /// the registration gate (empty for an empty model).
+  void predict_model_boxes(double time_s);
+  /// Sets explainer_[c], for each needed cluster c, to the track whose predicted model has the
+  /// nearest surfel within the registration gate of each of its returns (−1 for none).
+  void find_explaining_tracks(const std::vector<Cluster>& clusters, std::span<const char> needed,
+                              double time_s);
+  /// How many returns of cluster c each track explains (from explainer_).
+  [[nodiscard]] std::vector<int> claims(std::size_t cluster) const;
+  /// Splits each cluster that two tracks' models or more explain (each with at least
+  /// min_registration_points returns) into contiguous runs by explaining track; `owner` gets each
+  /// resulting cluster's track (−1 for a cluster left whole).
+  void split_merged(std::vector<Cluster>& clusters, std::vector<int>& owner, double time_s);
   void predict(TrackState& state, double dt_s) const;
   enum class Registration {
     Measured,    // the position was measured and the filter updated
     Unmeasured,  // too few returns, or no direction constrained: the prediction stands
     Mismatch,    // the returns do not fit the model
   };
-  /// Registers the returns against the model and updates the filter with that and with the
-  /// centroid's shift over the last dt_s.
+  /// Registers the returns against the model and updates the filter with that and, along the
+  /// directions the registration leaves unmeasured, with `shift_m`: the shift since the last scan
+  /// of something that moves with the obstacle (its centroid or its silhouette ends), if any.
   [[nodiscard]] Registration correct(TrackState& state, const std::vector<Vec2>& points,
-                                     const Vec2& centroid_shift_m, double dt_s);
+                                     const std::optional<Vec2>& shift_m, double dt_s);
   /// Starts the model frame at `centroid_m` with the initial uncertainty and the model `seen`;
   /// at rest, or with the current velocity and acceleration when `keep_motion`.
   void restart(TrackState& state, const Vec2& centroid_m, const std::vector<Surfel>& seen,
@@ -163,6 +197,15 @@ class ObstacleTracker {
   std::vector<Vec2> model_points_;
   geometry::LatticeIndex model_index_;
   std::vector<Match> matches_;
+  struct Explained {  // the track whose model explains a return best, and how closely
+    int state = -1;
+    double distance_squared_m2 = std::numeric_limits<double>::infinity();
+    int other = -1;  // another track that explains it too (−1: none)
+  };
+  // Scratch of the split and merge handling: each track's predicted model bounds, and for each
+  // cluster the track explaining each of its returns.
+  std::vector<Eigen::AlignedBox2d> model_boxes_;
+  std::vector<std::vector<Explained>> explainer_;
   int next_id_ = 0;
 };
 
