@@ -66,10 +66,30 @@ ResultStore::ResultStore(const std::filesystem::path& file) : file_(file) {
   try {
     execute(fmt::format(
         "CREATE TABLE IF NOT EXISTS runs ({}UNIQUE (scene, controller, perception))", columns));
+    check_columns();
   } catch (const Error&) {
     sqlite3_close(db_);
     db_ = nullptr;
     throw;
+  }
+}
+
+void ResultStore::check_columns() {
+  sqlite3_stmt* statement = nullptr;
+  if (sqlite3_prepare_v2(db_, "SELECT name FROM pragma_table_info('runs')", -1, &statement,
+                         nullptr) != SQLITE_OK) {
+    throw Error(fmt::format("{}: {}", file_.string(), sqlite3_errmsg(db_)));
+  }
+  std::vector<std::string> present;
+  while (sqlite3_step(statement) == SQLITE_ROW) {
+    present.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(statement, 0)));
+  }
+  sqlite3_finalize(statement);
+  if (present != run_columns()) {
+    throw Error(fmt::format(
+        "{}: its table runs has other columns than this safeform writes (it was written by "
+        "another version): write the campaign to a new --out folder, or delete the file",
+        file_.string()));
   }
 }
 

@@ -14,6 +14,17 @@ namespace {
 /// A safety slack below this counts as none (solver round-off) [m].
 constexpr double kSlackThresholdM = 1e-6;
 
+/// Where the simulator stopped a robot at a surface (ContactModel::Block), it is left this close
+/// to it at most [m].
+constexpr double kBlockedTouchM = 1e-6;
+
+// The clearance d [m] of a robot in `sample` to something, as a contact measure: where the
+// simulator blocked the robot at that thing's surface (`blocked`), the depth the step would have
+// taken it to.
+double contact_distance(double d, bool blocked, const sim::RobotSample& sample) {
+  return blocked && d < kBlockedTouchM ? std::min(d, -sample.blocked_depth_m) : d;
+}
+
 }  // namespace
 
 double formation_error(const control::TeamSpec& team, const std::vector<sim::RobotSample>& robots) {
@@ -40,6 +51,7 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
   m.dt_s = spec.dt_s;
   m.deadlock = record.stop == sim::StopReason::Deadlock;
   m.perception = std::string(sim::to_string(spec.perception));
+  m.contact = std::string(sim::to_string(spec.contact));
   if (spec.perception == sim::Perception::Lidar) {
     m.sensor = spec.lidar;
     m.max_outline_error_m = record.max_outline_error_m;
@@ -70,7 +82,9 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
     for (const sim::MovingObstacle& obstacle : spec.obstacles) {
       const geometry::Polygon shape = obstacle.shape_at(t);
       for (const sim::RobotSample& r : robots) {
-        const double d = geometry::signed_distance(shape, r.pose.position_m).distance_m - radius;
+        const bool blocked = obstacle.is_static() ? r.blocked_by_static : r.pushed_by_mover;
+        const double d = contact_distance(
+            geometry::signed_distance(shape, r.pose.position_m).distance_m - radius, blocked, r);
         if (!obstacle.is_static() && r.halted) {
           m.halted_robot_contacts += d < 0.0 ? 1 : 0;  // it cannot act: not a controller's contact
           continue;
@@ -86,8 +100,10 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
     }
     for (std::size_t i = 0; i < robots.size(); ++i) {
       for (std::size_t j = i + 1; j < robots.size(); ++j) {
-        const double d =
-            (robots[i].pose.position_m - robots[j].pose.position_m).norm() - 2 * radius;
+        const double d = contact_distance(
+            (robots[i].pose.position_m - robots[j].pose.position_m).norm() - 2 * radius,
+            robots[i].blocked_by_robot && robots[j].blocked_by_robot,
+            robots[i].blocked_depth_m > robots[j].blocked_depth_m ? robots[i] : robots[j]);
         m.min_robot_robot_distance_m = std::min(m.min_robot_robot_distance_m, d);
         m.robot_contacts += d < 0.0 ? 1 : 0;
       }
@@ -137,6 +153,7 @@ std::string to_json(const RunMetrics& m) {
   j["steps"] = m.steps;
   j["dt_s"] = m.dt_s;
   j["perception"] = m.perception;
+  j["contact"] = m.contact;
   if (m.sensor) {
     nlohmann::ordered_json sensor;
     perception::LidarParams params = *m.sensor;

@@ -225,7 +225,7 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
   const Field top(root, "", source, 1);
   top.expect_map({"name", "dt_s", "steps", "seed", "stop_at_goal", "goal_tolerance_m", "goal_m",
                   "robots", "formation", "obstacles", "sensing_range_m", "perception", "lidar",
-                  "communication", "faults", "controller", "controllers"});
+                  "communication", "faults", "contact", "controller", "controllers"});
   Scenario s;
   sim::SimulationSpec& sim = s.simulation;
   sim.name = top.get("name").text();
@@ -246,6 +246,12 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
     const std::optional<sim::Perception> perception = sim::parse_perception(mode);
     if (!perception) v->fail(fmt::format("unknown perception '{}' (allowed: oracle, lidar)", mode));
     sim.perception = *perception;
+  }
+  if (auto v = top.find("contact")) {
+    const std::string model = v->text();
+    const std::optional<sim::ContactModel> contact = sim::parse_contact_model(model);
+    if (!contact) v->fail(fmt::format("unknown contact model '{}' (allowed: block, pass)", model));
+    sim.contact = *contact;
   }
   if (auto v = top.find("lidar")) read_params(*v, sim.lidar);
   // The estimator's split tolerance must clear the sensor's noise bound: a noisier lidar than the

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <span>
 
 #include "safeform/control/controller.hpp"
 #include "safeform/core/error.hpp"
@@ -21,6 +22,16 @@ std::string_view to_string(Perception perception) {
 std::optional<Perception> parse_perception(std::string_view name) {
   if (name == "oracle") return Perception::Oracle;
   if (name == "lidar") return Perception::Lidar;
+  return std::nullopt;
+}
+
+std::string_view to_string(ContactModel contact) {
+  return contact == ContactModel::Pass ? "pass" : "block";
+}
+
+std::optional<ContactModel> parse_contact_model(std::string_view name) {
+  if (name == "block") return ContactModel::Block;
+  if (name == "pass") return ContactModel::Pass;
   return std::nullopt;
 }
 
@@ -120,6 +131,66 @@ void score_estimate(const perception::EstimatedObstacle& e,
       std::max(record.max_velocity_error_mps, (e.velocity_mps - nearest(centre).second).norm());
 }
 
+/// What ContactModel::Block did to one robot on one step.
+struct Blocked {
+  bool by_static = false;
+  bool by_mover = false;
+  bool by_robot = false;
+  double depth_m = 0.0;  // how deep it would have gone, deepest of those [m]
+};
+
+// ContactModel::Block on the state just reached at t_next: movers push robots out of them, then
+// static obstacles push robots back to their surface, then overlapping teammates are separated
+// along the line between them (halves each; a halted robot does not give way). One pass each: a
+// robot squeezed between two of them is left in contact (and the metrics count it).
+void block_contacts(const SimulationSpec& spec, double t_next, std::span<const std::uint8_t> halted,
+                    std::vector<Pose2>& poses, std::vector<Blocked>& blocked) {
+  const double radius = spec.team.robot_radius_m;
+  blocked.assign(poses.size(), Blocked{});
+  const auto push_out = [&](const geometry::Polygon& shape, bool moving) {
+    for (std::size_t i = 0; i < poses.size(); ++i) {
+      const geometry::SignedDistance d = geometry::signed_distance(shape, poses[i].position_m);
+      const double depth = radius - d.distance_m;
+      if (!(depth > 0.0)) continue;
+      poses[i].position_m += depth * d.gradient;
+      (moving ? blocked[i].by_mover : blocked[i].by_static) = true;
+      blocked[i].depth_m = std::max(blocked[i].depth_m, depth);
+    }
+  };
+  for (const MovingObstacle& o : spec.obstacles) {
+    if (!o.is_static()) push_out(o.shape_at(t_next), true);
+  }
+  for (const MovingObstacle& o : spec.obstacles) {
+    if (o.is_static()) push_out(o.shape_at_start(), false);
+  }
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    for (std::size_t j = i + 1; j < poses.size(); ++j) {
+      const Vec2 between = poses[i].position_m - poses[j].position_m;
+      const double distance = between.norm();
+      const double depth = 2.0 * radius - distance;
+      if (!(depth > 0.0)) continue;
+      const bool i_moves = halted[i] == 0;
+      const bool j_moves = halted[j] == 0;
+      if (!i_moves && !j_moves) continue;
+      const Vec2 away = distance > 0.0 ? Vec2(between / distance) : Vec2::UnitX();
+      const double share_i = i_moves && j_moves ? 0.5 : i_moves ? 1.0 : 0.0;
+      poses[i].position_m += share_i * depth * away;
+      poses[j].position_m -= (1.0 - share_i) * depth * away;
+      for (const std::size_t k : {i, j}) {
+        blocked[k].by_robot = true;
+        blocked[k].depth_m = std::max(blocked[k].depth_m, depth);
+      }
+    }
+  }
+}
+
+void record_blocked(const Blocked& b, RobotSample& sample) {
+  sample.blocked_by_static = b.by_static;
+  sample.pushed_by_mover = b.by_mover;
+  sample.blocked_by_robot = b.by_robot;
+  sample.blocked_depth_m = b.depth_m;
+}
+
 }  // namespace
 
 Vec2 formation_centre(const std::vector<RobotSample>& robots) {
@@ -154,6 +225,10 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
     halt_at_s[static_cast<std::size_t>(fault.robot)] = fault.halt_at_s;
   }
   std::vector<std::uint8_t> halted(count, 0);
+  // What ContactModel::Block did on the step that reached the current state, and where the
+  // robots had moved to before it.
+  std::vector<Blocked> blocked(count);
+  std::vector<Pose2> moved_to;
   std::vector<std::vector<control::ObstacleEstimate>> perceived(count);
   std::vector<std::vector<Vec2>> sensed_robots(count);
   std::vector<geometry::Polygon> shapes;
@@ -293,6 +368,7 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
         traced.obstacles.assign(in.obstacles.begin(), in.obstacles.end());
       }
     }
+    for (std::size_t i = 0; i < count; ++i) record_blocked(blocked[i], samples[i]);
     bool all_slow = true;
     for (std::size_t i = 0; i < count; ++i) {
       // The robot saturates its speed at v_max, whatever the controller asks (a box-limited
@@ -303,6 +379,15 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
         applied *= spec.team.max_speed_mps / speed;
       }
       velocities[i] = advance(spec.dynamics, spec.unicycle, spec.dt_s, applied, poses[i]);
+    }
+    if (spec.contact == ContactModel::Block) {
+      moved_to = poses;
+      block_contacts(spec, (k + 1) * spec.dt_s, halted, poses, blocked);
+      for (std::size_t i = 0; i < count; ++i) {
+        velocities[i] += (poses[i].position_m - moved_to[i].position_m) / spec.dt_s;
+      }
+    }
+    for (std::size_t i = 0; i < count; ++i) {
       samples[i].velocity_mps = velocities[i];
       all_slow = all_slow && velocities[i].norm() < spec.deadlock_speed_mps;
     }
@@ -333,6 +418,7 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
         final_state[i].pose = poses[i];
         final_state[i].point_m = points[i];
         final_state[i].halted = halted[i] != 0;
+        record_blocked(blocked[i], final_state[i]);
       }
       record.time_s.push_back(t_next);
       record.samples.push_back(std::move(final_state));

@@ -165,8 +165,8 @@ TEST(Campaign, StoresOneRowPerRunWithEveryMetric) {
             SQLITE_OK);
   const std::vector<std::string> columns = run_columns();
   ASSERT_EQ(sqlite3_column_count(statement), static_cast<int>(columns.size()));
-  for (const char* key : {"scene", "class", "seed", "controller", "perception", "stop_reason",
-                          "wall_time_s", "collisions", "static_obstacle_contacts",
+  for (const char* key : {"scene", "class", "seed", "controller", "perception", "contact",
+                          "stop_reason", "wall_time_s", "collisions", "static_obstacle_contacts",
                           "messages_beacons_sent", "sensor_beams", "mode_time_fraction"}) {
     EXPECT_NE(std::find(columns.begin(), columns.end(), key), columns.end()) << key;
   }
@@ -201,6 +201,27 @@ TEST(ResultStore, NamesTheFileItCannotOpen) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent_folder/x/campaign.sqlite"),
               std::string::npos);
   }
+}
+
+TEST(ResultStore, RefusesATableWithOtherColumns) {
+  // Another version's database: its table runs lacks a column this one writes.
+  const std::filesystem::path file =
+      std::filesystem::temp_directory_path() / "safeform_store_other_columns.sqlite";
+  std::filesystem::remove(file);
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(file.string().c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "CREATE TABLE runs (scene, controller, perception)", nullptr, nullptr,
+                         nullptr),
+            SQLITE_OK);
+  sqlite3_close(db);
+  try {
+    ResultStore store(file);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("other columns"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(file);
 }
 
 }  // namespace

@@ -100,6 +100,7 @@ TEST(Metrics, JsonHasExactlyTheDocumentedKeys) {
                                       "steps",
                                       "dt_s",
                                       "perception",
+                                      "contact",
                                       "sensor",
                                       "max_outline_error_m",
                                       "max_velocity_error_mps",

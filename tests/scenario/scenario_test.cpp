@@ -211,6 +211,15 @@ TEST(Scenario, PerceptionKeys) {
               HasSubstr("lidar.rays: unknown key"));
 }
 
+TEST(Scenario, ContactKey) {
+  EXPECT_EQ(parse_scenario(kValid, "test.yaml").simulation.contact, sim::ContactModel::Block);
+  EXPECT_EQ(parse_scenario(replace(kValid, "steps: 50", "steps: 50\ncontact: pass"), "test.yaml")
+                .simulation.contact,
+            sim::ContactModel::Pass);
+  EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\ncontact: bounce")),
+              HasSubstr("contact: unknown contact model 'bounce' (allowed: block, pass)"));
+}
+
 // With its own lidar and tracker (σ = 0.01 m, 360 beams) the composed controller keeps clear of
 // narrow_passage's slowly moving corridor walls, and the run is reproducible. (The Table I scenes,
 // with movers faster than the robots, are not yet safe with lidar: docs/results.md.)

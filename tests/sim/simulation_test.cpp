@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
+#include <utility>
+#include <vector>
 
 #include "safeform/control/registry.hpp"
 #include "safeform/core/error.hpp"
@@ -175,6 +178,93 @@ TEST(Simulation, AHaltedRobotStandsStillAndFallsSilent) {
   // Four robots send every step until robot 2 stops at step 30.
   EXPECT_EQ(record.messages_sent, 4L * 30 + 3L * (spec.steps - 30));
   EXPECT_EQ(record.beacons_sent, record.messages_sent);
+}
+
+// A controller that commands a fixed velocity, whatever it senses.
+class Driver final : public control::Controller {
+ public:
+  explicit Driver(Vec2 velocity_mps) : velocity_mps_(std::move(velocity_mps)) {}
+  control::StepStatus step(const control::AgentInput&, control::AgentOutput& out) override {
+    out.command_mps = velocity_mps_;
+    return control::StepStatus::Ok;
+  }
+  void reset() override {}
+  [[nodiscard]] std::string_view name() const override { return "driver"; }
+
+ private:
+  Vec2 velocity_mps_;
+};
+
+// Robots that drive at fixed velocities (one per robot) from `starts`, 0.1 s steps.
+SimulationSpec drivers(std::vector<Vec2> starts, int steps) {
+  SimulationSpec spec;
+  spec.name = "drivers";
+  spec.steps = steps;
+  spec.team.robot_radius_m = 0.05;
+  spec.team.max_speed_mps = 0.2;
+  for (const Vec2& p : starts) {
+    spec.team.formation_offsets_m.push_back(p);
+    spec.starts.push_back(Pose2{.position_m = p, .heading_rad = 0.0});
+  }
+  spec.team.goal_m = Vec2(10.0, 10.0);
+  return spec;
+}
+ControllerFactory driving(std::vector<Vec2> velocities) {
+  return [velocities](int robot, const control::TeamSpec&) -> std::unique_ptr<control::Controller> {
+    return std::make_unique<Driver>(velocities[static_cast<std::size_t>(robot)]);
+  };
+}
+const geometry::Polygon kWall({{0.3, -1.0}, {0.5, -1.0}, {0.5, 1.0}, {0.3, 1.0}});
+
+TEST(Simulation, BlockStopsARobotAtAWallAndStillCountsTheContact) {
+  SimulationSpec spec = drivers({Vec2::Zero()}, 30);  // 0.6 m at 0.2 m/s: into the wall at 0.3
+  spec.obstacles.emplace_back(kWall, Fixed{});
+  const RunRecord record = run_simulation(spec, driving({Vec2(0.2, 0.0)}));
+  double deepest_x = 0.0;
+  for (const auto& instant : record.samples) {
+    deepest_x = std::max(deepest_x, instant[0].pose.position_m.x());
+  }
+  EXPECT_NEAR(deepest_x, 0.25, 1e-9);  // at the surface, never in it
+  const metrics::RunMetrics m = metrics::compute_metrics(spec, record, "driver");
+  EXPECT_EQ(m.contact, "block");
+  // States 13 to 30 are blocked contacts (step 13 would have reached 0.26 m), and the deepest is
+  // what a step from the surface would reach: 0.02 m in.
+  EXPECT_EQ(m.static_obstacle_contacts, 30 - 13 + 1);
+  EXPECT_NEAR(m.min_static_obstacle_distance_m, -0.02, 1e-9);
+
+  spec.contact = ContactModel::Pass;
+  const RunRecord passing = run_simulation(spec, driving({Vec2(0.2, 0.0)}));
+  EXPECT_NEAR(passing.samples.back()[0].pose.position_m.x(), 0.6, 1e-9);  // through it
+  EXPECT_GT(metrics::compute_metrics(spec, passing, "driver").static_obstacle_contacts, 0);
+}
+
+TEST(Simulation, BlockLetsAMoverPushARobot) {
+  // A block sweeps over a robot that stands still: the robot is pushed ahead of it.
+  SimulationSpec spec = drivers({Vec2(0.0, 0.0)}, 30);
+  spec.obstacles.emplace_back(
+      geometry::Polygon({{-0.4, -0.2}, {-0.2, -0.2}, {-0.2, 0.2}, {-0.4, 0.2}}),
+      ConstantVelocity{Vec2(0.1, 0.0)});
+  const RunRecord record = run_simulation(spec, driving({Vec2::Zero()}));
+  const Vec2 last = record.samples.back()[0].pose.position_m;
+  // The block's front face reaches −0.2 + 0.1·3 = 0.1 m: the robot stands 0.05 m ahead of it.
+  EXPECT_NEAR(last.x(), 0.15, 1e-6);
+  EXPECT_NEAR(last.y(), 0.0, 1e-9);
+  EXPECT_TRUE(record.samples.back()[0].pushed_by_mover);
+  const metrics::RunMetrics m = metrics::compute_metrics(spec, record, "driver");
+  EXPECT_GT(m.moving_obstacle_contacts, 0);
+  EXPECT_EQ(m.static_obstacle_contacts, 0);
+}
+
+TEST(Simulation, BlockStopsTeammatesAtEachOthersSurface) {
+  // Two robots drive head-on: they stop touching, each where the other blocks it.
+  SimulationSpec spec = drivers({Vec2(-0.3, 0.0), Vec2(0.3, 0.0)}, 30);
+  const RunRecord record = run_simulation(spec, driving({Vec2(0.2, 0.0), Vec2(-0.2, 0.0)}));
+  const auto& last = record.samples.back();
+  EXPECT_NEAR((last[0].pose.position_m - last[1].pose.position_m).norm(), 0.1, 1e-9);
+  EXPECT_NEAR(last[0].pose.position_m.x(), -0.05, 1e-9);
+  const metrics::RunMetrics m = metrics::compute_metrics(spec, record, "driver");
+  EXPECT_GT(m.robot_contacts, 0);
+  EXPECT_LT(m.min_robot_robot_distance_m, 0.0);
 }
 
 TEST(Simulation, RejectsInvalidFaults) {

@@ -22,8 +22,8 @@ namespace safeform::campaign {
 class ResultStore {
  public:
   /// Opens (creating when missing) `file` and its table `runs`.
-  /// @throws safeform::Error naming the file when it cannot be opened or is not a campaign
-  ///         database.
+  /// @throws safeform::Error naming the file when it cannot be opened, is not a campaign
+  ///         database, or holds a table runs with other columns (another version's).
   explicit ResultStore(const std::filesystem::path& file);
   ~ResultStore();
   ResultStore(const ResultStore&) = delete;
@@ -35,6 +35,7 @@ class ResultStore {
 
  private:
   void execute(const std::string& sql);
+  void check_columns();  // throws unless table runs has exactly run_columns()
   std::filesystem::path file_;
   sqlite3* db_ = nullptr;
 };

@@ -18,6 +18,7 @@ struct RunMetrics {
   std::string scenario;               ///< scenario name
   std::string controller;             ///< controller name
   std::string perception = "oracle";  ///< how robots saw obstacles: oracle or lidar
+  std::string contact = "block";      ///< the simulator's contact model: block or pass
   /// Lidar only: the sensor (beams, field of view, range, noise σ, dropout probability).
   std::optional<perception::LidarParams> sensor;
   /// Lidar only: the largest distance an estimated obstacle piece reached outside the truth [m].

@@ -30,6 +30,18 @@ enum class Perception : std::uint8_t {
 /// The perception mode named `name` ("oracle" or "lidar"); nullopt for any other name.
 [[nodiscard]] std::optional<Perception> parse_perception(std::string_view name);
 
+/// What the simulator does where a robot would move into an obstacle or a teammate. Contacts are
+/// counted either way (metrics).
+enum class ContactModel : std::uint8_t {
+  Block,  ///< static obstacles and teammates stop it at their surface; a mover pushes it
+  Pass,   ///< it passes through
+};
+
+/// Stable lower-case name: "block" or "pass".
+[[nodiscard]] std::string_view to_string(ContactModel contact);
+/// The contact model named `name` ("block" or "pass"); nullopt for any other name.
+[[nodiscard]] std::optional<ContactModel> parse_contact_model(std::string_view name);
+
 /// A robot that stops responding mid-run: from `halt_at_s` on, its controller no longer runs, it
 /// sends no messages or beacons and it stands still, an obstacle to the others.
 struct RobotFault {
@@ -60,6 +72,7 @@ struct SimulationSpec {
   Perception perception = Perception::Oracle;  ///< how obstacles are perceived
   bool stop_at_goal = false;                   ///< end the run when the goal is reached
   std::vector<RobotFault> faults;              ///< robots that stop responding, at most one each
+  ContactModel contact = ContactModel::Block;  ///< what a contact does to the robots
 
   /// @throws safeform::Error naming the first inconsistent field.
   void validate() const;
@@ -86,6 +99,12 @@ struct RobotSample {
   double perception_time_s = 0.0;  ///< wall time of the robot's scan and obstacle estimation [s]
   double safety_slack_m = 0.0;     ///< slack the controller put on a safety constraint [m]
   bool halted = false;             ///< a RobotFault has stopped the robot
+  /// Contacts ContactModel::Block resolved on the step that reached this state: the robot was
+  /// stopped at a static obstacle's surface, pushed out by a mover, or stopped at a teammate's.
+  bool blocked_by_static = false;
+  bool pushed_by_mover = false;   ///< see blocked_by_static
+  bool blocked_by_robot = false;  ///< see blocked_by_static
+  double blocked_depth_m = 0.0;   ///< how deep the step would have taken it, deepest of those [m]
 };
 
 /// The recorded run: samples[k][i] is robot i at time_s[k]. The last instant is the final state,
