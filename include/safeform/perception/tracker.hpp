@@ -44,9 +44,9 @@ struct TrackerParams {
   double normal_radius_m = 0.08;    ///< local normals fit the returns within this distance [m], > 0
   int min_registration_points = 5;  ///< with fewer matched returns the position is predicted, ≥ 1
   double centroid_sigma_m = 0.02;   ///< noise of a silhouette's (centroid's or end's) shift between
-                                   ///< scans, as a motion measurement [m], > 0
-  double centroid_gate_m = 0.08;  ///< larger jumps of a silhouette's shift from its prediction
-                                  ///< (re-segmentation) are not motion measurements [m], > 0
+                                    ///< scans, as a motion measurement [m], > 0
+  double centroid_gate_m = 0.08;    ///< larger jumps of a silhouette's shift from its prediction
+                                    ///< (re-segmentation) are not motion measurements [m], > 0
   double model_cell_m = 0.02;   ///< the surface model keeps one return per cell of this size [m]
   double jerk_density = 0.003;  ///< white-jerk process noise density of the filter [m²/s⁵], > 0
   double initial_velocity_sigma_mps = 0.3;  ///< velocity standard deviation of a new track, > 0
@@ -122,8 +122,15 @@ class ObstacleTracker {
   struct ViewEnds {  // a track's outer returns in one scan (scan order), and which are silhouettes
     Vec2 first_m = Vec2::Zero();
     Vec2 last_m = Vec2::Zero();
-    bool first_is_silhouette = false;
+    bool first_is_silhouette = false;  // (and its cluster large enough to register)
     bool last_is_silhouette = false;
+    double first_gap_m = 0.0;  // from each end to the next return in: how far the outline may
+    double last_gap_m = 0.0;   // reach beyond it unseen
+  };
+  /// A shift since the last scan of something that moves with an obstacle, and its noise σ.
+  struct Shift {
+    Vec2 shift_m = Vec2::Zero();
+    double sigma_m = 0.0;
   };
   struct TrackState {
     Track track;
@@ -160,10 +167,10 @@ class ObstacleTracker {
     Mismatch,    // the returns do not fit the model
   };
   /// Registers the returns against the model and updates the filter with that and, along the
-  /// directions the registration leaves unmeasured, with `shift_m`: the shift since the last scan
+  /// directions the registration leaves unmeasured, with `shift`: the shift since the last scan
   /// of something that moves with the obstacle (its centroid or its silhouette ends), if any.
   [[nodiscard]] Registration correct(TrackState& state, const std::vector<Vec2>& points,
-                                     const std::optional<Vec2>& shift_m, double dt_s);
+                                     const std::optional<Shift>& shift, double dt_s);
   /// Starts the model frame at `centroid_m` with the initial uncertainty and the model `seen`;
   /// at rest, or with the current velocity and acceleration when `keep_motion`.
   void restart(TrackState& state, const Vec2& centroid_m, const std::vector<Surfel>& seen,
