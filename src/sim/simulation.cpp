@@ -206,7 +206,13 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
   const auto count = static_cast<std::size_t>(n);
   std::vector<std::unique_ptr<control::Controller>> controllers;
   controllers.reserve(count);
-  for (int i = 0; i < n; ++i) controllers.push_back(make(i, spec.team));
+  // The controllers steer a point; what they must keep clear is the disc around it that holds the
+  // robot's body (for a unicycle, ℓ ahead of the body's centre: a disc of radius r + ℓ).
+  control::TeamSpec steered = spec.team;
+  if (spec.dynamics == Dynamics::Unicycle) {
+    steered.robot_radius_m += spec.unicycle.projection_distance_m;
+  }
+  for (int i = 0; i < n; ++i) controllers.push_back(make(i, steered));
   comm::NetworkParams network = spec.network;
   if (std::isinf(network.range_m)) network.range_m = spec.team.communication_range_m;
   comm::SimulatedNetwork net(n, spec.team.formation_edges, network, spec.seed);
@@ -308,10 +314,10 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
       if (lidar_mode) {
         teammates.clear();
         for (const control::NeighborMessage& m : net.inbox(static_cast<int>(i))) {
-          teammates.push_back({m.position_m, spec.team.robot_radius_m});
+          teammates.push_back({m.position_m, steered.robot_radius_m});
         }
         for (const control::Beacon& b : net.beacons(static_cast<int>(i))) {
-          teammates.push_back({b.position_at(t), spec.team.robot_radius_m});
+          teammates.push_back({b.position_at(t), steered.robot_radius_m});
         }
         trackers[i].update(scan, teammates, t);
         for (const perception::EstimatedObstacle& e : trackers[i].estimates()) {

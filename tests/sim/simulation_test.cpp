@@ -267,6 +267,22 @@ TEST(Simulation, BlockStopsTeammatesAtEachOthersSurface) {
   EXPECT_LT(m.min_robot_robot_distance_m, 0.0);
 }
 
+TEST(Simulation, UnicycleControllersKeepTheirBodyClearNotOnlyTheirPoint) {
+  // A unicycle's controller steers a point ℓ ahead of the body: it is given the radius r + ℓ of
+  // the disc around that point that holds the body.
+  SimulationSpec spec = drivers({Vec2::Zero()}, 2);
+  double given_radius_m = 0.0;
+  const auto recording = [&](int, const control::TeamSpec& team) {
+    given_radius_m = team.robot_radius_m;
+    return std::make_unique<Driver>(Vec2::Zero());
+  };
+  (void)run_simulation(spec, recording);
+  EXPECT_DOUBLE_EQ(given_radius_m, 0.05);
+  spec.dynamics = Dynamics::Unicycle;
+  (void)run_simulation(spec, recording);
+  EXPECT_DOUBLE_EQ(given_radius_m, 0.05 + spec.unicycle.projection_distance_m);
+}
+
 TEST(Simulation, RejectsInvalidFaults) {
   SimulationSpec spec = square_team();
   spec.faults = {{4, 1.0}};
