@@ -198,7 +198,7 @@ void ObstacleTracker::predict(TrackState& state, double dt_s) const {
 
 ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
                                                        const std::vector<Vec2>& points,
-                                                       const std::optional<Shift>& shift,
+                                                       const std::optional<Vec2>& shift_m,
                                                        double dt_s) {
   const Vec2 predicted = state.state.head<2>();
   // Each matched return measures the normal offset with the noise of two returns (the scan's and
@@ -340,10 +340,9 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
   // register keeps its prediction.
   const Vec2 predicted_shift = dt_s * (h.bottomRows<2>() * state.state);
   const bool shift_measures =
-      shift && (shift->shift_m - predicted_shift).norm() <= params_.centroid_gate_m;
-  if (dt_s > 0.0 && (shift_measures || (registrable && !shift))) {
-    const double sigma = shift ? shift->sigma_m : params_.centroid_sigma_m;
-    const double c = 1.0 / (sigma * sigma);
+      shift_m && (*shift_m - predicted_shift).norm() <= params_.centroid_gate_m;
+  if (dt_s > 0.0 && (shift_measures || (registrable && !shift_m))) {
+    const double c = 1.0 / (params_.centroid_sigma_m * params_.centroid_sigma_m);
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> principal;
     principal.computeDirect(registration_information);
     Eigen::Matrix2d shift_weight = Eigen::Matrix2d::Zero();  // on the shift [1/m²]
@@ -354,7 +353,7 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
     }
     const Eigen::Matrix2d velocity_weight = dt_s * dt_s * shift_weight;  // on the mean velocity
     weight.bottomRightCorner<2, 2>() = velocity_weight;
-    if (shift_measures) weighted.tail<2>() = velocity_weight * (shift->shift_m / dt_s);
+    if (shift_measures) weighted.tail<2>() = velocity_weight * (*shift_m / dt_s);
   }
   // With P the covariance, H the measured quantities and W their information:
   // P⁺ = (P⁻¹ + HᵀWH)⁻¹ = P − PHᵀS⁻¹WHP and x⁺ = x + PHᵀS⁻¹(w − WHx), S = I + WHPHᵀ,
@@ -645,21 +644,13 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     // The track's outer ends in view, and whether each is the obstacle's silhouette.
     const Cluster& first = clusters[clusters_of[s].front()];
     const Cluster& last = clusters[clusters_of[s].back()];
-    // The gap from an end return to the next one in; +∞ for an end of a cluster too small to
-    // register.
-    const auto gap = [&](const std::vector<Vec2>& p, std::size_t end, std::size_t inner) {
-      return static_cast<int>(p.size()) >= params_.min_registration_points
-                 ? (p[end] - p[inner]).norm()
-                 : std::numeric_limits<double>::infinity();
+    // The ends of a cluster too small to register are too coarse to measure motion.
+    const auto registrable = [&](const Cluster& c) {
+      return static_cast<int>(c.points_m.size()) >= params_.min_registration_points;
     };
-    const ViewEnds ends{
-        first.points_m.front(),
-        last.points_m.back(),
-        first.first_is_silhouette && std::isfinite(gap(first.points_m, 0, 1)),
-        last.last_is_silhouette &&
-            std::isfinite(gap(last.points_m, last.points_m.size() - 1, last.points_m.size() - 2)),
-        gap(first.points_m, 0, 1),
-        gap(last.points_m, last.points_m.size() - 1, last.points_m.size() - 2)};
+    const ViewEnds ends{first.points_m.front(), last.points_m.back(),
+                        first.first_is_silhouette && registrable(first),
+                        last.last_is_silhouette && registrable(last)};
     const Vec2 centre = centroid(returns);
     const std::vector<Surfel>& seen = surfels_;
     TrackState& state = states_[s];
@@ -677,28 +668,21 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     // What measures the motion the registration leaves unmeasured: the centroid's shift where one
     // cluster is bounded by silhouette ends on both sides (the whole visible outline moves with
     // the obstacle), else the mean shift of its silhouette ends seen in this scan and the last.
-    // An end is only known to within the gap to the next return in (wide far away and at grazing
-    // incidence), so an end's shift has that much noise, and the ends of a cluster too small to
-    // register measure nothing.
-    std::optional<Shift> shift;
+    std::optional<Vec2> shift;
     if (clusters_of[s].size() == 1 && ends.first_is_silhouette && ends.last_is_silhouette) {
-      shift = Shift{centre - t.centroid_m, params_.centroid_sigma_m};
+      shift = centre - t.centroid_m;
     } else {
       Vec2 sum = Vec2::Zero();
       int count = 0;
-      double sigma = params_.centroid_sigma_m;
-      const auto use = [&](bool now, bool before, const Vec2& at, const Vec2& was, double gap_now,
-                           double gap_before) {
-        if (!now || !before) return;
-        sum += at - was;
+      if (ends.first_is_silhouette && state.ends.first_is_silhouette) {
+        sum += ends.first_m - state.ends.first_m;
         ++count;
-        sigma = std::max({sigma, gap_now, gap_before});
-      };
-      use(ends.first_is_silhouette, state.ends.first_is_silhouette, ends.first_m,
-          state.ends.first_m, ends.first_gap_m, state.ends.first_gap_m);
-      use(ends.last_is_silhouette, state.ends.last_is_silhouette, ends.last_m, state.ends.last_m,
-          ends.last_gap_m, state.ends.last_gap_m);
-      if (count > 0) shift = Shift{sum / count, sigma};
+      }
+      if (ends.last_is_silhouette && state.ends.last_is_silhouette) {
+        sum += ends.last_m - state.ends.last_m;
+        ++count;
+      }
+      if (count > 0) shift = sum / count;
     }
     if (correct(state, returns, shift, dt) != Registration::Mismatch) {
       state.mismatched = false;

@@ -124,13 +124,6 @@ class ObstacleTracker {
     Vec2 last_m = Vec2::Zero();
     bool first_is_silhouette = false;  // (and its cluster large enough to register)
     bool last_is_silhouette = false;
-    double first_gap_m = 0.0;  // from each end to the next return in: how far the outline may
-    double last_gap_m = 0.0;   // reach beyond it unseen
-  };
-  /// A shift since the last scan of something that moves with an obstacle, and its noise σ.
-  struct Shift {
-    Vec2 shift_m = Vec2::Zero();
-    double sigma_m = 0.0;
   };
   struct TrackState {
     Track track;
@@ -167,10 +160,10 @@ class ObstacleTracker {
     Mismatch,    // the returns do not fit the model
   };
   /// Registers the returns against the model and updates the filter with that and, along the
-  /// directions the registration leaves unmeasured, with `shift`: the shift since the last scan
+  /// directions the registration leaves unmeasured, with `shift_m`: the shift since the last scan
   /// of something that moves with the obstacle (its centroid or its silhouette ends), if any.
   [[nodiscard]] Registration correct(TrackState& state, const std::vector<Vec2>& points,
-                                     const std::optional<Shift>& shift, double dt_s);
+                                     const std::optional<Vec2>& shift_m, double dt_s);
   /// Starts the model frame at `centroid_m` with the initial uncertainty and the model `seen`;
   /// at rest, or with the current velocity and acceleration when `keep_motion`.
   void restart(TrackState& state, const Vec2& centroid_m, const std::vector<Surfel>& seen,
