@@ -220,11 +220,7 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
   const double cell = params_.model_cell_m;
   const int reach_cells = static_cast<int>(std::ceil((gate + kMatchSlackM) / cell - 1e-9));
   bool indexed = false;
-  if (registrable) {
-    model_points_.clear();
-    for (const Surfel& s : state.model) model_points_.push_back(s.point_m);
-    indexed = model_index_.build(model_points_, cell, reach_cells);
-  }
+  if (registrable) indexed = index_model(state, reach_cells);
   // Matches the return `point` at the current correction: its nearest surfel within the gate, and
   // how near any other surfel may be (the runner-up, or the nearest when none is within the gate;
   // at most as far as the cells searched reach). The 3 × 3 cells around the return are searched
@@ -367,15 +363,25 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
   return a.isZero() ? Registration::Unmeasured : Registration::Measured;
 }
 
-void ObstacleTracker::restart(TrackState& state, const Vec2& centroid_m,
-                              const std::vector<Surfel>& seen, double time_s, bool keep_motion) {
-  if (!keep_motion) state.state.setZero();
-  state.state.head<2>() = centroid_m;
+ObstacleTracker::Vector6d ObstacleTracker::initial_variances() const {
   const double sv = params_.initial_velocity_sigma_mps;
   const double sa = params_.initial_acceleration_sigma_mps2;
   Vector6d variances;
   variances << kOriginVarianceM2, kOriginVarianceM2, sv * sv, sv * sv, sa * sa, sa * sa;
-  state.covariance = variances.asDiagonal();
+  return variances;
+}
+
+bool ObstacleTracker::index_model(const TrackState& state, int reach_cells) {
+  model_points_.clear();
+  for (const Surfel& m : state.model) model_points_.push_back(m.point_m);
+  return model_index_.build(model_points_, params_.model_cell_m, reach_cells);
+}
+
+void ObstacleTracker::restart(TrackState& state, const Vec2& centroid_m,
+                              const std::vector<Surfel>& seen, double time_s, bool keep_motion) {
+  if (!keep_motion) state.state.setZero();
+  state.state.head<2>() = centroid_m;
+  state.covariance = initial_variances().asDiagonal();
   state.model.clear();
   remember_surface(state, seen, time_s);
 }
@@ -436,9 +442,7 @@ void ObstacleTracker::find_explaining_tracks(const std::vector<Cluster>& cluster
       for (std::size_t p = 0; p < points.size(); ++p) {
         if (!box.contains(points[p])) continue;
         if (!indexed) {
-          model_points_.clear();
-          for (const Surfel& m : state.model) model_points_.push_back(m.point_m);
-          if (!model_index_.build(model_points_, cell, reach_cells)) break;  // too wide: skipped
+          if (!index_model(state, reach_cells)) break;  // too wide: skipped
           indexed = true;
         }
         const Vec2 local = points[p] - origin;
@@ -699,9 +703,7 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
         state.covariance = prior_covariance;
         state.covariance.bottomRows<4>().setZero();
         state.covariance.rightCols<4>().setZero();
-        const double sv = params_.initial_velocity_sigma_mps;
-        const double sa = params_.initial_acceleration_sigma_mps2;
-        state.covariance.diagonal().tail<4>() << sv * sv, sv * sv, sa * sa, sa * sa;
+        state.covariance.diagonal().tail<4>() = initial_variances().tail<4>();
         predict(state, dt);
         registered = correct(state, returns, shift, dt) != Registration::Mismatch;
         if (!registered) state.state.tail<4>() = prior.tail<4>();

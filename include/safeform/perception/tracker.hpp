@@ -164,6 +164,12 @@ class ObstacleTracker {
   /// of something that moves with the obstacle (its centroid or its silhouette ends), if any.
   [[nodiscard]] Registration correct(TrackState& state, const std::vector<Vec2>& points,
                                      const std::optional<Vec2>& shift_m, double dt_s);
+  /// The filter's variances for a new track: its position known (its model frame is placed on
+  /// it), its velocity and acceleration not.
+  [[nodiscard]] Vector6d initial_variances() const;
+  /// Sets model_points_ to the state's model and indexes them (model_index_) for queries of up to
+  /// `reach_cells`; false when the model is spread too wide for the index.
+  bool index_model(const TrackState& state, int reach_cells);
   /// Starts the model frame at `centroid_m` with the initial uncertainty and the model `seen`;
   /// at rest, or with the current velocity and acceleration when `keep_motion`.
   void restart(TrackState& state, const Vec2& centroid_m, const std::vector<Surfel>& seen,
