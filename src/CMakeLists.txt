@@ -25,6 +25,11 @@ safeform_add_module(perception
   SOURCES perception/lidar.cpp perception/clustering.cpp perception/tracker.cpp
   PUBLIC_DEPS safeform::geometry)
 
+safeform_add_module(planning
+  SOURCES planning/occupancy_grid.cpp planning/grid_search.cpp
+  PUBLIC_DEPS safeform::geometry
+  PRIVATE_DEPS fmt::fmt)
+
 find_package(tinyxml2 REQUIRED)
 safeform_add_module(behavior
   SOURCES behavior/blackboard.cpp behavior/tree_node.cpp behavior/builtin_nodes.cpp
@@ -43,6 +48,7 @@ safeform_add_module(control
           control/speed_limit.cpp
           control/composed.cpp control/composed_nodes.cpp ${CMAKE_CURRENT_BINARY_DIR}/default_tree.cpp
   PUBLIC_DEPS safeform::geometry safeform::qp safeform::barrier safeform::behavior
+              safeform::planning
   PRIVATE_DEPS fmt::fmt)
 
 safeform_add_module(comm

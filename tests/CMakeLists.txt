@@ -72,10 +72,14 @@ if(SAFEFORM_BUILD_APPS)
                    --start-jitter 0.5 --steps 5 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_jitter)
   set_tests_properties(cli_start_jitter_rechecks_starts PROPERTIES LABELS cli
                        PASS_REGULAR_EXPRESSION "--start-jitter 0.5 m \\(seed 1\\): robot [0-9]+ starts .* overlap")
+  # A campaign folder left by an older build has another table layout: start from none.
+  add_test(NAME cli_campaign_clean
+           COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/cli_campaign)
+  set_tests_properties(cli_campaign_clean PROPERTIES LABELS cli FIXTURES_SETUP cli_campaign_dir)
   add_test(NAME cli_campaign_small
            COMMAND safeform_cli campaign --runs 11 --jobs 2 --fail-on-contact
                    --out ${CMAKE_CURRENT_BINARY_DIR}/cli_campaign)
-  set_tests_properties(cli_campaign_small PROPERTIES LABELS cli
+  set_tests_properties(cli_campaign_small PROPERTIES LABELS cli FIXTURES_REQUIRED cli_campaign_dir
                        PASS_REGULAR_EXPRESSION "11 runs \\(11 scenes from seed 1\\), 0 with a contact")
   add_test(NAME cli_tree COMMAND safeform_cli tree ${PROJECT_SOURCE_DIR}/trees/formation.xml)
   set_tests_properties(cli_tree PROPERTIES LABELS cli

@@ -7,8 +7,11 @@
   the ModeSelector picks ONE mode per control step (termination, safety, connectivity/deadlock,
   slack, recovery, nominal, in that priority order). A mode action only configures the step:
   which need levels are active (H1 safety is always on), how the formation tolerances eps_ij move,
-  and which nominal velocity is used. GoalCLF then adds the goal CLF, and the controller solves
-  one QP. Every action finishes in the tick that starts it, so plain Fallback/Sequence behave
+  and which nominal velocity is used. Guidance then decides what the nominal velocity and the
+  CLF aim at: while the straight line to the robot's slot goal crosses an obstacle of its own map
+  and the map has a path round it, the path's next waypoint (docs/planning.md); otherwise the slot
+  goal, the paper's straight-line law (trees/straight_line.xml keeps only that). GoalCLF then adds
+  the goal CLF, and the controller solves one QP. Every action finishes in the tick that starts it, so plain Fallback/Sequence behave
   like their reactive variants here: every condition is re-checked every step.
 
   Every threshold is a port: edit a value here (or restructure the tree) without rebuilding.
@@ -62,6 +65,12 @@
         <NominalModeQP slack="{slack}"/>
 
       </Fallback>
+      <ForceSuccess name="Guidance">
+        <Sequence>
+          <IsGoalOccluded name="GoalOccluded?"/>
+          <FollowPath name="FollowPath"/>
+        </Sequence>
+      </ForceSuccess>
       <GoalCLF name="GoalCLF" rate_per_s="0.5"/>
     </Sequence>
   </BehaviorTree>

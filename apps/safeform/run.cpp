@@ -106,7 +106,7 @@ std::string trace_jsonl(const sim::RunRecord& record, int robot) {
 
 void print_summary(const metrics::RunMetrics& m) {
   const std::string time_to_goal =
-      m.deadlock ? "Fail" : (m.time_to_goal_s ? fmt::format("{:.1f}", *m.time_to_goal_s) : "NR");
+      m.failed() ? "Fail" : (m.time_to_goal_s ? fmt::format("{:.1f}", *m.time_to_goal_s) : "NR");
   const auto distance = [](double d) {
     return std::isfinite(d) ? fmt::format("{:.3f}", d) : std::string("-");
   };
@@ -119,8 +119,8 @@ void print_summary(const metrics::RunMetrics& m) {
              m.final_formation_error_m, m.avg_formation_error_m,
              distance(m.min_robot_obstacle_distance_m), distance(m.min_robot_robot_distance_m),
              m.avg_solve_time_ms, m.max_solve_time_ms);
-  fmt::print("collisions {}, qp_fallbacks {}, deadlock {}\n", m.collisions, m.qp_fallbacks,
-             m.deadlock ? "yes" : "no");
+  fmt::print("collisions {}, qp_fallbacks {}, stop {}\n", m.collisions, m.qp_fallbacks,
+             m.stop_reason);
   fmt::print("perception (scan and estimation) per robot-step: avg {:.4f} ms, max {:.3f} ms\n",
              m.avg_perception_time_ms, m.max_perception_time_ms);
 }

@@ -84,7 +84,7 @@ struct Job {
 /// The seven cells of one row, as text: ours, or the paper's with `paper`.
 std::array<std::string, 7> cells(const metrics::RunMetrics& m) {
   std::array<std::string, 7> out;
-  if (m.deadlock) {
+  if (m.failed()) {
     out.fill("–");
     out[0] = "Fail";
     return out;
@@ -202,7 +202,7 @@ int run_table1(const Table1Options& options) {
   std::string csv =
       "scenario,controller,perception,time_to_goal_s,final_formation_error_m,avg_formation_error_m,"
       "min_d_ro_m,min_d_rr_m,avg_solve_time_ms,max_solve_time_ms,collisions,qp_fallbacks,"
-      "slack_steps,avg_message_bytes,reached_goal,deadlock,avg_perception_time_ms,"
+      "slack_steps,avg_message_bytes,reached_goal,deadlock,stop_reason,avg_perception_time_ms,"
       "max_perception_time_ms,paper_time_to_goal_s,"
       "paper_final_formation_error_m,paper_avg_formation_error_m,paper_min_d_ro_m,paper_min_d_rr_m,"
       "paper_avg_solve_time_ms,paper_max_solve_time_ms\n";
@@ -217,13 +217,13 @@ int run_table1(const Table1Options& options) {
     md += row + fmt::format(" {} | {} |\n", m.collisions, m.qp_fallbacks);
     const auto number = [](double v) { return std::isfinite(v) ? fmt::format("{}", v) : ""; };
     csv += fmt::format(
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", kScenarios[jobs[j].scenario].file,
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", kScenarios[jobs[j].scenario].file,
         m.controller, m.perception,
-        m.deadlock ? "fail" : (m.time_to_goal_s ? number(*m.time_to_goal_s) : "NR"),
+        m.failed() ? "fail" : (m.time_to_goal_s ? number(*m.time_to_goal_s) : "NR"),
         m.final_formation_error_m, m.avg_formation_error_m, number(m.min_robot_obstacle_distance_m),
         number(m.min_robot_robot_distance_m), m.avg_solve_time_ms, m.max_solve_time_ms,
         m.collisions, m.qp_fallbacks, m.slack_steps, m.avg_message_bytes, m.reached_goal,
-        m.deadlock, m.avg_perception_time_ms, m.max_perception_time_ms);
+        m.deadlock, m.stop_reason, m.avg_perception_time_ms, m.max_perception_time_ms);
     for (const std::string& p : paper) csv += "," + (p == "–" ? std::string() : p);
     csv += "\n";
   }

@@ -14,8 +14,9 @@ namespace safeform::campaign {
 namespace {
 
 // The columns before the metrics.json figures.
-constexpr std::array<std::string_view, 6> kRunColumns{"scene",       "class",       "seed",
-                                                      "stop_reason", "wall_time_s", "error"};
+// (metrics.json's stop_reason follows; a run that failed to run has "error" there.)
+constexpr std::array<std::string_view, 5> kRunColumns{"scene", "class", "seed", "wall_time_s",
+                                                      "error"};
 
 // metrics.json's figures as (column, value): nested objects flattened to parent_child, except
 // mode_time_fraction (its keys are the modes a run used), which stays JSON text.
@@ -111,7 +112,6 @@ void ResultStore::insert(const CampaignRun& run) {
   values["scene"] = run.scene.file.stem().string();
   values["class"] = run.scene.scene_class;
   values["seed"] = run.scene.seed;
-  values["stop_reason"] = run.stop_reason;
   values["wall_time_s"] = run.wall_time_s;
   values["error"] =
       run.error.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(run.error);
@@ -119,6 +119,7 @@ void ResultStore::insert(const CampaignRun& run) {
   // The row's identity comes from the run, even when it failed before its metrics existed.
   values["controller"] = run.controller;
   values["perception"] = run.perception;
+  values["stop_reason"] = run.stop_reason;
 
   const std::vector<std::string> columns = run_columns();
   std::string names;

@@ -75,6 +75,14 @@ void ComposedParams::validate() const {
   require_parameter(detour_time_s > 0.0, "composed", "detour_time_s", "> 0");
   require_parameter(neighbor_timeout_s > 0.0, "composed", "neighbor_timeout_s", "> 0");
   require_parameter(reserved_rows >= 0, "composed", "reserved_rows", ">= 0");
+  require_parameter(map_cell_m > 0.0, "composed", "map_cell_m", "> 0");
+  require_parameter(map_padding_m > 0.0, "composed", "map_padding_m", "> 0");
+  require_parameter(map_clear_range_m >= 0.0, "composed", "map_clear_range_m", ">= 0");
+  require_parameter(path_clearance_m >= 0.0, "composed", "path_clearance_m", ">= 0");
+  require_parameter(path_preferred_clearance_m >= path_clearance_m, "composed",
+                    "path_preferred_clearance_m", ">= path_clearance_m");
+  require_parameter(path_lookahead_m > 0.0, "composed", "path_lookahead_m", "> 0");
+  require_parameter(replan_period_s > 0.0, "composed", "replan_period_s", "> 0");
 }
 
 /// A formation edge as this robot keeps it.
@@ -164,6 +172,11 @@ void ComposedController::reset() {
     link.tolerance_m = params_.tolerance_nominal_m;
   }
   last_time_s_ = -1.0;
+  map_ = planning::OccupancyGrid{};
+  follower_.clear();
+  map_stamp_ = 0;
+  planned_version_ = -1;
+  planned_at_s_ = 0.0;
   detour_until_s_ = -1.0;
   detour_active_ = false;
   best_goal_distance_m_ = 0.0;
@@ -251,14 +264,81 @@ barrier::BarrierValue ComposedController::compose(const std::vector<Primitive>& 
   return barrier::smooth_and(scratch_, params_.sharpness_per_m);
 }
 
+void ComposedController::update_map(const AgentInput& in) {
+  ++map_stamp_;
+  if (map_.empty()) {
+    const bool needed = !team_.prior_map.empty() ||
+                        std::any_of(in.obstacles.begin(), in.obstacles.end(),
+                                    [](const ObstacleEstimate& o) { return o.velocity_mps.isZero(); });
+    if (!needed) return;
+    std::vector<Vec2> corners{position_, team_.slot_goal(robot_)};
+    for (const geometry::Polygon& p : team_.prior_map) {
+      corners.insert(corners.end(), p.vertices().begin(), p.vertices().end());
+    }
+    const geometry::Aabb box = geometry::Aabb::around(corners);
+    const Vec2 pad(params_.map_padding_m, params_.map_padding_m);
+    try {
+      map_ = planning::OccupancyGrid(box.min_m - pad, box.max_m + pad, params_.map_cell_m,
+                                     team_.robot_radius_m + params_.path_clearance_m,
+                                     team_.robot_radius_m + params_.path_preferred_clearance_m);
+    } catch (const Error&) {
+      return;  // a map too large for the cell width: the robot goes on without guidance
+    }
+    for (const geometry::Polygon& p : team_.prior_map) (void)map_.mark_outline(p, map_stamp_);
+  }
+  for (const ObstacleEstimate& o : in.obstacles) {
+    if (o.velocity_mps.isZero()) (void)map_.mark_outline(o.polygon, map_stamp_);
+  }
+  (void)map_.clear_unseen(position_, params_.map_clear_range_m, map_stamp_);
+}
+
+void ComposedController::update_guidance(double time_s) {
+  context_.goal_occluded = false;
+  context_.path_available = false;
+  if (map_.empty()) return;
+  const Vec2 goal = team_.slot_goal(robot_);
+  // Near a wall the robot stands in inflated cells: they do not occlude its own view.
+  const double own_band = team_.robot_radius_m + params_.path_clearance_m + map_.cell_m();
+  context_.goal_occluded = !map_.segment_free(position_, goal, own_band);
+  if (!context_.goal_occluded) {
+    follower_.clear();
+    return;
+  }
+  const bool stale = map_.version() != planned_version_ &&
+                     (time_s - planned_at_s_ >= params_.replan_period_s ||
+                      (follower_.active() && follower_.blocked_ahead(map_, params_.path_lookahead_m)));
+  const bool lost = follower_.active() &&
+                    follower_.update(position_, 2.0 * params_.path_lookahead_m) >
+                        params_.path_lookahead_m;
+  if (planned_version_ < 0 || (!follower_.active() && map_.version() != planned_version_) ||
+      stale || lost) {
+    std::optional<planning::GridPath> plan = planning::shortest_path(map_, position_, goal);
+    if (plan) {
+      follower_.follow(std::move(*plan));
+    } else {
+      follower_.clear();
+    }
+    planned_version_ = map_.version();
+    planned_at_s_ = time_s;
+  }
+  if (!follower_.active()) return;
+  (void)follower_.update(position_, 2.0 * params_.path_lookahead_m);
+  waypoint_ = follower_.waypoint(map_, position_, params_.path_lookahead_m, own_band);
+  context_.path_available = true;
+}
+
 void ComposedController::plan_nominal() {
-  clf_target_ = team_.slot_goal(robot_);
+  clf_target_ = context_.decision.follow_path ? waypoint_ : team_.slot_goal(robot_);
   if (context_.decision.stop) {
     nominal_.setZero();
     return;
   }
   const double cap = std::min(params_.nominal_speed_mps, team_.max_speed_mps);
   nominal_ = params_.nominal_gain * (clf_target_ - position_);
+  if (context_.decision.follow_path && clf_target_ != team_.slot_goal(robot_) &&
+      nominal_.norm() > 1e-9) {
+    nominal_ = nominal_.normalized() * cap;  // a waypoint ahead is not a place to slow down for
+  }
   if (const double speed = nominal_.norm(); speed > cap) nominal_ *= cap / speed;
   if (!context_.decision.detour_allowed || !detour_active_) return;
   if (detour_tangent_) {
@@ -651,14 +731,23 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   gates_[0] = gate_of(levels_[0].h);
   gates_[1] = gate_of(levels_[1].h);
 
-  // Progress toward the slot goal, for the deadlock predicate. During a detour the clock is
-  // frozen so that the detour mode persists; when it ends the clock restarts.
-  const double goal_distance = (team_.slot_goal(robot_) - position_).norm();
-  context_.goal_distance_m = goal_distance;
+  // Guidance: the map, and the path where the straight line to the goal is occluded.
+  const bool had_path = context_.path_available;
+  update_map(in);
+  update_guidance(in.time_s);
+
+  // Progress toward the slot goal (along the path where there is one), for the deadlock
+  // predicate. During a detour the clock is frozen so that the detour mode persists; when it ends
+  // the clock restarts, as it does when the robot starts or stops following a path.
+  context_.goal_distance_m = (team_.slot_goal(robot_) - position_).norm();
+  const double goal_distance =
+      context_.path_available ? follower_.remaining_m(position_) : context_.goal_distance_m;
   const bool detour_ended = detour_active_ && in.time_s >= detour_until_s_;
   if (detour_ended) detour_active_ = false;
-  if (!detour_active_ && (dt == 0.0 || detour_ended || goal_distance <= 2.0 * params_.progress_m ||
-                          goal_distance < best_goal_distance_m_ - params_.progress_m)) {
+  if (!detour_active_ &&
+      (dt == 0.0 || detour_ended || had_path != context_.path_available ||
+       goal_distance <= 2.0 * params_.progress_m ||
+       goal_distance < best_goal_distance_m_ - params_.progress_m)) {
     best_goal_distance_m_ = goal_distance;
     progress_time_s_ = in.time_s;
   }
@@ -808,6 +897,9 @@ void ComposedController::trace(StepTrace& out) const {
   value("fallback", fallback_ ? 1.0 : 0.0);
   value("obstacle_clearance_m", context_.obstacle_clearance_m);
   value("time_without_progress_s", context_.time_without_progress_s);
+  value("path_active", context_.decision.follow_path ? 1.0 : 0.0);
+  value("clf_target_x_m", clf_target_.x());
+  value("clf_target_y_m", clf_target_.y());
   for (const Link& link : links_) {
     value(fmt::format("tolerance_{}_m", link.neighbor), link.tolerance_m);
   }

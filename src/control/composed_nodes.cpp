@@ -229,9 +229,11 @@ class ModeAction : public Action {
     ComposedStepContext& c = context();
     const bool clf = c.decision.clf;
     const double clf_rate = c.decision.clf_rate_per_s;
+    const bool follow_path = c.decision.follow_path;
     c.decision = preset_;
     c.decision.clf = clf;
     c.decision.clf_rate_per_s = clf_rate;
+    c.decision.follow_path = follow_path;
     c.decision.connectivity_level = require_input<bool>("connectivity");
     c.decision.formation_level = require_input<bool>("formation");
     c.decision.detour_allowed =
@@ -286,6 +288,29 @@ class GoalClf final : public Action {
   }
 };
 
+class IsGoalOccluded final : public Condition {
+ public:
+  using Condition::Condition;
+  static PortList provided_ports() { return {}; }
+
+ private:
+  NodeStatus tick() override { return result(context().goal_occluded); }
+};
+
+class FollowPath final : public Action {
+ public:
+  using Action::Action;
+  static PortList provided_ports() { return {}; }
+
+ private:
+  // Fails when the robot's map has no path to its slot goal, so a Fallback can go on without.
+  NodeStatus tick() override {
+    ComposedStepContext& c = context();
+    c.decision.follow_path = c.path_available;
+    return result(c.path_available);
+  }
+};
+
 }  // namespace
 
 void register_composed_nodes(behavior::Factory& factory, ComposedStepContext* context) {
@@ -299,6 +324,8 @@ void register_composed_nodes(behavior::Factory& factory, ComposedStepContext* co
   factory.register_node_type<UpdatePassedFlag>("UpdatePassedFlag", context);
   factory.register_node_type<IsFlagSet>("IsFlagSet", context);
   factory.register_node_type<GoalClf>("GoalCLF", context);
+  factory.register_node_type<IsGoalOccluded>("IsGoalOccluded", context);
+  factory.register_node_type<FollowPath>("FollowPath", context);
 
   const PortList slack_out = {output_port<double>("slack", "formation slack δ₃ of the last step")};
   const PortList rate = {input_port<double>("rate_mps", "0.05", "|dε_ij/dt| [m/s]")};

@@ -50,6 +50,8 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
   m.steps = static_cast<int>(record.samples.size()) - 1;  // the last instant has no step
   m.dt_s = spec.dt_s;
   m.deadlock = record.stop == sim::StopReason::Deadlock;
+  m.stop_reason = std::string(sim::to_string(record.stop));
+  m.goal_mode = std::string(sim::to_string(spec.goal_mode));
   m.perception = std::string(sim::to_string(spec.perception));
   m.contact = std::string(sim::to_string(spec.contact));
   if (spec.perception == sim::Perception::Lidar) {
@@ -74,8 +76,7 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
     const double error = formation_error(spec.team, robots);
     formation_sum += error;
     if (k + 1 == record.samples.size()) m.final_formation_error_m = error;
-    if (!m.reached_goal &&
-        (sim::formation_centre(robots) - spec.team.goal_m).norm() <= spec.goal_tolerance_m) {
+    if (!m.reached_goal && sim::goal_reached(spec, robots)) {
       m.reached_goal = true;
       m.time_to_goal_s = t;
     }
@@ -170,6 +171,8 @@ std::string to_json(const RunMetrics& m) {
   j["max_velocity_error_mps"] = optional(m.max_velocity_error_mps);
   j["reached_goal"] = m.reached_goal;
   j["deadlock"] = m.deadlock;
+  j["stop_reason"] = m.stop_reason;
+  j["goal_mode"] = m.goal_mode;
   j["time_to_goal_s"] = m.time_to_goal_s ? nlohmann::ordered_json(*m.time_to_goal_s) : nullptr;
   j["final_formation_error_m"] = m.final_formation_error_m;
   j["avg_formation_error_m"] = m.avg_formation_error_m;

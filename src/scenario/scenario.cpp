@@ -225,7 +225,8 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
   const Field top(root, "", source, 1);
   top.expect_map({"name", "dt_s", "steps", "seed", "stop_at_goal", "goal_tolerance_m", "goal_m",
                   "robots", "formation", "obstacles", "sensing_range_m", "perception", "lidar",
-                  "communication", "faults", "contact", "controller", "controllers"});
+                  "communication", "faults", "contact", "controller", "controllers", "goal_mode",
+                  "progress_m", "no_progress_s", "map"});
   Scenario s;
   sim::SimulationSpec& sim = s.simulation;
   sim.name = top.get("name").text();
@@ -239,6 +240,14 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
   }
   if (auto v = top.find("stop_at_goal")) sim.stop_at_goal = v->boolean();
   if (auto v = top.find("goal_tolerance_m")) sim.goal_tolerance_m = v->positive();
+  if (auto v = top.find("goal_mode")) {
+    const std::string mode = v->text();
+    const std::optional<sim::GoalMode> goal_mode = sim::parse_goal_mode(mode);
+    if (!goal_mode) v->fail(fmt::format("unknown goal mode '{}' (allowed: centre, every_slot)", mode));
+    sim.goal_mode = *goal_mode;
+  }
+  if (auto v = top.find("progress_m")) sim.progress_m = v->positive();
+  if (auto v = top.find("no_progress_s")) sim.no_progress_s = v->positive();
   sim.team.goal_m = top.get("goal_m").vec2();
   if (auto v = top.find("sensing_range_m")) sim.sensing_range_m = v->positive();
   if (auto v = top.find("perception")) {
@@ -336,6 +345,13 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
       } catch (const Error& e) {
         o.get("motion").fail(e.what());
       }
+    }
+  }
+
+  if (auto map = top.find("map")) {
+    for (const Field& o : map->items()) {
+      o.expect_map({"name", "vertices_m"});
+      sim.team.prior_map.push_back(read_polygon(o.get("vertices_m")));
     }
   }
 

@@ -12,6 +12,7 @@
 #include "safeform/control/controller.hpp"
 #include "safeform/core/error.hpp"
 #include "safeform/geometry/signed_distance.hpp"
+#include "safeform/planning/grid_search.hpp"
 
 namespace safeform::sim {
 
@@ -60,6 +61,8 @@ void SimulationSpec::validate() const {
   }
   if (!(goal_tolerance_m > 0.0)) fail("goal_tolerance_m must be > 0");
   if (!(deadlock_duration_s > 0.0)) fail("deadlock_duration_s must be > 0");
+  if (!(progress_m > 0.0) || !std::isfinite(progress_m)) fail("progress_m must be finite and > 0");
+  if (!(no_progress_s > 0.0)) fail("no_progress_s must be > 0");
   network.validate();
   std::vector<bool> faulty(static_cast<std::size_t>(std::max(0, team.size())), false);
   for (const RobotFault& fault : faults) {
@@ -82,8 +85,23 @@ std::string_view to_string(StopReason reason) {
     case StopReason::StepLimit: return "step_limit";
     case StopReason::GoalReached: return "goal_reached";
     case StopReason::Deadlock: return "deadlock";
+    case StopReason::NoProgress: return "no_progress";
   }
   return "unknown";
+}
+
+std::string_view to_string(GoalMode mode) {
+  switch (mode) {
+    case GoalMode::Centre: return "centre";
+    case GoalMode::EverySlot: return "every_slot";
+  }
+  return "unknown";
+}
+
+std::optional<GoalMode> parse_goal_mode(std::string_view name) {
+  if (name == "centre") return GoalMode::Centre;
+  if (name == "every_slot") return GoalMode::EverySlot;
+  return std::nullopt;
 }
 
 namespace {
@@ -184,6 +202,76 @@ void block_contacts(const SimulationSpec& spec, double t_next, std::span<const s
   }
 }
 
+// The goal test of spec.goal_mode on the controlled points point(0) … point(n − 1).
+template <class Point>
+bool reaches_goal(const SimulationSpec& spec, const Point& point) {
+  const int n = spec.team.size();
+  if (spec.goal_mode == GoalMode::EverySlot) {
+    for (int i = 0; i < n; ++i) {
+      if ((point(i) - spec.team.slot_goal(i)).norm() > spec.goal_tolerance_m) return false;
+    }
+    return true;
+  }
+  Vec2 centre = Vec2::Zero();
+  for (int i = 0; i < n; ++i) centre += point(i);
+  return (centre / static_cast<double>(n) - spec.team.goal_m).norm() <= spec.goal_tolerance_m;
+}
+
+// The no-progress measure: the mean over running robots of the path length from each robot to
+// its slot goal round the static obstacles (a point robot's 8-connected grid path), or the
+// straight-line distance where the grid has no path or there is no static obstacle.
+class ProgressMeasure {
+ public:
+  explicit ProgressMeasure(const SimulationSpec& spec) : team_(spec.team) {
+    std::vector<Vec2> points;
+    for (const Pose2& start : spec.starts) points.push_back(start.position_m);
+    for (int i = 0; i < team_.size(); ++i) points.push_back(team_.slot_goal(i));
+    bool any_static = false;
+    for (const MovingObstacle& o : spec.obstacles) {
+      if (!o.is_static()) continue;
+      any_static = true;
+      for (const Vec2& v : o.shape_at_start().vertices()) points.push_back(v);
+    }
+    if (!any_static) return;
+    geometry::Aabb box = geometry::Aabb::around(points);
+    const Vec2 pad(kPaddingM, kPaddingM);
+    // Coarser cells for a larger world, so that the grid stays within kMaxCellsPerField.
+    const Vec2 size = box.max_m - box.min_m + 2.0 * pad;
+    const double cell = std::max(kCellM, std::sqrt(size.x() * size.y() / kMaxCellsPerField));
+    grid_ = planning::OccupancyGrid(box.min_m - pad, box.max_m + pad, cell, 0.0, 0.0);
+    for (const MovingObstacle& o : spec.obstacles) {
+      if (o.is_static()) (void)grid_.mark_outline(o.shape_at_start(), 0);
+    }
+    for (int i = 0; i < team_.size(); ++i) {
+      fields_.push_back(planning::distance_field(grid_, team_.slot_goal(i)));
+    }
+  }
+
+  // The measure at one instant [m]; +∞ when every robot has halted.
+  [[nodiscard]] double operator()(const std::vector<Vec2>& points,
+                                  const std::vector<std::uint8_t>& halted) const {
+    double sum = 0.0;
+    int running = 0;
+    for (int i = 0; i < team_.size(); ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      if (halted[k] != 0) continue;
+      std::optional<double> d;
+      if (!fields_.empty()) d = planning::field_distance(grid_, fields_[k], points[k]);
+      sum += d ? *d : (points[k] - team_.slot_goal(i)).norm();
+      ++running;
+    }
+    return running == 0 ? std::numeric_limits<double>::infinity() : sum / running;
+  }
+
+ private:
+  static constexpr double kCellM = 0.05;
+  static constexpr double kPaddingM = 1.0;
+  static constexpr double kMaxCellsPerField = 250000.0;
+  const control::TeamSpec& team_;
+  planning::OccupancyGrid grid_;
+  std::vector<std::vector<double>> fields_;  // one per robot, to its slot goal
+};
+
 void record_blocked(const Blocked& b, RobotSample& sample) {
   sample.blocked_by_static = b.by_static;
   sample.pushed_by_mover = b.by_mover;
@@ -197,6 +285,10 @@ Vec2 formation_centre(const std::vector<RobotSample>& robots) {
   Vec2 sum = Vec2::Zero();
   for (const RobotSample& r : robots) sum += r.point_m;
   return sum / static_cast<double>(robots.size());
+}
+
+bool goal_reached(const SimulationSpec& spec, const std::vector<RobotSample>& robots) {
+  return reaches_goal(spec, [&](int i) { return robots[static_cast<std::size_t>(i)].point_m; });
 }
 
 RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& make,
@@ -260,6 +352,9 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
   record.time_s.reserve(static_cast<std::size_t>(expected_samples));
   record.samples.reserve(static_cast<std::size_t>(expected_samples));
   double slow_since_s = -1.0;  // start of the current all-robots-slow stretch
+  const ProgressMeasure progress_measure(spec);
+  double best_progress_m = progress_measure(points, halted);  // the measure at the last progress
+  double progress_since_s = 0.0;                              // and when it was made
   for (int k = 0; k < spec.steps; ++k) {
     const double t = k * spec.dt_s;
     for (std::size_t i = 0; i < count; ++i) {
@@ -402,13 +497,19 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
     if (progress) progress(k + 1, spec.steps);
 
     // Stops are judged on the state just reached.
-    Vec2 centre = Vec2::Zero();
     for (std::size_t i = 0; i < count; ++i) {
       points[i] = controlled_point(spec.dynamics, spec.unicycle, poses[i]);
-      centre += points[i] / static_cast<double>(count);
     }
-    const bool at_goal = (centre - spec.team.goal_m).norm() <= spec.goal_tolerance_m;
+    const bool at_goal =
+        reaches_goal(spec, [&](int i) { return points[static_cast<std::size_t>(i)]; });
     const double t_next = (k + 1) * spec.dt_s;
+    if (const double measure = progress_measure(points, halted);
+        at_goal || measure < best_progress_m - spec.progress_m) {
+      best_progress_m = measure;
+      progress_since_s = t_next;
+    } else if (t_next - progress_since_s >= spec.no_progress_s - 1e-9) {
+      record.stop = StopReason::NoProgress;
+    }
     if (all_slow && !at_goal) {
       if (slow_since_s < 0.0) slow_since_s = t;
       if (t_next - slow_since_s >= spec.deadlock_duration_s - 1e-9) {

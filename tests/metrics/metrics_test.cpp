@@ -106,6 +106,8 @@ TEST(Metrics, JsonHasExactlyTheDocumentedKeys) {
                                       "max_velocity_error_mps",
                                       "reached_goal",
                                       "deadlock",
+                                      "stop_reason",
+                                      "goal_mode",
                                       "time_to_goal_s",
                                       "final_formation_error_m",
                                       "avg_formation_error_m",

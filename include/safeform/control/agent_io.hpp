@@ -67,6 +67,9 @@ struct TeamSpec {
   double robot_radius_m = 0.05;                      ///< footprint radius of every robot [m], > 0
   double max_speed_mps = 0.2;                        ///< speed limit ‖u‖ ≤ v_max [m/s], > 0
   double communication_range_m = 1.0;                ///< R_c [m], > 0
+  /// Static obstacles known in advance (the scenario's `map:`), possibly wrong: a prior for
+  /// guidance that what the robot senses corrects, never used as a safety constraint.
+  std::vector<geometry::Polygon> prior_map;
 
   /// The goal of robot i: the goal plus its formation offset.
   [[nodiscard]] Vec2 slot_goal(int robot) const {

@@ -22,6 +22,7 @@
 /// contact is violated by the zero command.
 
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -32,6 +33,8 @@
 #include "safeform/control/composed_nodes.hpp"
 #include "safeform/control/controller.hpp"
 #include "safeform/geometry/raycast.hpp"
+#include "safeform/planning/grid_search.hpp"
+#include "safeform/planning/occupancy_grid.hpp"
 #include "safeform/qp/dense_qp.hpp"
 
 namespace safeform::control {
@@ -66,6 +69,19 @@ struct ComposedParams {
   double progress_m = 0.01;         ///< goal-distance decrease that counts as progress [m], > 0
   double detour_time_s = 4.0;       ///< how long a detour lasts once started [s], > 0
   double neighbor_timeout_s = 1.0;  ///< links unheard for longer get no H2/H3 rows [s], > 0
+  double map_cell_m = 0.04;         ///< cell width of the robot's guidance map [m], > 0
+  /// The map covers the box round the robot's first position, its slot goal and the prior map,
+  /// grown by this on every side [m], > 0.
+  double map_padding_m = 2.0;
+  /// Mapped cells this close to the robot that nothing it perceives covers any more are cleared
+  /// (a prior map's extra obstacle, a stale memory) [m], ≥ 0.
+  double map_clear_range_m = 1.0;
+  double path_clearance_m = 0.02;  ///< paths keep robot radius + this from mapped outlines [m], ≥ 0
+  /// Paths keep robot radius + this where there is room (planning::kNearCellCost) [m],
+  /// ≥ path_clearance_m.
+  double path_preferred_clearance_m = 0.15;
+  double path_lookahead_m = 0.6;   ///< the waypoint is at most this far along the path [m], > 0
+  double replan_period_s = 1.0;    ///< a changed map is replanned at most this often [s], > 0
   std::string tree_file;            ///< behavior-tree XML; empty = built-in trees/formation.xml
   int reserved_rows = 64;           ///< QP rows sized up front (grows on demand), ≥ 0
 
@@ -97,6 +113,13 @@ struct ComposedParams {
     v("progress_m", progress_m);
     v("detour_time_s", detour_time_s);
     v("neighbor_timeout_s", neighbor_timeout_s);
+    v("map_cell_m", map_cell_m);
+    v("map_padding_m", map_padding_m);
+    v("map_clear_range_m", map_clear_range_m);
+    v("path_clearance_m", path_clearance_m);
+    v("path_preferred_clearance_m", path_preferred_clearance_m);
+    v("path_lookahead_m", path_lookahead_m);
+    v("replan_period_s", replan_period_s);
     v("tree_file", tree_file);
     v("reserved_rows", reserved_rows);
   }
@@ -186,6 +209,12 @@ class ComposedController final : public Controller {
   [[nodiscard]] double tolerance_m(int neighbor) const;
   /// The behavior tree (for inspection).
   [[nodiscard]] const behavior::Tree& tree() const { return tree_; }
+  /// The robot's guidance map (empty until it has seen a static obstacle or has a prior map).
+  [[nodiscard]] const planning::OccupancyGrid& map() const { return map_; }
+  /// The path the robot follows (inactive while the straight line to its slot goal is clear).
+  [[nodiscard]] const planning::PathFollower& path() const { return follower_; }
+  /// The point u_nom and the CLF aimed at in the last step [m].
+  [[nodiscard]] const Vec2& clf_target_m() const { return clf_target_; }
 
  private:
   struct Link;
@@ -206,6 +235,11 @@ class ComposedController final : public Controller {
   [[nodiscard]] const Primitive* most_constraining() const;
   void add_row(const barrier::CbfRow& row, int slack_column, double gate, const RowInfo& info);
   void plan_nominal();
+  /// Marks the static obstacles perceived this step on the map and clears what they no longer
+  /// cover nearby; creates the map on the first step that needs one.
+  void update_map(const AgentInput& in);
+  /// Decides whether the goal is occluded, replans when needed and picks this step's waypoint.
+  void update_guidance(double time_s);
   [[nodiscard]] Vec2 detour_heading(const AgentInput& in);
   [[nodiscard]] bool solve_fallback(AgentOutput& out);
   void write_outbox(AgentOutput& out) const;
@@ -217,6 +251,12 @@ class ComposedController final : public Controller {
 
   int robot_;
   TeamSpec team_;
+  planning::OccupancyGrid map_;
+  planning::PathFollower follower_;
+  std::uint32_t map_stamp_ = 0;  // steps since reset: when map cells were last seen
+  long planned_version_ = -1;    // map version of the last plan (−1: none)
+  double planned_at_s_ = 0.0;    // and its time
+  Vec2 waypoint_ = Vec2::Zero();
   ComposedParams params_;
   ComposedStepContext context_;
   behavior::Factory factory_;

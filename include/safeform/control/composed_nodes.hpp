@@ -57,6 +57,8 @@ struct ModeDecision {
   bool detour_allowed = false;  ///< a stalled robot may take the tangential detour
   bool clf = false;             ///< the goal CLF row is in the QP
   double clf_rate_per_s = 0.0;  ///< α of the CLF row
+  /// u_nom and the CLF track the planned path's next waypoint instead of the slot goal.
+  bool follow_path = false;
 };
 
 /// A graph neighbour as the robot last heard it.
@@ -80,6 +82,9 @@ struct ComposedStepContext {
   double tolerance_excess_m = 0.0;       ///< max over edges of ε_ij − ε_nom [m]
   bool neighbor_pressed = false;         ///< a neighbour reports an obstacle pressing on it
   bool self_pressed = false;             ///< written by the proximity predicate
+  /// The straight line to the slot goal crosses an obstacle of the robot's map (inflated).
+  bool goal_occluded = false;
+  bool path_available = false;  ///< the robot's map has a path to its slot goal this step
   ModeDecision decision;                 ///< written by the actions
 };
 

@@ -42,6 +42,17 @@ enum class ContactModel : std::uint8_t {
 /// The contact model named `name` ("block" or "pass"); nullopt for any other name.
 [[nodiscard]] std::optional<ContactModel> parse_contact_model(std::string_view name);
 
+/// When the goal counts as reached.
+enum class GoalMode : std::uint8_t {
+  Centre,     ///< the formation centre within goal_tolerance_m of the goal (the paper's)
+  EverySlot,  ///< every robot within goal_tolerance_m of its own slot goal (swaps)
+};
+
+/// Stable lower-case name: "centre" or "every_slot".
+[[nodiscard]] std::string_view to_string(GoalMode mode);
+/// The goal mode named `name` ("centre" or "every_slot"); nullopt for any other name.
+[[nodiscard]] std::optional<GoalMode> parse_goal_mode(std::string_view name);
+
 /// A robot that stops responding mid-run: from `halt_at_s` on, its controller no longer runs, it
 /// sends no messages or beacons and it stands still, an obstacle to the others.
 struct RobotFault {
@@ -66,6 +77,11 @@ struct SimulationSpec {
   perception::TrackerParams tracker;  ///< the estimator, with Perception::Lidar
   comm::NetworkParams network;        ///< network model (range defaults to team R_c if infinite)
   double goal_tolerance_m = 0.05;     ///< goal reached: formation centre this close [m], > 0
+  GoalMode goal_mode = GoalMode::Centre;  ///< what goal_tolerance_m is measured on
+  /// No progress: the run stops when the robots' mean remaining path length to their slot goals
+  /// (straight-line distance where no path exists) has not shrunk by progress_m ...
+  double progress_m = 0.05;
+  double no_progress_s = 20.0;  ///< ... in this long, goal not reached [s], > 0
   double deadlock_speed_mps = 1e-3;   ///< deadlock: every robot slower than this ...
   double deadlock_duration_s = 5.0;   ///< ... for this long, goal not reached [s], > 0
   int trace_robot = -1;               ///< robot whose controller internals are recorded, or −1
@@ -82,7 +98,12 @@ struct SimulationSpec {
 inline constexpr std::string_view kHaltedMode = "halted";
 
 /// Why a run ended.
-enum class StopReason : std::uint8_t { StepLimit, GoalReached, Deadlock };
+enum class StopReason : std::uint8_t {
+  StepLimit,    ///< the step limit was reached
+  GoalReached,  ///< the goal was reached and stop_at_goal is set
+  Deadlock,     ///< every robot stood still for deadlock_duration_s away from the goal
+  NoProgress,   ///< the remaining path length did not shrink by progress_m in no_progress_s
+};
 
 /// Stable lower-case name, e.g. "goal_reached".
 [[nodiscard]] std::string_view to_string(StopReason reason);
@@ -149,5 +170,9 @@ using ProgressCallback = std::function<void(int, int)>;
 
 /// Centre of the robots' controlled points at one instant [m].
 [[nodiscard]] Vec2 formation_centre(const std::vector<RobotSample>& robots);
+
+/// True when the robots' controlled points at one instant reach the goal as spec.goal_mode says.
+[[nodiscard]] bool goal_reached(const SimulationSpec& spec,
+                                const std::vector<RobotSample>& robots);
 
 }  // namespace safeform::sim
