@@ -26,6 +26,7 @@ set_source_files_properties(qp/no_allocation_test.cpp PROPERTIES COMPILE_OPTIONS
                             -Wno-mismatched-new-delete)
 
 safeform_add_test(barrier_test barrier barrier/barrier_test.cpp)
+safeform_add_test(planning_test planning planning/grid_search_test.cpp)
 safeform_add_test(perception_test perception perception/lidar_test.cpp perception/clustering_test.cpp
                   perception/tracker_test.cpp)
 safeform_add_test(behavior_test behavior behavior/sequence_test.cpp behavior/fallback_test.cpp
@@ -38,7 +39,8 @@ safeform_add_test(control_test control control/distributed_cbf_test.cpp control/
                   control/rigid_elastic_test.cpp control/distributed_mpc_test.cpp)
 target_link_libraries(control_test PRIVATE GTest::gmock)
 safeform_add_test(comm_test comm comm/network_test.cpp)
-safeform_add_test(sim_test sim sim/world_test.cpp sim/simulation_test.cpp)
+safeform_add_test(sim_test sim sim/world_test.cpp sim/simulation_test.cpp sim/guidance_test.cpp)
+target_compile_definitions(sim_test PRIVATE SAFEFORM_TREE_DIR="${PROJECT_SOURCE_DIR}/trees")
 safeform_add_test(metrics_test metrics metrics/metrics_test.cpp)
 safeform_add_test(scenario_test scenario scenario/scenario_test.cpp)
 target_compile_definitions(scenario_test PRIVATE
