@@ -33,9 +33,9 @@ constexpr double kGoalClearanceM = kRadiusM + kMarginM + 0.05;  // anything from
 constexpr int kPlacementTries = 400;
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
-constexpr std::array<SceneClass, 11> kClasses{{
+constexpr std::array<SceneClass, 13> kClasses{{
     {"clutter", "static convex and concave polygons between start and goal", false},
-    {"gaps", "a wall with one gap or corridor 1.1-1.6x a robot's clearance width", false},
+    {"gaps", "a thin wall with one gap 1.1-1.6x a robot's clearance width", false},
     {"traps", "a concave U opening toward the team, the goal behind it", false},
     {"movers", "oscillating, crossing and looping movers at 0.25-1x v_max among static blocks",
      false},
@@ -49,6 +49,10 @@ constexpr std::array<SceneClass, 11> kClasses{{
     {"tight_starts", "robots starting exactly d_min apart, one exactly at the obstacle margin",
      false},
     {"dead_robot", "blocks and slow movers, one robot stops responding mid-run", false},
+    {"corridors", "a thick wall with one corridor 1.1-1.6x a robot's clearance width, 0.4-1.2 m long",
+     false},
+    {"swaps", "8-40 robots on a circle swap to the antipodes (goal_mode every_slot), no obstacles",
+     false},
 }};
 
 struct Obstacle {
@@ -75,6 +79,7 @@ struct Scene {
   double dropout_probability = 0.0;
   std::optional<std::pair<int, double>> fault;  // robot, halt time [s]
   double time_factor = 1.0;                     // allowed time as a multiple of the usual
+  std::string goal_mode = "centre";
 };
 
 // How far polygon b is from polygon a: negative when their boundaries meet or one holds the other.
@@ -345,10 +350,11 @@ void clutter(Scene& scene, Rng& rng) {
               static_cast<int>(rng.uniform_int(4, 10)), 0.4);
 }
 
-void gaps(Scene& scene, Rng& rng) {
+// A wall across the way with one opening `depth` long (a gap or a corridor).
+void wall_with_opening(Scene& scene, Rng& rng, double min_depth_m, double max_depth_m) {
   small_team(scene, rng, 2, 8);
   const double width = rng.uniform(1.1, 1.6) * kClearanceWidthM;
-  const double depth = rng.bernoulli(0.5) ? rng.uniform(0.1, 0.2) : rng.uniform(0.4, 1.0);
+  const double depth = rng.uniform(min_depth_m, max_depth_m);
   const double x = rng.uniform(-0.2, 0.2);
   const double y = rng.uniform(-0.3, 0.3);
   constexpr double kWallM = 2.5;
@@ -361,9 +367,34 @@ void gaps(Scene& scene, Rng& rng) {
                   kStartClearanceM, width - 1e-9);
   }
   scene.comment =
-      fmt::format("gap {:.3f} m wide ({:.2f}x the clearance width {:.3f} m), {:.2f} m deep", width,
-                  width / kClearanceWidthM, kClearanceWidthM, depth);
+      fmt::format("opening {:.3f} m wide ({:.2f}x the clearance width {:.3f} m), {:.2f} m deep",
+                  width, width / kClearanceWidthM, kClearanceWidthM, depth);
   scene.time_factor = 2.0;
+}
+
+void gaps(Scene& scene, Rng& rng) { wall_with_opening(scene, rng, 0.1, 0.2); }
+
+void corridors(Scene& scene, Rng& rng) { wall_with_opening(scene, rng, 0.4, 1.2); }
+
+// Robots on a circle, neighbours at least 0.25 m apart, each bound for the antipodal point; the
+// formation centre is at the goal throughout, so the goal counts only with every robot at its slot.
+void swaps(Scene& scene, Rng& rng) {
+  const auto n = static_cast<int>(std::round(8.0 * std::pow(5.0, rng.uniform(0.0, 1.0))));
+  const double radius = std::max(0.8, n * 0.25 / (2.0 * std::numbers::pi));
+  const double phase = rng.uniform(0.0, 2.0 * std::numbers::pi);
+  scene.goal = Vec2::Zero();
+  scene.start_centre = Vec2::Zero();
+  for (int i = 0; i < n; ++i) {
+    const double t = phase + 2.0 * std::numbers::pi * i / n;
+    const Vec2 start = radius * Vec2(std::cos(t), std::sin(t));
+    scene.starts.push_back(start);
+    scene.headings.push_back(0.0);
+    scene.offsets.push_back(-start);
+  }
+  scene.goal_mode = "every_slot";
+  const double travel_s = 2.0 * radius / (0.5 * kMaxSpeedMps);
+  scene.time_factor = (travel_s + 40.0) / 40.0;
+  scene.comment = fmt::format("{} robots swap across a circle of radius {:.2f} m", n, radius);
 }
 
 void traps(Scene& scene, Rng& rng) {
@@ -476,6 +507,7 @@ std::string to_yaml(const Scene& s, std::string_view class_name, std::uint64_t s
                    seed, kDtS, steps, seed);
   y += fmt::format("goal_m: [{:.4f}, {:.4f}]\nsensing_range_m: 1.5\nperception: lidar\n",
                    s.goal.x(), s.goal.y());
+  if (s.goal_mode != "centre") y += fmt::format("goal_mode: {}\n", s.goal_mode);
   y += fmt::format("lidar: {{range_noise_m: {:.4f}, dropout_probability: {:.4f}}}\n",
                    s.range_noise_m, s.dropout_probability);
   y += fmt::format("robots:\n  radius_m: {}\n  max_speed_mps: {}\n  dynamics: {}\n  starts: [",
@@ -552,6 +584,8 @@ std::string generate_scene(std::string_view class_name, std::uint64_t seed) {
       unicycle,
       tight_starts,
       dead_robot,
+      corridors,
+      swaps,
   };
   generators[index](scene, rng);
   return to_yaml(scene, class_name, seed);
