@@ -217,8 +217,8 @@ int run_table1(const Table1Options& options) {
     md += row + fmt::format(" {} | {} |\n", m.collisions, m.qp_fallbacks);
     const auto number = [](double v) { return std::isfinite(v) ? fmt::format("{}", v) : ""; };
     csv += fmt::format(
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", kScenarios[jobs[j].scenario].file,
-        m.controller, m.perception,
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        kScenarios[jobs[j].scenario].file, m.controller, m.perception,
         m.failed() ? "fail" : (m.time_to_goal_s ? number(*m.time_to_goal_s) : "NR"),
         m.final_formation_error_m, m.avg_formation_error_m, number(m.min_robot_obstacle_distance_m),
         number(m.min_robot_robot_distance_m), m.avg_solve_time_ms, m.max_solve_time_ms,

@@ -183,8 +183,8 @@ std::string summary_table(const std::vector<CampaignRun>& runs) {
       "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& key : order) {
     const Row& r = rows[key];
-    out += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.2f} % | {} |\n", key.first,
-                       key.second, r.runs, r.contact, r.static_contact,
+    out += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.2f} % | {} |\n",
+                       key.first, key.second, r.runs, r.contact, r.static_contact,
                        r.deepest_m < 0.0 ? fmt::format("{:.1f}", -100.0 * r.deepest_m) : "–",
                        r.reached, r.deadlocks, r.no_progress,
                        r.robot_steps > 0 ? 100.0 * static_cast<double>(r.fallbacks) /

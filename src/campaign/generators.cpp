@@ -49,8 +49,8 @@ constexpr std::array<SceneClass, 13> kClasses{{
     {"tight_starts", "robots starting exactly d_min apart, one exactly at the obstacle margin",
      false},
     {"dead_robot", "blocks and slow movers, one robot stops responding mid-run", false},
-    {"corridors", "a thick wall with one corridor 1.1-1.6x a robot's clearance width, 0.4-1.2 m long",
-     false},
+    {"corridors",
+     "a thick wall with one corridor 1.1-1.6x a robot's clearance width, 0.4-1.2 m long", false},
     {"swaps", "8-40 robots on a circle swap to the antipodes (goal_mode every_slot), no obstacles",
      false},
 }};
@@ -372,9 +372,13 @@ void wall_with_opening(Scene& scene, Rng& rng, double min_depth_m, double max_de
   scene.time_factor = 2.0;
 }
 
-void gaps(Scene& scene, Rng& rng) { wall_with_opening(scene, rng, 0.1, 0.2); }
+void gaps(Scene& scene, Rng& rng) {
+  wall_with_opening(scene, rng, 0.1, 0.2);
+}
 
-void corridors(Scene& scene, Rng& rng) { wall_with_opening(scene, rng, 0.4, 1.2); }
+void corridors(Scene& scene, Rng& rng) {
+  wall_with_opening(scene, rng, 0.4, 1.2);
+}
 
 // Robots on a circle, neighbours at least 0.25 m apart, each bound for the antipodal point; the
 // formation centre is at the goal throughout, so the goal counts only with every robot at its slot.

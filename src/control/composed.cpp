@@ -267,9 +267,10 @@ barrier::BarrierValue ComposedController::compose(const std::vector<Primitive>& 
 void ComposedController::update_map(const AgentInput& in) {
   ++map_stamp_;
   if (map_.empty()) {
-    const bool needed = !team_.prior_map.empty() ||
-                        std::any_of(in.obstacles.begin(), in.obstacles.end(),
-                                    [](const ObstacleEstimate& o) { return o.velocity_mps.isZero(); });
+    const bool needed =
+        !team_.prior_map.empty() ||
+        std::any_of(in.obstacles.begin(), in.obstacles.end(),
+                    [](const ObstacleEstimate& o) { return o.velocity_mps.isZero(); });
     if (!needed) return;
     std::vector<Vec2> corners{position_, team_.slot_goal(robot_)};
     for (const geometry::Polygon& p : team_.prior_map) {
@@ -304,12 +305,13 @@ void ComposedController::update_guidance(double time_s) {
     follower_.clear();
     return;
   }
-  const bool stale = map_.version() != planned_version_ &&
-                     (time_s - planned_at_s_ >= params_.replan_period_s ||
-                      (follower_.active() && follower_.blocked_ahead(map_, params_.path_lookahead_m)));
-  const bool lost = follower_.active() &&
-                    follower_.update(position_, 2.0 * params_.path_lookahead_m) >
-                        params_.path_lookahead_m;
+  const bool stale =
+      map_.version() != planned_version_ &&
+      (time_s - planned_at_s_ >= params_.replan_period_s ||
+       (follower_.active() && follower_.blocked_ahead(map_, params_.path_lookahead_m)));
+  const bool lost =
+      follower_.active() &&
+      follower_.update(position_, 2.0 * params_.path_lookahead_m) > params_.path_lookahead_m;
   if (planned_version_ < 0 || (!follower_.active() && map_.version() != planned_version_) ||
       stale || lost) {
     std::optional<planning::GridPath> plan = planning::shortest_path(map_, position_, goal);
@@ -744,10 +746,9 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
       context_.path_available ? follower_.remaining_m(position_) : context_.goal_distance_m;
   const bool detour_ended = detour_active_ && in.time_s >= detour_until_s_;
   if (detour_ended) detour_active_ = false;
-  if (!detour_active_ &&
-      (dt == 0.0 || detour_ended || had_path != context_.path_available ||
-       goal_distance <= 2.0 * params_.progress_m ||
-       goal_distance < best_goal_distance_m_ - params_.progress_m)) {
+  if (!detour_active_ && (dt == 0.0 || detour_ended || had_path != context_.path_available ||
+                          goal_distance <= 2.0 * params_.progress_m ||
+                          goal_distance < best_goal_distance_m_ - params_.progress_m)) {
     best_goal_distance_m_ = goal_distance;
     progress_time_s_ = in.time_s;
   }

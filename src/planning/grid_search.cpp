@@ -133,7 +133,8 @@ std::vector<double> distance_field(const OccupancyGrid& grid, const Vec2& goal_m
   open.emplace(field[static_cast<std::size_t>(goal_index)], goal_index);
   const auto passable = [&](int next) { return !grid.blocked(next); };
   while (!open.empty()) {
-    const auto [distance, current] = open.top();
+    const double distance = open.top().first;
+    const int current = open.top().second;
     open.pop();
     if (distance > field[static_cast<std::size_t>(current)]) continue;
     for_each_move(grid, current, passable, [&](int next, double length) {

@@ -34,9 +34,9 @@ OccupancyGrid::OccupancyGrid(const Vec2& lower_m, const Vec2& upper_m, double ce
   const double columns = std::ceil((upper_m.x() - lower_m.x()) / cell_m);
   const double rows = std::ceil((upper_m.y() - lower_m.y()) / cell_m);
   if (columns * rows > static_cast<double>(kMaxCells)) {
-    throw Error(fmt::format(
-        "occupancy grid: {:.0f} x {:.0f} cells of {} m exceed the limit of {} cells", columns, rows,
-        cell_m, kMaxCells));
+    throw Error(
+        fmt::format("occupancy grid: {:.0f} x {:.0f} cells of {} m exceed the limit of {} cells",
+                    columns, rows, cell_m, kMaxCells));
   }
   columns_ = static_cast<int>(columns);
   rows_ = static_cast<int>(rows);
@@ -95,8 +95,8 @@ int OccupancyGrid::mark_outline(const geometry::Polygon& polygon, std::uint32_t 
   for (std::size_t e = 0; e < v.size(); ++e) {
     const Vec2& a = v[e];
     const Vec2& b = v[(e + 1) % v.size()];
-    const int samples = std::max(1, static_cast<int>(std::ceil((b - a).norm() * kSamplesPerCell /
-                                                               cell_m_)));
+    const int samples =
+        std::max(1, static_cast<int>(std::ceil((b - a).norm() * kSamplesPerCell / cell_m_)));
     for (int s = 0; s < samples; ++s) {
       const std::optional<Cell> cell = cell_of(a + (b - a) * (static_cast<double>(s) / samples));
       if (!cell) continue;

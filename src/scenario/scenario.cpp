@@ -223,10 +223,28 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
     throw Error(fmt::format("{}:{}: YAML syntax error: {}", source, e.mark.line + 1, e.msg));
   }
   const Field top(root, "", source, 1);
-  top.expect_map({"name", "dt_s", "steps", "seed", "stop_at_goal", "goal_tolerance_m", "goal_m",
-                  "robots", "formation", "obstacles", "sensing_range_m", "perception", "lidar",
-                  "communication", "faults", "contact", "controller", "controllers", "goal_mode",
-                  "progress_m", "no_progress_s", "map"});
+  top.expect_map({"name",
+                  "dt_s",
+                  "steps",
+                  "seed",
+                  "stop_at_goal",
+                  "goal_tolerance_m",
+                  "goal_m",
+                  "robots",
+                  "formation",
+                  "obstacles",
+                  "sensing_range_m",
+                  "perception",
+                  "lidar",
+                  "communication",
+                  "faults",
+                  "contact",
+                  "controller",
+                  "controllers",
+                  "goal_mode",
+                  "progress_m",
+                  "no_progress_s",
+                  "map"});
   Scenario s;
   sim::SimulationSpec& sim = s.simulation;
   sim.name = top.get("name").text();
@@ -243,7 +261,9 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
   if (auto v = top.find("goal_mode")) {
     const std::string mode = v->text();
     const std::optional<sim::GoalMode> goal_mode = sim::parse_goal_mode(mode);
-    if (!goal_mode) v->fail(fmt::format("unknown goal mode '{}' (allowed: centre, every_slot)", mode));
+    if (!goal_mode) {
+      v->fail(fmt::format("unknown goal mode '{}' (allowed: centre, every_slot)", mode));
+    }
     sim.goal_mode = *goal_mode;
   }
   if (auto v = top.find("progress_m")) sim.progress_m = v->positive();

@@ -72,8 +72,8 @@ double path_cost(const OccupancyGrid& grid, const GridPath& path) {
     if (std::abs(dc) > 1 || std::abs(dr) > 1) return kInfinity;
     const int to = grid.index_of(b);
     if (grid.blocked(to) && !grid.blocked(grid.index_of(a))) return kInfinity;
-    total += ((dc != 0 && dr != 0) ? std::numbers::sqrt2 : 1.0) *
-             (grid.near(to) ? kNearCellCost : 1.0);
+    total +=
+        ((dc != 0 && dr != 0) ? std::numbers::sqrt2 : 1.0) * (grid.near(to) ? kNearCellCost : 1.0);
   }
   return total;
 }
@@ -87,8 +87,7 @@ TEST(GridSearch, MatchesBellmanFordOnRandomSmallMaps) {
     for (int b = 0; b < blocks; ++b) {
       const double x = rng.uniform(0.1, 0.9);
       const double y = rng.uniform(0.1, 0.7);
-      (void)grid.mark_outline(box(x, y, x + rng.uniform(0.05, 0.3), y + rng.uniform(0.05, 0.3)),
-                              1);
+      (void)grid.mark_outline(box(x, y, x + rng.uniform(0.05, 0.3), y + rng.uniform(0.05, 0.3)), 1);
     }
     const Vec2 start(rng.uniform(0.0, 1.2), rng.uniform(0.0, 1.0));
     const Vec2 goal(rng.uniform(0.0, 1.2), rng.uniform(0.0, 1.0));
@@ -142,8 +141,8 @@ TEST(GridSearch, PrefersClearanceWhereThereIsRoomAndPassesANarrowGap) {
 
 TEST(OccupancyGrid, ClearsWhatIsNoLongerSeenNearbyAndKeepsTheRest) {
   OccupancyGrid grid({-2.0, -2.0}, {2.0, 2.0}, 0.05, 0.05, 0.05);
-  (void)grid.mark_outline(box(0.3, -0.2, 0.5, 0.2), 1);   // near, no longer seen
-  (void)grid.mark_outline(box(1.5, -0.2, 1.7, 0.2), 1);   // far, no longer seen
+  (void)grid.mark_outline(box(0.3, -0.2, 0.5, 0.2), 1);    // near, no longer seen
+  (void)grid.mark_outline(box(1.5, -0.2, 1.7, 0.2), 1);    // far, no longer seen
   (void)grid.mark_outline(box(-0.5, -0.2, -0.3, 0.2), 2);  // near, seen now
   const long version = grid.version();
   EXPECT_GT(grid.clear_unseen({0.0, 0.0}, 1.0, 2), 0);
@@ -172,7 +171,7 @@ TEST(PathFollower, WaypointIsTheFarthestVisibleVertexAhead) {
   EXPECT_GT((w - Vec2(-1.0, 0.0)).norm(), 0.5);
   EXPECT_NEAR(follower.remaining_m({-1.0, 0.0}), follower.path().length_m(), 1e-9);
   EXPECT_FALSE(follower.blocked_ahead(grid, 10.0));
-  (void)grid.mark_outline(box(-1.5, 1.0, 1.5, 1.1), 2);  // the map closes the way round the top
+  (void)grid.mark_outline(box(-1.5, 1.0, 1.5, 1.1), 2);    // the map closes the way round the top
   (void)grid.mark_outline(box(-1.5, -1.1, 1.5, -1.0), 2);  // and the bottom
   EXPECT_TRUE(follower.blocked_ahead(grid, 10.0));
 }

@@ -70,8 +70,8 @@ TEST(Guidance, TheFormationTreeLeavesAUTrapThatTheStraightLineLawCannot) {
 
 TEST(Guidance, APriorMapWithAMissingAndAnExtraObstacleIsCorrectedBySensing) {
   SimulationSpec spec = lone_robot();
-  spec.obstacles.emplace_back(u_trap(), Fixed{});          // missing from the map
-  spec.team.prior_map = {box(0.9, -0.8, 1.0, 0.8)};       // not in the world
+  spec.obstacles.emplace_back(u_trap(), Fixed{});    // missing from the map
+  spec.team.prior_map = {box(0.9, -0.8, 1.0, 0.8)};  // not in the world
   const metrics::RunMetrics m = run(spec, "formation.xml");
   EXPECT_TRUE(m.reached_goal);
   EXPECT_EQ(m.collisions, 0);
@@ -134,9 +134,8 @@ TEST(Guidance, ReplansWhenTheMapChanges) {
 TEST(Simulation, AGoalEnclosedByWallsStopsWithNoProgress) {
   SimulationSpec spec = lone_robot();
   spec.no_progress_s = 10.0;
-  for (const geometry::Polygon& wall :
-       {box(1.0, -0.5, 2.0, -0.4), box(1.0, 0.4, 2.0, 0.5), box(1.0, -0.4, 1.1, 0.4),
-        box(1.9, -0.4, 2.0, 0.4)}) {
+  for (const geometry::Polygon& wall : {box(1.0, -0.5, 2.0, -0.4), box(1.0, 0.4, 2.0, 0.5),
+                                        box(1.0, -0.4, 1.1, 0.4), box(1.9, -0.4, 2.0, 0.4)}) {
     spec.obstacles.emplace_back(wall, Fixed{});
   }
   const metrics::RunMetrics m = run(spec, "formation.xml");

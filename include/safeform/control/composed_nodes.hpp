@@ -85,7 +85,7 @@ struct ComposedStepContext {
   /// The straight line to the slot goal crosses an obstacle of the robot's map (inflated).
   bool goal_occluded = false;
   bool path_available = false;  ///< the robot's map has a path to its slot goal this step
-  ModeDecision decision;                 ///< written by the actions
+  ModeDecision decision;        ///< written by the actions
 };
 
 /// Adds every composed-controller node to `factory`. With a null `context` the nodes can be

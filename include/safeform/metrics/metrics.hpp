@@ -25,19 +25,17 @@ struct RunMetrics {
   std::optional<double> max_outline_error_m;
   /// Lidar only: the largest velocity error of a moving estimate [m/s].
   std::optional<double> max_velocity_error_mps;
-  int robots = 0;                              ///< team size
-  int obstacles = 0;                           ///< obstacles in the world
-  int steps = 0;                               ///< control steps executed
-  double dt_s = 0.0;                           ///< control period [s]
-  bool reached_goal = false;                   ///< formation centre came within the goal tolerance
-  bool deadlock = false;                       ///< the run stopped on a detected deadlock
+  int robots = 0;             ///< team size
+  int obstacles = 0;          ///< obstacles in the world
+  int steps = 0;              ///< control steps executed
+  double dt_s = 0.0;          ///< control period [s]
+  bool reached_goal = false;  ///< formation centre came within the goal tolerance
+  bool deadlock = false;      ///< the run stopped on a detected deadlock
   /// Why the run ended: step_limit, goal_reached, deadlock or no_progress (sim::StopReason).
   std::string stop_reason = "step_limit";
   std::string goal_mode = "centre";  ///< what reached_goal measures: centre or every_slot
   /// The run ended without reaching the goal on a deadlock or for lack of progress (Table I: Fail).
-  [[nodiscard]] bool failed() const {
-    return deadlock || stop_reason == "no_progress";
-  }
+  [[nodiscard]] bool failed() const { return deadlock || stop_reason == "no_progress"; }
   std::optional<double> time_to_goal_s;        ///< first time the goal was reached [s]
   double final_formation_error_m = 0.0;        ///< formation error at the last instant [m]
   double avg_formation_error_m = 0.0;          ///< mean formation error over all instants [m]

@@ -14,8 +14,8 @@ namespace safeform::planning {
 
 /// A path from a start to a goal: the start, cell centres, then the goal [m].
 struct GridPath {
-  std::vector<Vec2> points_m;      ///< vertices, start first and goal last [m]
-  std::vector<double> arc_m;       ///< arc length from the start to each vertex [m]
+  std::vector<Vec2> points_m;  ///< vertices, start first and goal last [m]
+  std::vector<double> arc_m;   ///< arc length from the start to each vertex [m]
   /// The first vertex outside a blocked cell: the ones before it are where the start was blocked.
   std::size_t first_free = 0;
   [[nodiscard]] double length_m() const { return arc_m.empty() ? 0.0 : arc_m.back(); }
@@ -63,8 +63,8 @@ class PathFollower {
   /// The farthest vertex at most `lookahead_m` of arc beyond the progress index that is in view
   /// from `position_m` on `grid` (segment_free, ignoring `ignore_near_m` round the robot), or the
   /// vertex after the progress index when none is. @pre active().
-  [[nodiscard]] Vec2 waypoint(const OccupancyGrid& grid, const Vec2& position_m,
-                              double lookahead_m, double ignore_near_m) const;
+  [[nodiscard]] Vec2 waypoint(const OccupancyGrid& grid, const Vec2& position_m, double lookahead_m,
+                              double ignore_near_m) const;
   /// Distance to the progress vertex plus the path's arc from there to the goal [m].
   [[nodiscard]] double remaining_m(const Vec2& position_m) const;
   /// True when a vertex within `lookahead_m` of arc ahead of the progress index lies in a

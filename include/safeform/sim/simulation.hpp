@@ -81,10 +81,10 @@ struct SimulationSpec {
   /// No progress: the run stops when the robots' mean remaining path length to their slot goals
   /// (straight-line distance where no path exists) has not shrunk by progress_m ...
   double progress_m = 0.05;
-  double no_progress_s = 20.0;  ///< ... in this long, goal not reached [s], > 0
-  double deadlock_speed_mps = 1e-3;   ///< deadlock: every robot slower than this ...
-  double deadlock_duration_s = 5.0;   ///< ... for this long, goal not reached [s], > 0
-  int trace_robot = -1;               ///< robot whose controller internals are recorded, or −1
+  double no_progress_s = 20.0;       ///< ... in this long, goal not reached [s], > 0
+  double deadlock_speed_mps = 1e-3;  ///< deadlock: every robot slower than this ...
+  double deadlock_duration_s = 5.0;  ///< ... for this long, goal not reached [s], > 0
+  int trace_robot = -1;              ///< robot whose controller internals are recorded, or −1
   Perception perception = Perception::Oracle;  ///< how obstacles are perceived
   bool stop_at_goal = false;                   ///< end the run when the goal is reached
   std::vector<RobotFault> faults;              ///< robots that stop responding, at most one each
@@ -172,7 +172,6 @@ using ProgressCallback = std::function<void(int, int)>;
 [[nodiscard]] Vec2 formation_centre(const std::vector<RobotSample>& robots);
 
 /// True when the robots' controlled points at one instant reach the goal as spec.goal_mode says.
-[[nodiscard]] bool goal_reached(const SimulationSpec& spec,
-                                const std::vector<RobotSample>& robots);
+[[nodiscard]] bool goal_reached(const SimulationSpec& spec, const std::vector<RobotSample>& robots);
 
 }  // namespace safeform::sim
