@@ -18,7 +18,7 @@ namespace safeform::campaign {
 
 /// What a campaign runs.
 struct CampaignOptions {
-  int runs = 110;                    ///< scenes, dealt round-robin over the classes, > 0
+  int runs = 130;                    ///< scenes, dealt round-robin over the classes, > 0
   std::uint64_t seed = 1;            ///< the k-th scene of a class has seed `seed + k`
   std::vector<std::string> classes;  ///< scene classes; empty: all, in scene_classes() order
   std::vector<std::string> controllers{"composed"};  ///< each scene runs with each of these
