@@ -429,6 +429,30 @@ void ComposedController::build_rows() {
   }
 }
 
+qp::QpStatus ComposedController::solve_at_full_speed() {
+  // The octagon allows only v_max cos(π/8) along its faces' normals. Where the answer is held by
+  // a face, the octagon is turned to put a vertex along the answer and the QP solved again: the
+  // first answer is still feasible, so the second solves, and v_max is reachable that way (a
+  // robot fleeing a mover at 0.95 v_max is not caught for want of 8 %).
+  const std::vector<double>& x = solver_.result().x;
+  const Vec2 u(x[0], x[1]);
+  const int first = row_count_ - kSpeedRows;
+  bool on_face = false;
+  for (int k = 0; k < kSpeedRows; ++k) {
+    on_face = on_face || rows_.row(first + k).head<2>().dot(u) - rhs_[first + k] < 1e-9;
+  }
+  if (!on_face || u.norm() < 1e-9) return qp::QpStatus::Solved;
+  const double rotation = speed_rotation_toward(std::atan2(u.y(), u.x()));
+  for (int k = 0; k < kSpeedRows; ++k) {
+    const SpeedFace face = speed_face(k, team_.max_speed_mps, rotation);
+    rows_(first + k, 0) = face.normal.x();
+    rows_(first + k, 1) = face.normal.y();
+    rhs_[first + k] = face.bound;
+  }
+  return solver_.solve(
+      {hessian_, linear_, rows_.topRows(row_count_), rhs_.head(row_count_), lower_, upper_});
+}
+
 double fallback_slack_weight(FallbackPriority priority) {
   switch (priority) {
     case FallbackPriority::Hard: return kInfinity;
@@ -830,8 +854,9 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   build_rows();
   linear_.setZero();
   linear_.head<2>() = -2.0 * Eigen::Vector2d(nominal_);
-  const qp::QpStatus status = solver_.solve(
+  qp::QpStatus status = solver_.solve(
       {hessian_, linear_, rows_.topRows(row_count_), rhs_.head(row_count_), lower_, upper_});
+  if (status == qp::QpStatus::Solved) status = solve_at_full_speed();
   out.qp_status = status;
   out.qp_iterations = solver_.result().iterations;
   out.qp_rows = row_count_;

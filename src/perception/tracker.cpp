@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <optional>
 
 #include "safeform/core/error.hpp"
@@ -59,12 +60,15 @@ std::int64_t cell_of(const Vec2& point_m, double cells_per_m) {
                   geometry::lattice_index(point_m.y(), cells_per_m));
 }
 
-/// Adds each of `fresh` to `items`, replacing the item already in its cell: one item per cell
-/// (Item::cell, a cell key), the newest kept, the items' order unchanged and new cells appended in
-/// order. `table` is scratch: an open-addressing table from cell keys to item indices.
-template <class Item>
-void keep_newest_in_cell(std::vector<Item>& items, std::span<const Item> fresh,
-                         std::vector<std::pair<std::int64_t, std::size_t>>& table) {
+/// Adds each of `fresh` to `items`: one item per cell (Item::cell, a cell key). A fresh item whose
+/// cell already holds one is merged into it with merge(held, fresh); the items' order is unchanged
+/// and new cells are appended in order. `table` is scratch: an open-addressing table from cell
+/// keys to item indices. `placed`, when given, receives the index each fresh item ended in.
+template <class Item, class Merge>
+void merge_by_cell(std::vector<Item>& items, std::span<const Item> fresh,
+                   std::vector<std::pair<std::int64_t, std::size_t>>& table, const Merge& merge,
+                   std::vector<std::size_t>* placed = nullptr) {
+  if (placed != nullptr) placed->clear();
   constexpr std::int64_t kEmpty = std::numeric_limits<std::int64_t>::min();  // no cell_key
   int bits = 4;
   while ((std::size_t{1} << bits) < 2 * (items.size() + fresh.size())) ++bits;
@@ -84,12 +88,20 @@ void keep_newest_in_cell(std::vector<Item>& items, std::span<const Item> fresh,
   for (const Item& item : fresh) {
     auto& entry = slot(item.cell);
     if (entry.first == item.cell) {
-      items[entry.second] = item;
+      merge(items[entry.second], item);
     } else {
       entry = {item.cell, items.size()};
       items.push_back(item);
     }
+    if (placed != nullptr) placed->push_back(entry.second);
   }
+}
+
+/// merge_by_cell keeping the newest item of each cell.
+template <class Item>
+void keep_newest_in_cell(std::vector<Item>& items, std::span<const Item> fresh,
+                         std::vector<std::pair<std::int64_t, std::size_t>>& table) {
+  merge_by_cell(items, fresh, table, [](Item& held, const Item& item) { held = item; });
 }
 
 /// Mean of the returns: where a track is looked for in the next scan.
@@ -123,6 +135,7 @@ void TrackerParams::validate() const {
   require_parameter(mover_release_s > 0.0, "perception", "mover_release_s", "> 0");
   require_parameter(memory_s > 0.0, "perception", "memory_s", "> 0");
   require_parameter(memory_cell_m > 0.0, "perception", "memory_cell_m", "> 0");
+  require_parameter(memory_average_cap >= 1, "perception", "memory_average_cap", ">= 1");
 }
 
 ObstacleTracker::ObstacleTracker(const TrackerParams& params, double range_noise_m)
@@ -739,6 +752,11 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
   // only the current scan. Tracks unseen for memory_s are dropped.
   const double cell = params_.memory_cell_m;
   const double cells_per_m = 1.0 / cell;
+  const double noise_bound = params_.clusters.noise_sigmas * range_noise_m_;
+  // For each cluster of a remembering track: its returns replaced by their cells' means, with how
+  // many returns each mean holds.
+  std::vector<std::vector<std::pair<Vec2, int>>> averaged(clusters.size());
+  std::vector<std::size_t> placed;
   for (std::size_t c = 0; c < clusters.size(); ++c) {
     TrackState& state = states_[static_cast<std::size_t>(cluster_state[c])];
     if (state.track.moving) {
@@ -750,7 +768,29 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     for (const Vec2& p : clusters[c].points_m) {
       memory_scratch_.push_back({p, sensor, time_s, cell_of(p, cells_per_m)});
     }
-    keep_newest_in_cell(state.memory, std::span<const Remembered>(memory_scratch_), cell_scratch_);
+    // A return consistent with its cell's mean (within the cell's diagonal plus the noise bound
+    // of their difference) is averaged in; an inconsistent one starts the cell again.
+    merge_by_cell(state.memory, std::span<const Remembered>(memory_scratch_), cell_scratch_,
+                  [&](Remembered& held, const Remembered& fresh) {
+                    const double bound =
+                        std::numbers::sqrt2 * cell +
+                        noise_bound * std::sqrt(1.0 + 1.0 / static_cast<double>(held.count));
+                    if ((fresh.point_m - held.point_m).norm() > bound) {
+                      held = fresh;
+                      return;
+                    }
+                    held.count = std::min(held.count + 1, params_.memory_average_cap);
+                    held.point_m += (fresh.point_m - held.point_m) / held.count;
+                    held.viewpoint_m = fresh.viewpoint_m;
+                    held.seen_s = fresh.seen_s;
+                  },
+                  &placed);
+    for (const std::size_t k : placed) {
+      const Remembered& r = state.memory[k];
+      if (averaged[c].empty() || averaged[c].back().first != r.point_m) {
+        averaged[c].emplace_back(r.point_m, r.count);
+      }
+    }
   }
   for (TrackState& state : states_) {
     std::erase_if(state.memory,
@@ -774,11 +814,35 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
   estimates_.clear();
   tracks_.clear();
   std::vector<char> seen_now(states_.size(), 0);
-  const double noise_bound = params_.clusters.noise_sigmas * range_noise_m_;
+  std::vector<Vec2> face_points;
   for (std::size_t c = 0; c < clusters.size(); ++c) {
     const auto s = static_cast<std::size_t>(cluster_state[c]);
     seen_now[s] = 1;
     const Track& t = states_[s].track;
+    if (averaged[c].size() >= 2) {
+      // A remembering track's face in view, through its cells' means in scan order. The mean of
+      // n returns has σ/√n (docs/composed.md#what-the-robot-knows-of-a-wall); between beams the
+      // outline can reach out by half their spacing, and a mean can sit half a cell inside.
+      face_points.clear();
+      for (const auto& [point, count] : averaged[c]) face_points.push_back(point);
+      for (const BoundaryRun& run :
+           boundary_runs(face_points, params_.clusters.split_tolerance_m)) {
+        int fewest = params_.memory_average_cap;
+        for (std::size_t k = run.first; k < run.first + run.count; ++k) {
+          fewest = std::min(fewest, averaged[c][k].second);
+        }
+        const double margin =
+            noise_bound / std::sqrt(static_cast<double>(fewest)) +
+            0.5 * (clusters[c].max_range_m * scan.angle_step_rad + cell);
+        const std::span<const Vec2> points(face_points.data() + run.first, run.count);
+        const std::vector<Vec2> viewpoints(run.count, sensor);
+        for (geometry::Polygon& piece : boundary_pieces(points, viewpoints, params_.clusters)) {
+          estimates_.push_back({std::move(piece), Vec2::Zero(), Vec2::Zero(), margin,
+                                cluster_confidence(clusters[c]), t.id});
+        }
+      }
+      continue;
+    }
     const double margin = uncertainty_margin_m(clusters[c], scan, range_noise_m_, params_.clusters);
     for (geometry::Polygon& piece : cluster_pieces(clusters[c], sensor, params_.clusters)) {
       estimates_.push_back({std::move(piece), t.moving ? t.velocity_mps : Vec2::Zero(),
@@ -804,17 +868,32 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
               [](const auto& a, const auto& b) { return a.first < b.first; });
     std::vector<Vec2> points;
     std::vector<Vec2> viewpoints;
+    std::vector<int> counts;
     double oldest = time_s;
     const auto flush = [&] {
       if (!points.empty()) {
         const double confidence = std::max(0.05, 1.0 - (time_s - oldest) / params_.memory_s);
-        for (geometry::Polygon& piece : boundary_pieces(points, viewpoints, params_.clusters)) {
-          estimates_.push_back({std::move(piece), Vec2::Zero(), Vec2::Zero(), noise_bound + cell,
-                                confidence, state.track.id});
+        for (const BoundaryRun& run : boundary_runs(points, params_.clusters.split_tolerance_m)) {
+          // The mean of n returns has σ/√n (docs/composed.md#what-the-robot-knows-of-a-wall);
+          // one cell of spacing between the remembered points bounds how far an outline through
+          // them can cut inside a corner.
+          int fewest = params_.memory_average_cap;
+          for (std::size_t k = run.first; k < run.first + run.count; ++k) {
+            fewest = std::min(fewest, counts[k]);
+          }
+          const double margin = noise_bound / std::sqrt(static_cast<double>(fewest)) + cell;
+          const std::span<const Vec2> run_points(points.data() + run.first, run.count);
+          const std::span<const Vec2> run_viewpoints(viewpoints.data() + run.first, run.count);
+          for (geometry::Polygon& piece :
+               boundary_pieces(run_points, run_viewpoints, params_.clusters)) {
+            estimates_.push_back(
+                {std::move(piece), Vec2::Zero(), Vec2::Zero(), margin, confidence, state.track.id});
+          }
         }
       }
       points.clear();
       viewpoints.clear();
+      counts.clear();
       oldest = time_s;
     };
     for (std::size_t i = 0; i < by_angle.size(); ++i) {
@@ -826,6 +905,7 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
       points.push_back(r.point_m);
       viewpoints.push_back(r.viewpoint_m);
       oldest = std::min(oldest, r.seen_s);
+      counts.push_back(r.count);
     }
     flush();
   }

@@ -10,7 +10,7 @@
 ///          H2:         Φ₁·(∇hᵀu − b) + δ₂ ≥ 0              connectivity of graph edges
 ///          H3:         Φ₁Φ₂·(∇hᵀu − b) + δ₃ ≥ 0            formation tube (d_ij ± ε_ij(t))
 ///          CLF:        −∇Vᵀu + δ_clf ≥ α·V,  V = ‖p − p_goal,i‖²
-///          octagon inside ‖u‖ ≤ v_max;  δ ≥ 0
+///          octagon inside ‖u‖ ≤ v_max (turned to put a vertex along the answer);  δ ≥ 0
 ///
 /// Φ_ℓ = smoothstep(H̃_ℓ) of the sigmoid-scaled log-sum-exp composition H_ℓ of the level's
 /// primitives (eq. 21). Pair-type rows (robots, connectivity, formation) use the split
@@ -242,6 +242,9 @@ class ComposedController final : public Controller {
   void update_guidance(double time_s);
   [[nodiscard]] Vec2 detour_heading(const AgentInput& in);
   [[nodiscard]] bool solve_fallback(AgentOutput& out);
+  /// After a solved QP held by the speed octagon: turns the octagon to put a vertex along the
+  /// answer and solves again (the speed rows are the last kSpeedFaces rows).
+  [[nodiscard]] qp::QpStatus solve_at_full_speed();
   void write_outbox(AgentOutput& out) const;
   /// The beacon heard from the teammate sensed at `sensed_m` (nearest within kBeaconMatchM of its
   /// extrapolated position), or null.

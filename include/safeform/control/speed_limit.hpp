@@ -16,7 +16,12 @@ struct SpeedFace {
   double bound;  ///< −v_max cos(π / kSpeedFaces) [m/s]
 };
 
-/// Face k, 0 ≤ k < kSpeedFaces, of the octagon inscribed in ‖u‖ ≤ max_speed_mps.
-[[nodiscard]] SpeedFace speed_face(int k, double max_speed_mps);
+/// Face k, 0 ≤ k < kSpeedFaces, of the octagon inscribed in ‖u‖ ≤ max_speed_mps, turned by
+/// `rotation_rad` (its normals at θ_k + rotation).
+[[nodiscard]] SpeedFace speed_face(int k, double max_speed_mps, double rotation_rad = 0.0);
+
+/// The rotation of speed_face that puts a vertex of the octagon along `direction_rad`, so that
+/// the full v_max is allowed that way [rad].
+[[nodiscard]] double speed_rotation_toward(double direction_rad);
 
 }  // namespace safeform::control
