@@ -764,9 +764,34 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
       continue;
     }
     if (time_s - state.track.slow_since_s < params_.static_confirm_s) continue;  // not yet static
+    // A return is filed under its own cell, or under a neighbouring cell whose mean it agrees
+    // with (the noise alone carries returns of one surface point across cell borders).
+    held_cells_.clear();
+    for (std::size_t k = 0; k < state.memory.size(); ++k) {
+      held_cells_.emplace(state.memory[k].cell, k);
+    }
     memory_scratch_.clear();
     for (const Vec2& p : clusters[c].points_m) {
-      memory_scratch_.push_back({p, sensor, time_s, cell_of(p, cells_per_m)});
+      const std::int64_t i = geometry::lattice_index(p.x(), cells_per_m);
+      const std::int64_t j = geometry::lattice_index(p.y(), cells_per_m);
+      std::int64_t key = cell_key(i, j);
+      if (!held_cells_.contains(key)) {
+        double nearest = std::numeric_limits<double>::infinity();
+        for (std::int64_t di = -1; di <= 1; ++di) {
+          for (std::int64_t dj = -1; dj <= 1; ++dj) {
+            const auto held = held_cells_.find(cell_key(i + di, j + dj));
+            if (held == held_cells_.end()) continue;
+            const Remembered& r = state.memory[held->second];
+            const double d = (p - r.point_m).norm();
+            if (d < nearest &&
+                d <= noise_bound * std::sqrt(1.0 + 1.0 / static_cast<double>(r.count))) {
+              nearest = d;
+              key = r.cell;
+            }
+          }
+        }
+      }
+      memory_scratch_.push_back({p, sensor, time_s, key});
     }
     // A return consistent with its cell's mean (within the cell's diagonal plus the noise bound
     // of their difference) is averaged in; an inconsistent one starts the cell again.

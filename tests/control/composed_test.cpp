@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <filesystem>
 #include <fstream>
 
@@ -578,6 +579,33 @@ TEST(Composed, TeamThatCannotFitSeparatesAndRendezvous) {
     }
   }
   EXPECT_GT(separated, 0.05);
+}
+
+}  // namespace
+}  // namespace safeform::control
+
+namespace safeform::control {
+namespace {
+
+// A lone robot with nothing in the way, heading for goals in 16 directions: the octagon, turned
+// toward the answer, lets it go at v_max in every one (without the turn, 0.924 v_max along the
+// faces' normals), and never faster.
+TEST(Composed, ReachesVMaxInEveryDirection) {
+  for (int k = 0; k < 16; ++k) {
+    const double angle = 2.0 * std::numbers::pi * k / 16.0;
+    TeamSpec team;
+    team.formation_offsets_m = {Vec2::Zero()};
+    team.goal_m = 3.0 * Vec2(std::cos(angle), std::sin(angle));
+    team.max_speed_mps = 0.2;
+    ComposedController robot(0, team);
+    AgentInput in;
+    AgentOutput out;
+    ASSERT_EQ(robot.step(in, out), StepStatus::Ok);
+    EXPECT_GT(out.command_mps.norm(), 0.2 * (1.0 - 1e-6)) << "direction " << k;
+    EXPECT_LE(out.command_mps.norm(), 0.2 * (1.0 + 1e-9)) << "direction " << k;
+    EXPECT_NEAR(std::atan2(out.command_mps.y(), out.command_mps.x()),
+                std::atan2(team.goal_m.y(), team.goal_m.x()), 1e-6);
+  }
 }
 
 }  // namespace

@@ -326,6 +326,42 @@ double cover(const std::vector<EstimatedObstacle>& estimates, const Vec2& p) {
   return d;
 }
 
+// A wall seen again and again from one place: once the track is remembered its face is given
+// through the means of its memory cells, and the margin shrinks from 3σ toward 3σ/√25 plus the
+// sampling terms, while the face still lies within the margin of the estimate.
+TEST(Tracker, AFaceSeenAgainAndAgainIsKnownBetter) {
+  Rig rig;
+  const geometry::Polygon wall({{0.4, -0.6}, {0.5, -0.6}, {0.5, 0.6}, {0.4, 0.6}});
+  const Pose2 sensor{Vec2::Zero(), 0.0};
+  const auto smallest_margin = [&] {
+    double m = std::numeric_limits<double>::infinity();
+    for (const EstimatedObstacle& e : rig.tracker.estimates()) m = std::min(m, e.margin_m);
+    return m;
+  };
+  const auto face_within_margin = [&] {
+    for (double y = -0.4; y <= 0.4; y += 0.02) {
+      if (cover(rig.tracker.estimates(), Vec2(0.4, y)) > 1e-9) return false;
+    }
+    return true;
+  };
+  for (int k = 0; k < 5; ++k) rig.observe(sensor, wall, 0.1 * k);
+  const double first = smallest_margin();
+  const double sigma = rig.lidar_params.range_noise_m;
+  EXPECT_GE(first, 3.0 * sigma);  // one scan: the full noise bound
+  EXPECT_TRUE(face_within_margin());
+  for (int k = 5; k < 60; ++k) {
+    rig.observe(sensor, wall, 0.1 * k);
+    EXPECT_TRUE(face_within_margin()) << "scan " << k;
+  }
+  const double last = smallest_margin();
+  const TrackerParams params;
+  // 3σ/√25 + half the beam spacing at the wall + half a memory cell.
+  const double bound = 3.0 * sigma / 5.0 + 0.5 * (0.75 * rig.scan.angle_step_rad +
+                                                  params.memory_cell_m);
+  EXPECT_LT(last, first - 0.005);
+  EXPECT_LE(last, bound);
+}
+
 TEST(Tracker, MemoryBuildsUpGeometryAndDecays) {
   TrackerParams params;
   params.memory_s = 8.0;  // longer than the quarter circle below

@@ -23,6 +23,7 @@
 #include <limits>
 #include <optional>
 #include <span>
+#include <unordered_map>
 #include <vector>
 
 #include "safeform/geometry/lattice_index.hpp"
@@ -198,6 +199,7 @@ class ObstacleTracker {
   std::vector<std::pair<std::int64_t, std::size_t>> cell_scratch_;
   std::vector<Surfel> surfel_scratch_;
   std::vector<Remembered> memory_scratch_;
+  std::unordered_map<std::int64_t, std::size_t> held_cells_;  // memory cell key → index, scratch
   struct Match {  // a return's nearest surfel within the registration gate, if any
     const Surfel* surfel = nullptr;
     Vec2 at = Vec2::Zero();  // the correction it was found at
