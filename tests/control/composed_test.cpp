@@ -7,9 +7,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <numbers>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 
 #include "safeform/control/registry.hpp"
 #include "safeform/core/error.hpp"

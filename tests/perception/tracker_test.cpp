@@ -356,8 +356,8 @@ TEST(Tracker, AFaceSeenAgainAndAgainIsKnownBetter) {
   const double last = smallest_margin();
   const TrackerParams params;
   // 3σ/√25 + half the beam spacing at the wall + half a memory cell.
-  const double bound = 3.0 * sigma / 5.0 + 0.5 * (0.75 * rig.scan.angle_step_rad +
-                                                  params.memory_cell_m);
+  const double bound =
+      3.0 * sigma / 5.0 + 0.5 * (0.75 * rig.scan.angle_step_rad + params.memory_cell_m);
   EXPECT_LT(last, first - 0.005);
   EXPECT_LE(last, bound);
 }
