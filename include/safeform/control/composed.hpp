@@ -78,7 +78,7 @@ struct ComposedParams {
   double map_clear_range_m = 1.0;
   /// Perceived obstacles slower than this are mapped: a static wall whose estimate drifts (a U
   /// seen from inside) is still a wall to plan round; faster ones are left to the CBFs [m/s], ≥ 0.
-  double map_speed_mps = 0.1;
+  double map_speed_mps = 0.06;
   double path_clearance_m = 0.02;  ///< paths keep robot radius + this from mapped outlines [m], ≥ 0
   /// Paths keep robot radius + this where there is room (planning::kNearCellCost) [m],
   /// ≥ path_clearance_m.
