@@ -22,3 +22,7 @@ target_link_libraries(perception_bench PRIVATE safeform::safeform safeform_bench
                       benchmark::benchmark safeform_warnings)
 target_compile_definitions(perception_bench
                            PRIVATE SAFEFORM_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+
+add_executable(planning_bench planning_bench.cpp)
+target_link_libraries(planning_bench PRIVATE safeform::safeform benchmark::benchmark
+                      safeform_warnings)

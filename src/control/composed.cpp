@@ -78,7 +78,6 @@ void ComposedParams::validate() const {
   require_parameter(map_cell_m > 0.0, "composed", "map_cell_m", "> 0");
   require_parameter(map_padding_m > 0.0, "composed", "map_padding_m", "> 0");
   require_parameter(map_clear_range_m >= 0.0, "composed", "map_clear_range_m", ">= 0");
-  require_parameter(map_speed_mps >= 0.0, "composed", "map_speed_mps", ">= 0");
   require_parameter(path_clearance_m >= 0.0, "composed", "path_clearance_m", ">= 0");
   require_parameter(path_preferred_clearance_m >= path_clearance_m, "composed",
                     "path_preferred_clearance_m", ">= path_clearance_m");
@@ -267,12 +266,11 @@ barrier::BarrierValue ComposedController::compose(const std::vector<Primitive>& 
 
 void ComposedController::update_map(const AgentInput& in) {
   ++map_stamp_;
-  const auto mapped = [&](const ObstacleEstimate& o) {
-    return o.velocity_mps.norm() < params_.map_speed_mps;
-  };
   if (map_.empty()) {
     const bool needed =
-        !team_.prior_map.empty() || std::any_of(in.obstacles.begin(), in.obstacles.end(), mapped);
+        !team_.prior_map.empty() ||
+        std::any_of(in.obstacles.begin(), in.obstacles.end(),
+                    [](const ObstacleEstimate& o) { return o.velocity_mps.isZero(); });
     if (!needed) return;
     std::vector<Vec2> corners{position_, team_.slot_goal(robot_)};
     for (const geometry::Polygon& p : team_.prior_map) {
@@ -290,7 +288,7 @@ void ComposedController::update_map(const AgentInput& in) {
     for (const geometry::Polygon& p : team_.prior_map) (void)map_.mark_outline(p, map_stamp_);
   }
   for (const ObstacleEstimate& o : in.obstacles) {
-    if (mapped(o)) (void)map_.mark_outline(o.polygon, map_stamp_);
+    if (o.velocity_mps.isZero()) (void)map_.mark_outline(o.polygon, map_stamp_);
   }
   (void)map_.clear_unseen(position_, params_.map_clear_range_m, map_stamp_);
 }

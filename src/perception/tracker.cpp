@@ -764,52 +764,27 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
       continue;
     }
     if (time_s - state.track.slow_since_s < params_.static_confirm_s) continue;  // not yet static
-    // A return is filed under its own cell, or under a neighbouring cell whose mean it agrees
-    // with (the noise alone carries returns of one surface point across cell borders).
-    held_cells_.clear();
-    for (std::size_t k = 0; k < state.memory.size(); ++k) {
-      held_cells_.emplace(state.memory[k].cell, k);
-    }
     memory_scratch_.clear();
     for (const Vec2& p : clusters[c].points_m) {
-      const std::int64_t i = geometry::lattice_index(p.x(), cells_per_m);
-      const std::int64_t j = geometry::lattice_index(p.y(), cells_per_m);
-      std::int64_t key = cell_key(i, j);
-      if (!held_cells_.contains(key)) {
-        double nearest = std::numeric_limits<double>::infinity();
-        for (std::int64_t di = -1; di <= 1; ++di) {
-          for (std::int64_t dj = -1; dj <= 1; ++dj) {
-            const auto held = held_cells_.find(cell_key(i + di, j + dj));
-            if (held == held_cells_.end()) continue;
-            const Remembered& r = state.memory[held->second];
-            const double d = (p - r.point_m).norm();
-            if (d < nearest &&
-                d <= noise_bound * std::sqrt(1.0 + 1.0 / static_cast<double>(r.count))) {
-              nearest = d;
-              key = r.cell;
-            }
-          }
-        }
-      }
-      memory_scratch_.push_back({p, sensor, time_s, key});
+      memory_scratch_.push_back({p, sensor, time_s, cell_of(p, cells_per_m)});
     }
     // A return consistent with its cell's mean (within the cell's diagonal plus the noise bound
     // of their difference) is averaged in; an inconsistent one starts the cell again.
-    merge_by_cell(
-        state.memory, std::span<const Remembered>(memory_scratch_), cell_scratch_,
-        [&](Remembered& held, const Remembered& fresh) {
-          const double bound = std::numbers::sqrt2 * cell +
-                               noise_bound * std::sqrt(1.0 + 1.0 / static_cast<double>(held.count));
-          if ((fresh.point_m - held.point_m).norm() > bound) {
-            held = fresh;
-            return;
-          }
-          held.count = std::min(held.count + 1, params_.memory_average_cap);
-          held.point_m += (fresh.point_m - held.point_m) / held.count;
-          held.viewpoint_m = fresh.viewpoint_m;
-          held.seen_s = fresh.seen_s;
-        },
-        &placed);
+    merge_by_cell(state.memory, std::span<const Remembered>(memory_scratch_), cell_scratch_,
+                  [&](Remembered& held, const Remembered& fresh) {
+                    const double bound =
+                        std::numbers::sqrt2 * cell +
+                        noise_bound * std::sqrt(1.0 + 1.0 / static_cast<double>(held.count));
+                    if ((fresh.point_m - held.point_m).norm() > bound) {
+                      held = fresh;
+                      return;
+                    }
+                    held.count = std::min(held.count + 1, params_.memory_average_cap);
+                    held.point_m += (fresh.point_m - held.point_m) / held.count;
+                    held.viewpoint_m = fresh.viewpoint_m;
+                    held.seen_s = fresh.seen_s;
+                  },
+                  &placed);
     for (const std::size_t k : placed) {
       const Remembered& r = state.memory[k];
       if (averaged[c].empty() || averaged[c].back().first != r.point_m) {
@@ -856,8 +831,9 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
         for (std::size_t k = run.first; k < run.first + run.count; ++k) {
           fewest = std::min(fewest, averaged[c][k].second);
         }
-        const double margin = noise_bound / std::sqrt(static_cast<double>(fewest)) +
-                              0.5 * (clusters[c].max_range_m * scan.angle_step_rad + cell);
+        const double margin =
+            noise_bound / std::sqrt(static_cast<double>(fewest)) +
+            0.5 * (clusters[c].max_range_m * scan.angle_step_rad + cell);
         const std::span<const Vec2> points(face_points.data() + run.first, run.count);
         const std::vector<Vec2> viewpoints(run.count, sensor);
         for (geometry::Polygon& piece : boundary_pieces(points, viewpoints, params_.clusters)) {

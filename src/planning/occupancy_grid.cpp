@@ -139,27 +139,12 @@ int OccupancyGrid::clear_unseen(const Vec2& centre_m, double radius_m, std::uint
           seen_beside = occupied_[k] != 0 && stamp_[k] == stamp;
         }
       }
-      if (seen_beside || !in_view(centre_m, {column, row})) continue;
+      if (seen_beside) continue;
       set_occupied(index, false);
       ++cleared;
     }
   }
   return cleared;
-}
-
-bool OccupancyGrid::in_view(const Vec2& from_m, const Cell& cell) const {
-  const Vec2 to = centre_of(cell);
-  const double length = (to - from_m).norm();
-  const int samples = std::max(1, static_cast<int>(std::ceil(length * kSamplesPerCell / cell_m_)));
-  for (int s = 0; s < samples; ++s) {
-    const std::optional<Cell> at =
-        cell_of(from_m + (to - from_m) * (static_cast<double>(s) / samples));
-    if (!at || std::max(std::abs(at->column - cell.column), std::abs(at->row - cell.row)) <= 1) {
-      continue;
-    }
-    if (occupied_[static_cast<std::size_t>(index_of(*at))] != 0) return false;
-  }
-  return true;
 }
 
 bool OccupancyGrid::blocked_at(const Vec2& point_m) const {

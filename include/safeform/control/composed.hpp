@@ -76,9 +76,6 @@ struct ComposedParams {
   /// Mapped cells this close to the robot that nothing it perceives covers any more are cleared
   /// (a prior map's extra obstacle, a stale memory) [m], ≥ 0.
   double map_clear_range_m = 1.0;
-  /// Perceived obstacles slower than this are mapped: a static wall whose estimate drifts (a U
-  /// seen from inside) is still a wall to plan round; faster ones are left to the CBFs [m/s], ≥ 0.
-  double map_speed_mps = 0.06;
   double path_clearance_m = 0.02;  ///< paths keep robot radius + this from mapped outlines [m], ≥ 0
   /// Paths keep robot radius + this where there is room (planning::kNearCellCost) [m],
   /// ≥ path_clearance_m.
@@ -119,7 +116,6 @@ struct ComposedParams {
     v("map_cell_m", map_cell_m);
     v("map_padding_m", map_padding_m);
     v("map_clear_range_m", map_clear_range_m);
-    v("map_speed_mps", map_speed_mps);
     v("path_clearance_m", path_clearance_m);
     v("path_preferred_clearance_m", path_preferred_clearance_m);
     v("path_lookahead_m", path_lookahead_m);

@@ -23,7 +23,6 @@
 #include <limits>
 #include <optional>
 #include <span>
-#include <unordered_map>
 #include <vector>
 
 #include "safeform/geometry/lattice_index.hpp"
@@ -63,8 +62,7 @@ struct TrackerParams {
   double memory_s = 3.0;         ///< remembered points of static tracks fade over this [s]
   double memory_cell_m = 0.03;   ///< remembered points are kept one per cell of this size [m]
   /// A remembered point is the mean of the consistent returns in its cell, the last this many
-  /// weighted as equals and older ones fading (docs/composed.md#what-the-robot-knows-of-a-wall),
-  /// ≥ 1.
+  /// weighted as equals and older ones fading (docs/composed.md#what-the-robot-knows-of-a-wall), ≥ 1.
   int memory_average_cap = 25;
 
   /// @throws safeform::Error naming the first field out of range.
@@ -112,7 +110,7 @@ class ObstacleTracker {
  private:
   struct Remembered {
     Vec2 point_m;
-    Vec2 viewpoint_m;   // where it was seen from: the obstacle lies beyond it
+    Vec2 viewpoint_m;  // where it was seen from: the obstacle lies beyond it
     double seen_s;      // when it was last seen
     std::int64_t cell;  // key of its memory cell
     int count = 1;      // consistent returns averaged into point_m (capped: memory_average_cap)
@@ -200,7 +198,6 @@ class ObstacleTracker {
   std::vector<std::pair<std::int64_t, std::size_t>> cell_scratch_;
   std::vector<Surfel> surfel_scratch_;
   std::vector<Remembered> memory_scratch_;
-  std::unordered_map<std::int64_t, std::size_t> held_cells_;  // memory cell key → index, scratch
   struct Match {  // a return's nearest surfel within the registration gate, if any
     const Surfel* surfel = nullptr;
     Vec2 at = Vec2::Zero();  // the correction it was found at

@@ -60,10 +60,8 @@ class OccupancyGrid {
   /// Marks every cell the outline of `polygon` passes through as occupied (it stays so until
   /// cleared) and as seen at `stamp`. Returns how many cells were newly occupied.
   int mark_outline(const geometry::Polygon& polygon, std::uint32_t stamp);
-  /// Clears every occupied cell whose centre is within `radius_m` of `centre_m`, in view from it
-  /// (no other occupied cell, beyond the cell's own neighbours, on the segment between), last
-  /// marked before `stamp` and with no neighbour marked at `stamp`: what a sensor there would see
-  /// and does not. Returns how many were cleared.
+  /// Clears every occupied cell whose centre is within `radius_m` of `centre_m` and that was last
+  /// marked before `stamp` and has no neighbour marked at `stamp`. Returns how many were cleared.
   int clear_unseen(const Vec2& centre_m, double radius_m, std::uint32_t stamp);
 
   /// True when an obstacle outline passes through the cell.
@@ -83,8 +81,6 @@ class OccupancyGrid {
 
  private:
   void set_occupied(int index, bool occupied);
-  /// True when no occupied cell but `cell`'s neighbours lies between `from_m` and its centre.
-  [[nodiscard]] bool in_view(const Vec2& from_m, const Cell& cell) const;
 
   Vec2 origin_m_ = Vec2::Zero();
   double cell_m_ = 1.0;
