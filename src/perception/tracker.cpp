@@ -770,21 +770,21 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     }
     // A return consistent with its cell's mean (within the cell's diagonal plus the noise bound
     // of their difference) is averaged in; an inconsistent one starts the cell again.
-    merge_by_cell(state.memory, std::span<const Remembered>(memory_scratch_), cell_scratch_,
-                  [&](Remembered& held, const Remembered& fresh) {
-                    const double bound =
-                        std::numbers::sqrt2 * cell +
-                        noise_bound * std::sqrt(1.0 + 1.0 / static_cast<double>(held.count));
-                    if ((fresh.point_m - held.point_m).norm() > bound) {
-                      held = fresh;
-                      return;
-                    }
-                    held.count = std::min(held.count + 1, params_.memory_average_cap);
-                    held.point_m += (fresh.point_m - held.point_m) / held.count;
-                    held.viewpoint_m = fresh.viewpoint_m;
-                    held.seen_s = fresh.seen_s;
-                  },
-                  &placed);
+    merge_by_cell(
+        state.memory, std::span<const Remembered>(memory_scratch_), cell_scratch_,
+        [&](Remembered& held, const Remembered& fresh) {
+          const double bound = std::numbers::sqrt2 * cell +
+                               noise_bound * std::sqrt(1.0 + 1.0 / static_cast<double>(held.count));
+          if ((fresh.point_m - held.point_m).norm() > bound) {
+            held = fresh;
+            return;
+          }
+          held.count = std::min(held.count + 1, params_.memory_average_cap);
+          held.point_m += (fresh.point_m - held.point_m) / held.count;
+          held.viewpoint_m = fresh.viewpoint_m;
+          held.seen_s = fresh.seen_s;
+        },
+        &placed);
     for (const std::size_t k : placed) {
       const Remembered& r = state.memory[k];
       if (averaged[c].empty() || averaged[c].back().first != r.point_m) {
@@ -831,9 +831,8 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
         for (std::size_t k = run.first; k < run.first + run.count; ++k) {
           fewest = std::min(fewest, averaged[c][k].second);
         }
-        const double margin =
-            noise_bound / std::sqrt(static_cast<double>(fewest)) +
-            0.5 * (clusters[c].max_range_m * scan.angle_step_rad + cell);
+        const double margin = noise_bound / std::sqrt(static_cast<double>(fewest)) +
+                              0.5 * (clusters[c].max_range_m * scan.angle_step_rad + cell);
         const std::span<const Vec2> points(face_points.data() + run.first, run.count);
         const std::vector<Vec2> viewpoints(run.count, sensor);
         for (geometry::Polygon& piece : boundary_pieces(points, viewpoints, params_.clusters)) {

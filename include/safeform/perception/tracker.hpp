@@ -62,7 +62,8 @@ struct TrackerParams {
   double memory_s = 3.0;         ///< remembered points of static tracks fade over this [s]
   double memory_cell_m = 0.03;   ///< remembered points are kept one per cell of this size [m]
   /// A remembered point is the mean of the consistent returns in its cell, the last this many
-  /// weighted as equals and older ones fading (docs/composed.md#what-the-robot-knows-of-a-wall), ≥ 1.
+  /// weighted as equals and older ones fading (docs/composed.md#what-the-robot-knows-of-a-wall),
+  /// ≥ 1.
   int memory_average_cap = 25;
 
   /// @throws safeform::Error naming the first field out of range.
@@ -110,7 +111,7 @@ class ObstacleTracker {
  private:
   struct Remembered {
     Vec2 point_m;
-    Vec2 viewpoint_m;  // where it was seen from: the obstacle lies beyond it
+    Vec2 viewpoint_m;   // where it was seen from: the obstacle lies beyond it
     double seen_s;      // when it was last seen
     std::int64_t cell;  // key of its memory cell
     int count = 1;      // consistent returns averaged into point_m (capped: memory_average_cap)
