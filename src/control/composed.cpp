@@ -309,14 +309,15 @@ void ComposedController::update_guidance(double time_s) {
       map_.version() != planned_version_ &&
       (time_s - planned_at_s_ >= params_.replan_period_s ||
        (follower_.active() && follower_.blocked_ahead(map_, params_.path_lookahead_m)));
+  const double search_ahead_m = 2.0 * params_.path_lookahead_m;
   const bool lost =
-      follower_.active() &&
-      follower_.update(position_, 2.0 * params_.path_lookahead_m) > params_.path_lookahead_m;
+      follower_.active() && follower_.update(position_, search_ahead_m) > params_.path_lookahead_m;
   if (planned_version_ < 0 || (!follower_.active() && map_.version() != planned_version_) ||
       stale || lost) {
     std::optional<planning::GridPath> plan = planning::shortest_path(map_, position_, goal);
     if (plan) {
       follower_.follow(std::move(*plan));
+      (void)follower_.update(position_, search_ahead_m);
     } else {
       follower_.clear();
     }
@@ -324,7 +325,6 @@ void ComposedController::update_guidance(double time_s) {
     planned_at_s_ = time_s;
   }
   if (!follower_.active()) return;
-  (void)follower_.update(position_, 2.0 * params_.path_lookahead_m);
   waypoint_ = follower_.waypoint(map_, position_, params_.path_lookahead_m, own_band);
   context_.path_available = true;
 }

@@ -390,6 +390,26 @@ bool ObstacleTracker::index_model(const TrackState& state, int reach_cells) {
   return model_index_.build(model_points_, params_.model_cell_m, reach_cells);
 }
 
+void ObstacleTracker::add_averaged_pieces(std::span<const Vec2> points,
+                                          std::span<const Vec2> viewpoints,
+                                          std::span<const int> counts, double sampling_m,
+                                          double confidence, int track) {
+  const double noise_bound = params_.clusters.noise_sigmas * range_noise_m_;
+  for (const BoundaryRun& run : boundary_runs(points, params_.clusters.split_tolerance_m)) {
+    // The mean of n returns has σ/√n; the run is as uncertain as its least-seen point.
+    const int fewest =
+        *std::min_element(counts.begin() + static_cast<std::ptrdiff_t>(run.first),
+                          counts.begin() + static_cast<std::ptrdiff_t>(run.first + run.count));
+    const double margin = noise_bound / std::sqrt(static_cast<double>(fewest)) + sampling_m;
+    for (geometry::Polygon& piece :
+         boundary_pieces(points.subspan(run.first, run.count),
+                         viewpoints.subspan(run.first, run.count), params_.clusters)) {
+      estimates_.push_back(
+          {std::move(piece), Vec2::Zero(), Vec2::Zero(), margin, confidence, track});
+    }
+  }
+}
+
 void ObstacleTracker::restart(TrackState& state, const Vec2& centroid_m,
                               const std::vector<Surfel>& seen, double time_s, bool keep_motion) {
   if (!keep_motion) state.state.setZero();
@@ -748,14 +768,16 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     if (t.moving && !was_moving) t.moving_since_s = time_s;
     t.confirmed_mover = t.moving && time_s - t.moving_since_s >= params_.mover_confirm_s;
   }
-  // Memory: static tracks remember their returns (one per cell, newest wins); moving tracks keep
-  // only the current scan. Tracks unseen for memory_s are dropped.
+  // Memory: static tracks remember their returns (one per cell, the mean of the consistent
+  // returns there); moving tracks keep only the current scan. Tracks unseen for memory_s are
+  // dropped.
   const double cell = params_.memory_cell_m;
   const double cells_per_m = 1.0 / cell;
   const double noise_bound = params_.clusters.noise_sigmas * range_noise_m_;
   // For each cluster of a remembering track: its returns replaced by their cells' means, with how
   // many returns each mean holds.
-  std::vector<std::vector<std::pair<Vec2, int>>> averaged(clusters.size());
+  std::vector<std::vector<Vec2>> averaged(clusters.size());
+  std::vector<std::vector<int>> averaged_counts(clusters.size());
   std::vector<std::size_t> placed;
   for (std::size_t c = 0; c < clusters.size(); ++c) {
     TrackState& state = states_[static_cast<std::size_t>(cluster_state[c])];
@@ -787,8 +809,9 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
         &placed);
     for (const std::size_t k : placed) {
       const Remembered& r = state.memory[k];
-      if (averaged[c].empty() || averaged[c].back().first != r.point_m) {
-        averaged[c].emplace_back(r.point_m, r.count);
+      if (averaged[c].empty() || averaged[c].back() != r.point_m) {
+        averaged[c].push_back(r.point_m);
+        averaged_counts[c].push_back(r.count);
       }
     }
   }
@@ -814,32 +837,19 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
   estimates_.clear();
   tracks_.clear();
   std::vector<char> seen_now(states_.size(), 0);
-  std::vector<Vec2> face_points;
+  std::vector<Vec2> sensor_viewpoints;
   for (std::size_t c = 0; c < clusters.size(); ++c) {
     const auto s = static_cast<std::size_t>(cluster_state[c]);
     seen_now[s] = 1;
     const Track& t = states_[s].track;
     if (averaged[c].size() >= 2) {
-      // A remembering track's face in view, through its cells' means in scan order. The mean of
-      // n returns has σ/√n (docs/composed.md#what-the-robot-knows-of-a-wall); between beams the
-      // outline can reach out by half their spacing, and a mean can sit half a cell inside.
-      face_points.clear();
-      for (const auto& [point, count] : averaged[c]) face_points.push_back(point);
-      for (const BoundaryRun& run :
-           boundary_runs(face_points, params_.clusters.split_tolerance_m)) {
-        int fewest = params_.memory_average_cap;
-        for (std::size_t k = run.first; k < run.first + run.count; ++k) {
-          fewest = std::min(fewest, averaged[c][k].second);
-        }
-        const double margin = noise_bound / std::sqrt(static_cast<double>(fewest)) +
-                              0.5 * (clusters[c].max_range_m * scan.angle_step_rad + cell);
-        const std::span<const Vec2> points(face_points.data() + run.first, run.count);
-        const std::vector<Vec2> viewpoints(run.count, sensor);
-        for (geometry::Polygon& piece : boundary_pieces(points, viewpoints, params_.clusters)) {
-          estimates_.push_back({std::move(piece), Vec2::Zero(), Vec2::Zero(), margin,
-                                cluster_confidence(clusters[c]), t.id});
-        }
-      }
+      // A remembering track's face in view, through its cells' means in scan order: between
+      // beams the outline can reach out by half their spacing, and a mean can sit half a cell
+      // inside.
+      sensor_viewpoints.assign(averaged[c].size(), sensor);
+      add_averaged_pieces(averaged[c], sensor_viewpoints, averaged_counts[c],
+                          0.5 * (clusters[c].max_range_m * scan.angle_step_rad + cell),
+                          cluster_confidence(clusters[c]), t.id);
       continue;
     }
     const double margin = uncertainty_margin_m(clusters[c], scan, range_noise_m_, params_.clusters);
@@ -872,23 +882,9 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     const auto flush = [&] {
       if (!points.empty()) {
         const double confidence = std::max(0.05, 1.0 - (time_s - oldest) / params_.memory_s);
-        for (const BoundaryRun& run : boundary_runs(points, params_.clusters.split_tolerance_m)) {
-          // The mean of n returns has σ/√n (docs/composed.md#what-the-robot-knows-of-a-wall);
-          // one cell of spacing between the remembered points bounds how far an outline through
-          // them can cut inside a corner.
-          int fewest = params_.memory_average_cap;
-          for (std::size_t k = run.first; k < run.first + run.count; ++k) {
-            fewest = std::min(fewest, counts[k]);
-          }
-          const double margin = noise_bound / std::sqrt(static_cast<double>(fewest)) + cell;
-          const std::span<const Vec2> run_points(points.data() + run.first, run.count);
-          const std::span<const Vec2> run_viewpoints(viewpoints.data() + run.first, run.count);
-          for (geometry::Polygon& piece :
-               boundary_pieces(run_points, run_viewpoints, params_.clusters)) {
-            estimates_.push_back(
-                {std::move(piece), Vec2::Zero(), Vec2::Zero(), margin, confidence, state.track.id});
-          }
-        }
+        // One cell of spacing between the remembered points bounds how far an outline through
+        // them can cut inside a corner.
+        add_averaged_pieces(points, viewpoints, counts, cell, confidence, state.track.id);
       }
       points.clear();
       viewpoints.clear();

@@ -140,6 +140,12 @@ class ObstacleTracker {
     std::vector<Remembered> memory;
   };
 
+  /// Adds static estimates of averaged points (seen from `viewpoints`, each the mean of `counts`
+  /// returns), one piece set per boundary run, each with margin 3σ/√(the run's fewest count) +
+  /// `sampling_m` (docs/composed.md#what-the-robot-knows-of-a-wall).
+  void add_averaged_pieces(std::span<const Vec2> points, std::span<const Vec2> viewpoints,
+                           std::span<const int> counts, double sampling_m, double confidence,
+                           int track);
   /// Sets surfels_ to the returns of one cluster with their local normals (the end returns are
   /// left out).
   void compute_surfels(const std::vector<Vec2>& points, double time_s);
