@@ -5,14 +5,16 @@
 #include <string>
 #include <vector>
 
+#include "safeform/campaign/campaign.hpp"
+
 namespace safeform::app {
 
 /// Options of `safeform campaign` (docs/campaign.md).
 struct CampaignCliOptions {
-  int runs = 110;                        ///< scenes, round-robin over the classes
-  long long seed = 1;                    ///< first seed of every class
-  std::vector<std::string> classes;      ///< empty: all
-  std::vector<std::string> controllers;  ///< empty: composed
+  int runs = campaign::CampaignOptions{}.runs;  ///< scenes, round-robin over the classes
+  long long seed = 1;                           ///< first seed of every class
+  std::vector<std::string> classes;             ///< empty: all
+  std::vector<std::string> controllers;         ///< empty: composed
   std::string perception;                ///< empty: the scenes' (lidar); else oracle or lidar
   int jobs = 0;                          ///< parallel runs; 0: one per hardware thread
   std::string out_dir = "out/campaign";  ///< scenes/, campaign.sqlite and summary.md go here

@@ -87,8 +87,8 @@ void SimulatedNetwork::exchange(int step, std::span<const control::NeighborMessa
     if (is_silent(sender)) continue;
     ++beacons_sent_;
     const control::NeighborMessage& m = messages[sender];
-    const control::Beacon beacon{m.sender,       m.stamp_s,  m.position_m,
-                                 m.velocity_mps, m.escaping, m.yielding};
+    const control::Beacon beacon{m.sender,   m.stamp_s,  m.position_m,        m.velocity_mps,
+                                 m.escaping, m.yielding, m.escape_clearance_m};
     for (std::size_t receiver = 0; receiver < robots; ++receiver) {
       if (receiver == sender ||
           (positions_m[sender] - positions_m[receiver]).norm() > params_.range_m ||

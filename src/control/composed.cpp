@@ -32,6 +32,27 @@ constexpr int kDetourHeadings = 16;               // candidate detour headings
 constexpr double kDetourTangentBias = 1.5;  // tangential / goal-ward ratio round a moving obstacle
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
+// The octagon allows only v_max cos(π/8) along its faces' normals. Where the answer u lies on a
+// face of the octagon in rows [first, first + kSpeedRows) of (a, b), the octagon is turned to put
+// a vertex along u. u is still feasible then, and a second solve can reach v_max along it (a
+// robot fleeing a mover at 0.95 v_max is not caught for want of 8 %). Returns whether it turned.
+template <class Rows, class Rhs>
+bool turn_speed_octagon(const Vec2& u, double max_speed_mps, Rows&& a, Rhs&& b, int first) {
+  bool on_face = false;
+  for (int k = 0; k < kSpeedRows; ++k) {
+    on_face = on_face || a(first + k, 0) * u.x() + a(first + k, 1) * u.y() - b[first + k] < 1e-9;
+  }
+  if (!on_face || u.norm() < 1e-9) return false;
+  const double rotation = speed_rotation_toward(std::atan2(u.y(), u.x()));
+  for (int k = 0; k < kSpeedRows; ++k) {
+    const SpeedFace face = speed_face(k, max_speed_mps, rotation);
+    a(first + k, 0) = face.normal.x();
+    a(first + k, 1) = face.normal.y();
+    b[first + k] = face.bound;
+  }
+  return true;
+}
+
 }  // namespace
 
 std::string_view to_string(RowLevel level) {
@@ -183,6 +204,7 @@ void ComposedController::reset() {
   progress_time_s_ = 0.0;
   fallback_ = false;
   escaping_ = false;
+  escape_clearance_m_ = 0.0;
   yielding_ = false;
   solution_.setZero();
 }
@@ -363,6 +385,38 @@ void ComposedController::plan_nominal() {
   nominal_ = to_waypoint.norm() > 1e-9 ? Vec2(cap * to_waypoint.normalized()) : Vec2::Zero();
 }
 
+void ComposedController::keep_right(const AgentInput& in) {
+  // Oncoming teammates ahead turn the heading right, every robot the same way, so that a pair
+  // meeting head-on passes instead of mirroring each other, and a swap turns into a roundabout.
+  // The CLF would pull the robot back onto the straight line, so it aims along the turn too.
+  const KeepRight& rule = context_.decision.keep_right;
+  if (!rule.active || context_.decision.stop || context_.decision.follow_path ||
+      nominal_.norm() < 1e-9 || (clf_target_ - position_).norm() < rule.range_m) {
+    return;
+  }
+  const Vec2 heading = nominal_.normalized();
+  double approach = 0.0;
+  for (const control::Beacon& beacon : in.beacons) {
+    const Vec2 offset = beacon.position_at(in.time_s) - position_;
+    const double distance = offset.norm();
+    if (distance >= rule.range_m || distance < 1e-9 || offset.dot(heading) < 0.5 * distance) {
+      continue;  // beyond range, or outside the 60° half-cone ahead
+    }
+    // Oncoming: moving within 60° of against the robot's heading, not a teammate re-forming.
+    const double speed_toward = -beacon.velocity_mps.dot(offset) / distance;
+    if (speed_toward <= 0.0 ||
+        -beacon.velocity_mps.dot(heading) < 0.5 * beacon.velocity_mps.norm()) {
+      continue;
+    }
+    approach += speed_toward / team_.max_speed_mps * (1.0 - distance / rule.range_m);
+  }
+  if (approach <= 0.0) return;
+  const double turn = std::min(rule.max_turn_rad, rule.gain_rad * approach);
+  const Vec2 direction = std::cos(turn) * heading - std::sin(turn) * perp(heading);
+  nominal_ = nominal_.norm() * direction;
+  clf_target_ = position_ + rule.horizon_s * team_.max_speed_mps * direction;
+}
+
 void ComposedController::add_row(const barrier::CbfRow& row, int slack_column, double gate,
                                  const RowInfo& info) {
   if (gate < kMinGate) return;
@@ -430,24 +484,10 @@ void ComposedController::build_rows() {
 }
 
 qp::QpStatus ComposedController::solve_at_full_speed() {
-  // The octagon allows only v_max cos(π/8) along its faces' normals. Where the answer is held by
-  // a face, the octagon is turned to put a vertex along the answer and the QP solved again: the
-  // first answer is still feasible, so the second solves, and v_max is reachable that way (a
-  // robot fleeing a mover at 0.95 v_max is not caught for want of 8 %).
   const std::vector<double>& x = solver_.result().x;
-  const Vec2 u(x[0], x[1]);
-  const int first = row_count_ - kSpeedRows;
-  bool on_face = false;
-  for (int k = 0; k < kSpeedRows; ++k) {
-    on_face = on_face || rows_.row(first + k).head<2>().dot(u) - rhs_[first + k] < 1e-9;
-  }
-  if (!on_face || u.norm() < 1e-9) return qp::QpStatus::Solved;
-  const double rotation = speed_rotation_toward(std::atan2(u.y(), u.x()));
-  for (int k = 0; k < kSpeedRows; ++k) {
-    const SpeedFace face = speed_face(k, team_.max_speed_mps, rotation);
-    rows_(first + k, 0) = face.normal.x();
-    rows_(first + k, 1) = face.normal.y();
-    rhs_[first + k] = face.bound;
+  if (!turn_speed_octagon(Vec2(x[0], x[1]), team_.max_speed_mps, rows_, rhs_,
+                          row_count_ - kSpeedRows)) {
+    return qp::QpStatus::Solved;
   }
   return solver_.solve(
       {hessian_, linear_, rows_.topRows(row_count_), rhs_.head(row_count_), lower_, upper_});
@@ -469,7 +509,7 @@ double fallback_contact_weight(FallbackPriority priority) {
 }
 
 double ComposedController::contact_cap(const RowInfo& info) const {
-  return info.gate * info.rate_gain_per_s * info.contact_margin;
+  return info.gate * (info.rate_gain_per_s * info.contact_margin + info.yield_rate);
 }
 
 FallbackPriority ComposedController::fallback_priority(const RowInfo& info, double rhs) const {
@@ -557,8 +597,17 @@ bool ComposedController::solve_fallback(AgentOutput& out) {
     }
     fallback_rhs_[row++] = rhs_[r] / norm;
   }
-  const qp::QpStatus status =
-      fallback_solver_.solve({hessian, linear, a, fallback_rhs_.head(m), lower, upper});
+  const auto solve = [&] {
+    return fallback_solver_.solve({hessian, linear, a, fallback_rhs_.head(m), lower, upper});
+  };
+  qp::QpStatus status = solve();
+  // The speed rows are the last hard ones: turned toward the answer as in the main QP.
+  if (status == qp::QpStatus::Solved &&
+      turn_speed_octagon(Vec2(fallback_solver_.result().x[0], fallback_solver_.result().x[1]),
+                         team_.max_speed_mps, a, fallback_rhs_,
+                         static_cast<int>(fallback_hard_.size()) - kSpeedRows)) {
+    status = solve();
+  }
   if (status != qp::QpStatus::Solved) {
     out.command_mps.setZero();
     return false;
@@ -697,29 +746,39 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   const double d_min = params_.robot_distance_m;
   const double range = team_.communication_range_m;
   // Split responsibility: half each, unless a teammate escaping a mover asks for room. Then a
-  // robot that is not escaping itself yields (share 0: it may not close in at all), and the
-  // escaping robot takes the whole (share 1) with a teammate whose beacon says it yields and that
-  // is not escaping; the two shares still sum to 1. Two escaping robots keep half each.
+  // robot that is not escaping itself, or escapes a lesser threat (a larger escape clearance),
+  // yields: share 0, so it may not close in at all, and it backs off as fast as the escaper last
+  // came toward it (from the escaper's beacon velocity), so that the escaper is not pinned against
+  // it. The escaper takes the whole share with a teammate whose beacon says it yields and that
+  // escapes nothing itself; otherwise it keeps half. Two robots escaping equal threats keep half
+  // each.
   bool yielding = false;
   for (std::size_t k = 0; k < in.sensed_robots_m.size(); ++k) {
     const Vec2& other = in.sensed_robots_m[k];
     if (!other.allFinite() || (position_ - other).norm() > range) continue;
     double share = 0.5;
+    double gain = params_.robot_gain;
+    barrier::BarrierValue value = barrier::pair_barrier(position_, other, d_min);
     if (const control::Beacon* beacon = beacon_of(in, other)) {
-      if (beacon->escaping && !escaping_) {
-        share = 0.0;
+      if (beacon->escaping && (!escaping_ || beacon->escape_clearance_m < escape_clearance_m_)) {
+        // ∇h·u ≥ max(0, the escaper's closing rate): gain 0 at full share keeps only the sweep.
+        value = barrier::pair_barrier(position_, other, d_min, beacon->velocity_mps);
+        value.dh_dt = std::min(value.dh_dt, 0.0);
+        share = 1.0;
+        gain = 0.0;
         yielding = true;
-      } else if (escaping_ && !beacon->escaping && beacon->yielding) {
+      } else if (escaping_ && beacon->yielding && !beacon->escaping) {
         share = 1.0;
       }
     }
-    Primitive p{barrier::pair_barrier(position_, other, d_min),
+    Primitive p{value,
                 2.0 * d_min,
-                params_.robot_gain,
+                gain,
                 share,
                 {RowLevel::Safety, static_cast<int>(k), false, true, 0.0, 1.0}};
     p.info.h = p.value.h;
     p.info.contact_margin = std::max(0.0, d_min * d_min - 4.0 * radius * radius);
+    p.info.yield_rate = gain == 0.0 ? -value.dh_dt : 0.0;
     context_.robot_clearance_m =
         std::min(context_.robot_clearance_m, (position_ - other).norm() - d_min);
     safety_.push_back(p);
@@ -786,11 +845,18 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
     // itself, and its sweep changes side as it turns). Blocked by anything still: a waypoint on
     // the freer side.
     const Primitive* nearest = most_constraining();
+    // Blocked by a teammate with no formation links to hold: round it on the right, as every
+    // such robot does (a swap's roundabout); a formation member takes the freer side instead.
+    const bool teammate = nearest != nullptr && nearest->info.robot && links_.empty();
     detour_tangent_ =
-        nearest != nullptr && !nearest->info.robot &&
-        in.obstacles[static_cast<std::size_t>(nearest->info.index)].velocity_mps.squaredNorm() >
-            0.0;
-    if (detour_tangent_) {
+        nearest != nullptr &&
+        (teammate ||
+         (!nearest->info.robot &&
+          in.obstacles[static_cast<std::size_t>(nearest->info.index)].velocity_mps.squaredNorm() >
+              0.0));
+    if (teammate) {
+      detour_sign_ = 1.0;
+    } else if (detour_tangent_) {
       const Vec2 normal = nearest->value.gradient;
       const Vec2 to_goal = team_.slot_goal(robot_) - position_;
       const double lean = perp(normal).dot(to_goal);
@@ -851,6 +917,7 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   levels_[2] = compose(formation_);
 
   plan_nominal();
+  keep_right(in);
   build_rows();
   linear_.setZero();
   linear_.head<2>() = -2.0 * Eigen::Vector2d(nominal_);
@@ -875,8 +942,11 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
     result = StepStatus::SafeFallback;
   }
   // Escaping: inside a moving obstacle's margin or its sweep this step.
-  escaping_ = std::any_of(safety_.begin(), safety_.end(),
-                          [](const Primitive& p) { return p.info.moving && p.value.h < 0.0; });
+  escape_clearance_m_ = 0.0;
+  for (const Primitive& p : safety_) {
+    if (p.info.moving) escape_clearance_m_ = std::min(escape_clearance_m_, p.value.h);
+  }
+  escaping_ = escape_clearance_m_ < 0.0;
   yielding_ = yielding;
   write_outbox(out);
   return result;
@@ -898,6 +968,7 @@ const control::Beacon* ComposedController::beacon_of(const AgentInput& in, const
 void ComposedController::write_outbox(AgentOutput& out) const {
   out.outbox.escaping = escaping_;
   out.outbox.yielding = yielding_;
+  out.outbox.escape_clearance_m = escape_clearance_m_;
   std::vector<double>& p = out.outbox.payload;
   p.push_back(context_.self_pressed ? 1.0 : 0.0);
   p.push_back(static_cast<double>(links_.size()));

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
+#include <string>
+#include <string_view>
 
 #include "safeform/core/error.hpp"
 
@@ -230,7 +233,9 @@ class ModeAction : public Action {
     const bool clf = c.decision.clf;
     const double clf_rate = c.decision.clf_rate_per_s;
     const bool follow_path = c.decision.follow_path;
+    const KeepRight keep_right = c.decision.keep_right;
     c.decision = preset_;
+    c.decision.keep_right = keep_right;
     c.decision.clf = clf;
     c.decision.clf_rate_per_s = clf_rate;
     c.decision.follow_path = follow_path;
@@ -311,6 +316,45 @@ class FollowPath final : public Action {
   }
 };
 
+class KeepRightAction final : public Action {
+ public:
+  using Action::Action;
+  static PortList provided_ports() {
+    return {input_port<double>("range_m", "0.6", "how far ahead oncoming teammates count [m], > 0"),
+            input_port<double>("gain_rad", "2.0", "turn per unit of weighted approach [rad], >= 0"),
+            input_port<double>("max_turn_rad", "1.0", "largest turn [rad], in [0, pi/2]"),
+            input_port<double>("horizon_s", "2.0",
+                               "the turned CLF target's distance over v_max [s], > 0")};
+  }
+
+ private:
+  NodeStatus tick() override {
+    KeepRight k;
+    k.active = true;
+    k.range_m = port(
+        "range_m", [](double v) { return v > 0.0; }, "> 0");
+    k.gain_rad = port(
+        "gain_rad", [](double v) { return v >= 0.0; }, ">= 0");
+    k.max_turn_rad = port(
+        "max_turn_rad", [](double v) { return v >= 0.0 && v <= 0.5 * std::numbers::pi; },
+        "in [0, pi/2]");
+    k.horizon_s = port(
+        "horizon_s", [](double v) { return v > 0.0; }, "> 0");
+    context().decision.keep_right = k;
+    return NodeStatus::Success;
+  }
+
+  template <class Valid>
+  [[nodiscard]] double port(std::string_view name, Valid valid, std::string_view allowed) const {
+    const double value = require_input<double>(name);
+    if (!std::isfinite(value) || !valid(value)) {
+      throw Error("KeepRight node '" + this->name() + "': port " + std::string(name) + " must be " +
+                  std::string(allowed));
+    }
+    return value;
+  }
+};
+
 }  // namespace
 
 void register_composed_nodes(behavior::Factory& factory, ComposedStepContext* context) {
@@ -326,6 +370,7 @@ void register_composed_nodes(behavior::Factory& factory, ComposedStepContext* co
   factory.register_node_type<GoalClf>("GoalCLF", context);
   factory.register_node_type<IsGoalOccluded>("IsGoalOccluded", context);
   factory.register_node_type<FollowPath>("FollowPath", context);
+  factory.register_node_type<KeepRightAction>("KeepRight", context);
 
   const PortList slack_out = {output_port<double>("slack", "formation slack δ₃ of the last step")};
   const PortList rate = {input_port<double>("rate_mps", "0.05", "|dε_ij/dt| [m/s]")};

@@ -110,8 +110,8 @@ namespace {
 constexpr double kSpeedRoundOff = 1e-9;
 
 /// A message's fixed part: sender (4 bytes), stamp, position and velocity (8 each per number),
-/// the escaping and yielding flags (1 each).
-constexpr std::size_t kMessageHeaderBytes = 4 + 8 + 16 + 16 + 2;
+/// the escaping and yielding flags (1 each) and the escape clearance (8).
+constexpr std::size_t kMessageHeaderBytes = 4 + 8 + 16 + 16 + 2 + 8;
 
 // Ground-truth errors of one lidar estimate against what the beams can hit (the obstacles and the
 // other robots' discs): how far its outline reaches outside all of them, and, for a moving
@@ -217,12 +217,15 @@ bool reaches_goal(const SimulationSpec& spec, const Point& point) {
   return (centre / static_cast<double>(n) - spec.team.goal_m).norm() <= spec.goal_tolerance_m;
 }
 
-// The no-progress measure: the mean over running robots of the path length from each robot to
-// its slot goal round the static obstacles (a point robot's 8-connected grid path), or the
-// straight-line distance where the grid has no path or there is no static obstacle.
+// The no-progress measure: over running robots, the path length from each robot to its slot
+// goal round the static obstacles (a point robot's 8-connected grid path), or the straight-line
+// distance where the grid has no path or there is no static obstacle. Its mean with goal mode
+// centre; its sum with every_slot, where the goal waits for the last robot, so that one
+// straggler's progress counts in full however large the team.
 class ProgressMeasure {
  public:
-  explicit ProgressMeasure(const SimulationSpec& spec) : team_(spec.team) {
+  explicit ProgressMeasure(const SimulationSpec& spec)
+      : team_(spec.team), summed_(spec.goal_mode == GoalMode::EverySlot) {
     std::vector<Vec2> points;
     for (const Pose2& start : spec.starts) points.push_back(start.position_m);
     for (int i = 0; i < team_.size(); ++i) points.push_back(team_.slot_goal(i));
@@ -260,7 +263,8 @@ class ProgressMeasure {
       sum += d ? *d : (points[k] - team_.slot_goal(i)).norm();
       ++running;
     }
-    return running == 0 ? std::numeric_limits<double>::infinity() : sum / running;
+    if (running == 0) return std::numeric_limits<double>::infinity();
+    return summed_ ? sum : sum / running;
   }
 
  private:
@@ -268,6 +272,7 @@ class ProgressMeasure {
   static constexpr double kPaddingM = 1.0;
   static constexpr double kMaxCellsPerField = 250000.0;
   const control::TeamSpec& team_;
+  bool summed_;
   planning::OccupancyGrid grid_;
   std::vector<std::vector<double>> fields_;  // one per robot, to its slot goal
 };
@@ -367,6 +372,7 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
       messages[i].payload = outputs[i].outbox.payload;
       messages[i].escaping = outputs[i].outbox.escaping;
       messages[i].yielding = outputs[i].outbox.yielding;
+      messages[i].escape_clearance_m = outputs[i].outbox.escape_clearance_m;
       const auto bytes = static_cast<long>(kMessageHeaderBytes + 8 * messages[i].payload.size());
       record.message_bytes_sent += bytes;
       record.max_message_bytes = std::max(record.max_message_bytes, bytes);

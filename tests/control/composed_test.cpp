@@ -333,7 +333,12 @@ void expect_hard_rows_hold(const ComposedController& c, const Vec2& u) {
   for (std::size_t r = 0; r < c.row_info().size(); ++r) {
     const RowInfo& info = c.row_info()[r];
     const double b = rhs[static_cast<Eigen::Index>(r)];
-    if (info.level != RowLevel::Safety && info.level != RowLevel::Speed) continue;
+    if (info.level == RowLevel::Speed) {
+      // The fallback turns the octagon toward its answer: what holds is the v_max circle.
+      EXPECT_LE(u.norm(), 0.2 + 1e-9);
+      continue;
+    }
+    if (info.level != RowLevel::Safety) continue;
     if (c.fallback_priority(info, b) != FallbackPriority::Hard) continue;
     const auto row = rows.row(static_cast<Eigen::Index>(r));
     EXPECT_GE(row[0] * u.x() + row[1] * u.y(), b - 1e-9) << "row " << r;
@@ -406,6 +411,26 @@ StepStatus wall_north_teammate_south(ComposedController& c, Step& s, double team
   return s.run(c, 0.0);
 }
 
+TEST(Composed, FallbackFleesAMoverAtVMax) {
+  // A lone robot at its goal, a block 0.2 m south closing in at 0.6 m/s: the fallback flees north
+  // at v_max, not at the 0.185 m/s that the octagon allows along its faces' normals.
+  TeamSpec team;
+  team.formation_offsets_m = {Vec2::Zero()};
+  team.goal_m = Vec2::Zero();
+  team.robot_radius_m = 0.05;
+  team.max_speed_mps = 0.2;
+  ComposedController c(0, team);
+  const std::vector<ObstacleEstimate> obstacles{
+      {geometry::Polygon({{-0.2, -0.6}, {0.2, -0.6}, {0.2, -0.2}, {-0.2, -0.2}}), Vec2(0.0, 0.6),
+       Vec2::Zero(), 0.0, 1.0}};
+  AgentInput in;
+  in.obstacles = obstacles;
+  AgentOutput out;
+  ASSERT_EQ(c.step(in, out), StepStatus::SafeFallback);
+  EXPECT_NEAR(out.command_mps.norm(), 0.2, 1e-6);
+  EXPECT_GT(out.command_mps.y(), 0.18);
+}
+
 TEST(Composed, FallbackKeepsEveryRowAboveItsMarginHard) {
   ComposedController c(0, pair_team());
   Step s;
@@ -471,12 +496,12 @@ TEST(Composed, FallbackRelaxesATeammateRowOnlyDownToContact) {
   EXPECT_EQ(teammate_rows, 1);
 }
 
-TEST(Composed, YieldsToAnEscapingTeammateAndTakesTheWholeShareWhenEscaping) {
+TEST(Composed, YieldsToAnEscapingTeammateBacksOffAsItClosesAndTakesTheWholeShareWhenEscaping) {
   ComposedController c(0, pair_team());
   Step s;
   s.inbox = {message_from_1(0.0)};
   s.sensed = {Vec2(0.0, -0.2)};
-  std::vector<Beacon> beacons{{1, 0.0, Vec2(0.0, -0.2), Vec2::Zero(), true, false}};
+  std::vector<Beacon> beacons{{1, 0.0, Vec2(0.0, -0.2), Vec2::Zero(), true, false, -0.05}};
   AgentInput in;
   in.time_s = 0.0;
   in.inbox = s.inbox;
@@ -492,12 +517,101 @@ TEST(Composed, YieldsToAnEscapingTeammateAndTakesTheWholeShareWhenEscaping) {
     return std::numeric_limits<double>::quiet_NaN();
   };
   EXPECT_EQ(pair_rhs(), 0.0);  // share 0: it may not close in at all
-  beacons[0].escaping = false;
+  // The escaper comes north at 0.1 m/s: ∇h = 2(0, 0.2), so 0.4 u_y ≥ 2·0.2·0.1 and the yielder
+  // backs off north at least as fast.
+  beacons[0].velocity_mps = Vec2(0.0, 0.1);
+  in.beacons = beacons;
   in.time_s = 0.1;
+  ASSERT_EQ(c.step(in, s.out), StepStatus::Ok);
+  EXPECT_NEAR(pair_rhs(), 0.04, 1e-12);
+  EXPECT_GE(s.out.command_mps.y(), 0.1 - 1e-9);
+  // Receding, the escaper earns it no licence to close in.
+  beacons[0].velocity_mps = Vec2(0.0, -0.1);
+  in.beacons = beacons;
+  in.time_s = 0.2;
+  ASSERT_EQ(c.step(in, s.out), StepStatus::Ok);
+  EXPECT_EQ(pair_rhs(), 0.0);
+  beacons[0].escaping = false;
+  in.beacons = beacons;
+  in.time_s = 0.3;
   ASSERT_EQ(c.step(in, s.out), StepStatus::Ok);
   EXPECT_FALSE(s.out.outbox.yielding);
   const double h = 0.2 * 0.2 - 0.15 * 0.15;
   EXPECT_NEAR(pair_rhs(), 0.5 * -2.0 * h, 1e-12);  // half each again
+}
+
+TEST(Composed, OfTwoEscapingTeammatesTheNearerToItsMoverHasTheRightOfWay) {
+  // Robot 0 escapes a block sliding north at 0.1 m/s whose top is 0.15 m south of it (barrier
+  // 0.15 − 0.13 − sweep < 0); its teammate 0.2 m east escapes too, with a smaller or a larger
+  // escape clearance.
+  const auto run = [](double teammate_clearance_m) {
+    ComposedController c(0, pair_team());
+    const std::vector<ObstacleEstimate> obstacles{ObstacleEstimate{
+        geometry::Polygon({{-0.2, -0.35}, {0.2, -0.35}, {0.2, -0.15}, {-0.2, -0.15}}),
+        Vec2(0.0, 0.1)}};
+    const std::vector<NeighborMessage> inbox{message_from_1(0.0)};
+    const std::vector<Vec2> sensed{Vec2(0.2, 0.0)};
+    const std::vector<Beacon> beacons{
+        {1, 0.0, Vec2(0.2, 0.0), Vec2::Zero(), true, true, teammate_clearance_m}};
+    AgentInput in;
+    in.obstacles = obstacles;
+    in.inbox = inbox;
+    in.sensed_robots_m = sensed;
+    in.beacons = beacons;
+    AgentOutput out;
+    (void)c.step(in, out);  // learns that it escapes
+    EXPECT_TRUE(out.outbox.escaping);
+    EXPECT_LT(out.outbox.escape_clearance_m, 0.0);
+    in.time_s = 0.1;
+    out = AgentOutput{};
+    (void)c.step(in, out);
+    for (std::size_t r = 0; r < c.row_info().size(); ++r) {
+      if (c.row_info()[r].robot) {
+        return std::pair{out.outbox.yielding, c.row_info()[r].rate_gain_per_s};
+      }
+    }
+    return std::pair{false, -1.0};
+  };
+  const auto [yields_to_nearer, gain_yielding] = run(-1.0);
+  EXPECT_TRUE(yields_to_nearer);
+  EXPECT_EQ(gain_yielding, 0.0);
+  const auto [yields_to_farther, gain_first] = run(-1e-3);
+  EXPECT_FALSE(yields_to_farther);
+  EXPECT_EQ(gain_first, 1.0);  // half of γ_col: the teammate yields but escapes too
+}
+
+// Robot 0 bound east for (2, 0); teammate 1, heard only by its beacon, 0.3 m ahead.
+AgentOutput step_with_teammate_ahead(const Vec2& teammate_velocity_mps,
+                                     const ComposedParams& params = {}) {
+  ComposedController c(0, pair_team(), params);
+  const std::vector<Beacon> beacons{{1, 0.0, Vec2(0.3, 0.0), teammate_velocity_mps, false, false}};
+  AgentInput in;
+  in.beacons = beacons;
+  AgentOutput out;
+  EXPECT_EQ(c.step(in, out), StepStatus::Ok);
+  return out;
+}
+
+TEST(Composed, KeepsRightOfAnOncomingTeammateOnly) {
+  // Head-on at v_max, 0.3 m away within a 0.6 m range: weighted approach 1·(1 − 0.5) = 0.5,
+  // turn min(1 rad, 2 rad · 0.5) = 1 rad to the right.
+  const Vec2 oncoming = step_with_teammate_ahead(Vec2(-0.2, 0.0)).command_mps;
+  EXPECT_NEAR(std::atan2(oncoming.y(), oncoming.x()), -1.0, 0.05);
+  // A teammate going the same way, or crossing, turns nothing.
+  const Vec2 ahead = step_with_teammate_ahead(Vec2(0.1, 0.0)).command_mps;
+  EXPECT_NEAR(ahead.y(), 0.0, 1e-6);
+  const Vec2 crossing = step_with_teammate_ahead(Vec2(-0.05, 0.2)).command_mps;
+  EXPECT_NEAR(crossing.y(), 0.0, 1e-6);
+  // A tree without the KeepRight node keeps the straight line.
+  ComposedParams params;
+  params.tree_file = write_tree("safeform_no_keep_right.xml", R"(<root BTCPP_format="4">
+  <BehaviorTree ID="T"><Sequence><NominalModeQP/><GoalCLF rate_per_s="0.5"/></Sequence></BehaviorTree>
+</root>)")
+                         .string();
+  const Vec2 straight = step_with_teammate_ahead(Vec2(-0.2, 0.0), params).command_mps;
+  std::filesystem::remove(params.tree_file);
+  EXPECT_NEAR(straight.y(), 0.0, 1e-6);
+  EXPECT_GT(straight.x(), 0.1);
 }
 
 // One robot, a square block exactly on the line to its goal: the plain CBF-QP stalls against

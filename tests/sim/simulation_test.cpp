@@ -214,6 +214,25 @@ ControllerFactory driving(std::vector<Vec2> velocities) {
     return std::make_unique<Driver>(velocities[static_cast<std::size_t>(robot)]);
   };
 }
+
+TEST(Simulation, EverySlotProgressCountsOneStragglerInFull) {
+  // Three robots sit at their slots; the fourth creeps toward its slot 1 m away at 4 mm/s: 8 cm
+  // in 20 s, more than progress_m for the team's sum, a fourth of it for the mean.
+  SimulationSpec spec = drivers({{0.0, 0.0}, {0.5, 0.0}, {0.0, 0.5}, {0.5, 0.5}}, 300);
+  spec.team.goal_m = Vec2::Zero();
+  spec.team.formation_offsets_m[3] = Vec2(1.5, 0.5);
+  spec.progress_m = 0.05;
+  spec.no_progress_s = 20.0;
+  const ControllerFactory creep = driving({Vec2::Zero(), Vec2::Zero(), Vec2::Zero(), {0.004, 0.0}});
+  spec.goal_mode = GoalMode::EverySlot;
+  const RunRecord every = run_simulation(spec, creep);
+  EXPECT_NE(every.stop, StopReason::NoProgress);
+  EXPECT_EQ(every.samples.size(), static_cast<std::size_t>(spec.steps) + 1);
+  spec.goal_mode = GoalMode::Centre;
+  spec.team.goal_m = Vec2(5.0, 5.0);  // far, so that the centre's goal is not reached either
+  const RunRecord centre = run_simulation(spec, creep);
+  EXPECT_EQ(centre.stop, StopReason::NoProgress);
+}
 const geometry::Polygon kWall({{0.3, -1.0}, {0.5, -1.0}, {0.5, 1.0}, {0.3, 1.0}});
 
 TEST(Simulation, BlockStopsARobotAtAWallAndStillCountsTheContact) {

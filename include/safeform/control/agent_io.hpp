@@ -33,6 +33,9 @@ struct NeighborMessage {
   std::vector<double> payload;       ///< controller-specific fields
   bool escaping = false;             ///< the sender is escaping a moving obstacle and asks for room
   bool yielding = false;             ///< the sender makes room for an escaping teammate
+  /// While escaping, the sender's smallest moving-obstacle barrier value [m] (< 0): of two
+  /// escaping teammates, the one with the smaller value has the right of way.
+  double escape_clearance_m = 0.0;
 };
 
 /// What every robot broadcasts each step to every teammate within R_c, graph neighbour or not:
@@ -44,6 +47,9 @@ struct Beacon {
   Vec2 velocity_mps = Vec2::Zero();  ///< sender's last velocity [m/s]
   bool escaping = false;             ///< the sender is escaping a moving obstacle and asks for room
   bool yielding = false;             ///< the sender makes room for an escaping teammate
+  /// While escaping, the sender's smallest moving-obstacle barrier value [m] (< 0): of two
+  /// escaping teammates, the one with the smaller value has the right of way.
+  double escape_clearance_m = 0.0;
 
   /// The sender's position extrapolated with its velocity to `time_s` [m].
   [[nodiscard]] Vec2 position_at(double time_s) const {

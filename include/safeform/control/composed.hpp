@@ -149,6 +149,9 @@ struct RowInfo {
   /// d_min² − (2r)² for a teammate), in h's units. A fallback relaxes the row by at most this,
   /// so it gives up the safety margin but never approaches contact faster than the CBF allows.
   double contact_margin = 0.0;
+  /// Teammate rows of a robot that yields: the escaper's closing rate it backs off at (the row's
+  /// right-hand side). A fallback may give that up, but never lets the robot close in.
+  double yield_rate = 0.0;
 };
 
 /// What an infeasible step's fallback relaxes, most protected first (docs/composed.md).
@@ -229,6 +232,7 @@ class ComposedController final : public Controller {
   void read_inbox(const AgentInput& in);
   void update_tolerances(double dt_s);
   void build_rows();
+  void keep_right(const AgentInput& in);
   void add_level_rows(const std::vector<Primitive>& level, const barrier::BarrierValue& composed,
                       int slack_column, double gate, double composed_gain);
   /// The safety primitive with the smallest h in metres (null when there is none).
@@ -301,7 +305,8 @@ class ComposedController final : public Controller {
   bool detour_active_ = false;
   bool fallback_ = false;
   bool escaping_ = false;  // inside a moving obstacle's margin or sweep: asks teammates for room
-  bool yielding_ = false;  // made room for an escaping teammate this step
+  double escape_clearance_m_ = 0.0;  // while escaping, the smallest moving-obstacle barrier [m]
+  bool yielding_ = false;            // made room for an escaping teammate this step
 };
 
 }  // namespace safeform::control

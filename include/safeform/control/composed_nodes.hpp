@@ -45,6 +45,19 @@ enum class TolerancePolicy : std::uint8_t {
   Lower,  ///< every edge moves toward ε_nom at `tolerance_rate_mps`
 };
 
+/// The keep-right rule (docs/composed.md#keep-right): teammates ahead within `range_m` that come
+/// toward the robot turn its u_nom and CLF target to the right, by `gain_rad` per unit of their
+/// summed approach (each its approach speed over v_max, weighted 1 − distance / range), at most
+/// `max_turn_rad`; the CLF then aims `horizon_s` of v_max along the turned heading. Not within
+/// `range_m` of the goal, and not while following a path.
+struct KeepRight {
+  bool active = false;        ///< the rule applies this step
+  double range_m = 0.6;       ///< how far ahead teammates count [m], > 0
+  double gain_rad = 2.0;      ///< turn per unit of weighted approach [rad], ≥ 0
+  double max_turn_rad = 1.0;  ///< largest turn [rad], in [0, π/2]
+  double horizon_s = 2.0;     ///< the turned CLF target's distance over v_max [s], > 0
+};
+
 /// What the mode actions decide for one step.
 struct ModeDecision {
   ComposedMode mode = ComposedMode::Nominal;          ///< the selected mode
@@ -59,6 +72,7 @@ struct ModeDecision {
   double clf_rate_per_s = 0.0;  ///< α of the CLF row
   /// u_nom and the CLF track the planned path's next waypoint instead of the slot goal.
   bool follow_path = false;
+  KeepRight keep_right;  ///< the keep-right rule for oncoming teammates (off unless a node sets it)
 };
 
 /// A graph neighbour as the robot last heard it.
