@@ -597,17 +597,8 @@ bool ComposedController::solve_fallback(AgentOutput& out) {
     }
     fallback_rhs_[row++] = rhs_[r] / norm;
   }
-  const auto solve = [&] {
-    return fallback_solver_.solve({hessian, linear, a, fallback_rhs_.head(m), lower, upper});
-  };
-  qp::QpStatus status = solve();
-  // The speed rows are the last hard ones: turned toward the answer as in the main QP.
-  if (status == qp::QpStatus::Solved &&
-      turn_speed_octagon(Vec2(fallback_solver_.result().x[0], fallback_solver_.result().x[1]),
-                         team_.max_speed_mps, a, fallback_rhs_,
-                         static_cast<int>(fallback_hard_.size()) - kSpeedRows)) {
-    status = solve();
-  }
+  const qp::QpStatus status =
+      fallback_solver_.solve({hessian, linear, a, fallback_rhs_.head(m), lower, upper});
   if (status != qp::QpStatus::Solved) {
     out.command_mps.setZero();
     return false;

@@ -333,12 +333,7 @@ void expect_hard_rows_hold(const ComposedController& c, const Vec2& u) {
   for (std::size_t r = 0; r < c.row_info().size(); ++r) {
     const RowInfo& info = c.row_info()[r];
     const double b = rhs[static_cast<Eigen::Index>(r)];
-    if (info.level == RowLevel::Speed) {
-      // The fallback turns the octagon toward its answer: what holds is the v_max circle.
-      EXPECT_LE(u.norm(), 0.2 + 1e-9);
-      continue;
-    }
-    if (info.level != RowLevel::Safety) continue;
+    if (info.level != RowLevel::Safety && info.level != RowLevel::Speed) continue;
     if (c.fallback_priority(info, b) != FallbackPriority::Hard) continue;
     const auto row = rows.row(static_cast<Eigen::Index>(r));
     EXPECT_GE(row[0] * u.x() + row[1] * u.y(), b - 1e-9) << "row " << r;
