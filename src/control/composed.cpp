@@ -32,27 +32,6 @@ constexpr int kDetourHeadings = 16;               // candidate detour headings
 constexpr double kDetourTangentBias = 1.5;  // tangential / goal-ward ratio round a moving obstacle
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
-// The octagon allows only v_max cos(π/8) along its faces' normals. Where the answer u lies on a
-// face of the octagon in rows [first, first + kSpeedRows) of (a, b), the octagon is turned to put
-// a vertex along u. u is still feasible then, and a second solve can reach v_max along it (a
-// robot fleeing a mover at 0.95 v_max is not caught for want of 8 %). Returns whether it turned.
-template <class Rows, class Rhs>
-bool turn_speed_octagon(const Vec2& u, double max_speed_mps, Rows&& a, Rhs&& b, int first) {
-  bool on_face = false;
-  for (int k = 0; k < kSpeedRows; ++k) {
-    on_face = on_face || a(first + k, 0) * u.x() + a(first + k, 1) * u.y() - b[first + k] < 1e-9;
-  }
-  if (!on_face || u.norm() < 1e-9) return false;
-  const double rotation = speed_rotation_toward(std::atan2(u.y(), u.x()));
-  for (int k = 0; k < kSpeedRows; ++k) {
-    const SpeedFace face = speed_face(k, max_speed_mps, rotation);
-    a(first + k, 0) = face.normal.x();
-    a(first + k, 1) = face.normal.y();
-    b[first + k] = face.bound;
-  }
-  return true;
-}
-
 }  // namespace
 
 std::string_view to_string(RowLevel level) {
@@ -203,7 +182,6 @@ void ComposedController::reset() {
   best_goal_distance_m_ = 0.0;
   progress_time_s_ = 0.0;
   fallback_ = false;
-  escaping_ = false;
   escape_clearance_m_ = 0.0;
   yielding_ = false;
   solution_.setZero();
@@ -484,10 +462,24 @@ void ComposedController::build_rows() {
 }
 
 qp::QpStatus ComposedController::solve_at_full_speed() {
+  // The octagon allows only v_max cos(π/8) along its faces' normals. Where the answer is held by
+  // a face, the octagon is turned to put a vertex along the answer and the QP solved again: the
+  // first answer is still feasible, so the second solves, and v_max is reachable that way (a
+  // robot fleeing a mover at 0.95 v_max is not caught for want of 8 %).
   const std::vector<double>& x = solver_.result().x;
-  if (!turn_speed_octagon(Vec2(x[0], x[1]), team_.max_speed_mps, rows_, rhs_,
-                          row_count_ - kSpeedRows)) {
-    return qp::QpStatus::Solved;
+  const Vec2 u(x[0], x[1]);
+  const int first = row_count_ - kSpeedRows;
+  bool on_face = false;
+  for (int k = 0; k < kSpeedRows; ++k) {
+    on_face = on_face || rows_.row(first + k).head<2>().dot(u) - rhs_[first + k] < 1e-9;
+  }
+  if (!on_face || u.norm() < 1e-9) return qp::QpStatus::Solved;
+  const double rotation = speed_rotation_toward(std::atan2(u.y(), u.x()));
+  for (int k = 0; k < kSpeedRows; ++k) {
+    const SpeedFace face = speed_face(k, team_.max_speed_mps, rotation);
+    rows_(first + k, 0) = face.normal.x();
+    rows_(first + k, 1) = face.normal.y();
+    rhs_[first + k] = face.bound;
   }
   return solver_.solve(
       {hessian_, linear_, rows_.topRows(row_count_), rhs_.head(row_count_), lower_, upper_});
@@ -749,16 +741,18 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
     if (!other.allFinite() || (position_ - other).norm() > range) continue;
     double share = 0.5;
     double gain = params_.robot_gain;
+    double yield_rate = 0.0;
     barrier::BarrierValue value = barrier::pair_barrier(position_, other, d_min);
     if (const control::Beacon* beacon = beacon_of(in, other)) {
-      if (beacon->escaping && (!escaping_ || beacon->escape_clearance_m < escape_clearance_m_)) {
+      if (beacon->escaping && (!escaping() || beacon->escape_clearance_m < escape_clearance_m_)) {
         // ∇h·u ≥ max(0, the escaper's closing rate): gain 0 at full share keeps only the sweep.
         value = barrier::pair_barrier(position_, other, d_min, beacon->velocity_mps);
         value.dh_dt = std::min(value.dh_dt, 0.0);
         share = 1.0;
         gain = 0.0;
+        yield_rate = -value.dh_dt;
         yielding = true;
-      } else if (escaping_ && beacon->yielding && !beacon->escaping) {
+      } else if (escaping() && beacon->yielding && !beacon->escaping) {
         share = 1.0;
       }
     }
@@ -769,7 +763,7 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
                 {RowLevel::Safety, static_cast<int>(k), false, true, 0.0, 1.0}};
     p.info.h = p.value.h;
     p.info.contact_margin = std::max(0.0, d_min * d_min - 4.0 * radius * radius);
-    p.info.yield_rate = gain == 0.0 ? -value.dh_dt : 0.0;
+    p.info.yield_rate = yield_rate;
     context_.robot_clearance_m =
         std::min(context_.robot_clearance_m, (position_ - other).norm() - d_min);
     safety_.push_back(p);
@@ -932,12 +926,11 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
     (void)solve_fallback(out);
     result = StepStatus::SafeFallback;
   }
-  // Escaping: inside a moving obstacle's margin or its sweep this step.
+  // Escaping: inside a moving obstacle's margin or its sweep this step (a barrier below 0).
   escape_clearance_m_ = 0.0;
   for (const Primitive& p : safety_) {
     if (p.info.moving) escape_clearance_m_ = std::min(escape_clearance_m_, p.value.h);
   }
-  escaping_ = escape_clearance_m_ < 0.0;
   yielding_ = yielding;
   write_outbox(out);
   return result;
@@ -957,7 +950,7 @@ const control::Beacon* ComposedController::beacon_of(const AgentInput& in, const
 }
 
 void ComposedController::write_outbox(AgentOutput& out) const {
-  out.outbox.escaping = escaping_;
+  out.outbox.escaping = escaping();
   out.outbox.yielding = yielding_;
   out.outbox.escape_clearance_m = escape_clearance_m_;
   std::vector<double>& p = out.outbox.payload;

@@ -1,5 +1,7 @@
 #include "safeform/control/composed_nodes.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -320,10 +322,15 @@ class KeepRightAction final : public Action {
  public:
   using Action::Action;
   static PortList provided_ports() {
-    return {input_port<double>("range_m", "0.6", "how far ahead oncoming teammates count [m], > 0"),
-            input_port<double>("gain_rad", "2.0", "turn per unit of weighted approach [rad], >= 0"),
-            input_port<double>("max_turn_rad", "1.0", "largest turn [rad], in [0, pi/2]"),
-            input_port<double>("horizon_s", "2.0",
+    const KeepRight defaults;
+    const auto text = [](double v) { return fmt::format("{}", v); };
+    return {input_port<double>("range_m", text(defaults.range_m),
+                               "how far ahead oncoming teammates count [m], > 0"),
+            input_port<double>("gain_rad", text(defaults.gain_rad),
+                               "turn per unit of weighted approach [rad], >= 0"),
+            input_port<double>("max_turn_rad", text(defaults.max_turn_rad),
+                               "largest turn [rad], in [0, pi/2]"),
+            input_port<double>("horizon_s", text(defaults.horizon_s),
                                "the turned CLF target's distance over v_max [s], > 0")};
   }
 

@@ -304,9 +304,11 @@ class ComposedController final : public Controller {
   bool detour_tangent_ = false;
   bool detour_active_ = false;
   bool fallback_ = false;
-  bool escaping_ = false;  // inside a moving obstacle's margin or sweep: asks teammates for room
-  double escape_clearance_m_ = 0.0;  // while escaping, the smallest moving-obstacle barrier [m]
-  bool yielding_ = false;            // made room for an escaping teammate this step
+  // The smallest moving-obstacle barrier of the last step [m], 0 when none is below 0; below 0
+  // the robot escapes (inside a mover's margin or sweep) and asks teammates for room.
+  double escape_clearance_m_ = 0.0;
+  [[nodiscard]] bool escaping() const { return escape_clearance_m_ < 0.0; }
+  bool yielding_ = false;  // made room for an escaping teammate this step
 };
 
 }  // namespace safeform::control
