@@ -103,13 +103,18 @@ if(SAFEFORM_BUILD_APPS)
            COMMAND safeform_cli run ${PROJECT_SOURCE_DIR}/scenarios/narrow_passage.yaml
                    --start-jitter -0.01 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_jitter_bad)
   set_tests_properties(cli_run_negative_start_jitter PROPERTIES LABELS cli
-                       PASS_REGULAR_EXPRESSION "--start-jitter must be a finite distance")
+                       PASS_REGULAR_EXPRESSION "--start-jitter must be a distance in \\[0, 1000\\] m")
   add_test(NAME robustness_script
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/robustness --seeds 1 --jitter-draws 1 --jobs 1
                    --scenarios ${PROJECT_SOURCE_DIR}/scenarios/narrow_passage.yaml
                    --bin $<TARGET_FILE:safeform_cli> --out ${CMAKE_CURRENT_BINARY_DIR}/robustness)
   set_tests_properties(robustness_script PROPERTIES LABELS cli
                        PASS_REGULAR_EXPRESSION "robustness: oracle, starts jittered by up to ±0.01 m, draws 1-1: 0 of 1 runs")
+  add_test(NAME cli_exit_codes
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/exit-codes $<TARGET_FILE:safeform_cli>
+                   ${PROJECT_SOURCE_DIR}/scenarios ${CMAKE_CURRENT_BINARY_DIR}/cli_exit_codes)
+  set_tests_properties(cli_exit_codes PROPERTIES LABELS cli
+                       PASS_REGULAR_EXPRESSION "exit-codes: all cases passed")
   add_test(NAME cli_unknown_controller
            COMMAND safeform_cli run ${PROJECT_SOURCE_DIR}/scenarios/narrow_passage.yaml
                    --controller nope --out ${CMAKE_CURRENT_BINARY_DIR}/cli_unknown)

@@ -5,8 +5,10 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <string_view>
 #include <vector>
 
+#include "safeform/core/error.hpp"
 #include "safeform/geometry/raycast.hpp"
 #include "safeform/geometry/signed_distance.hpp"
 #include "safeform/qp/dense_qp.hpp"
@@ -26,6 +28,16 @@ std::vector<Polygon> demo_obstacles() {
 }  // namespace
 
 int run_demo(const DemoOptions& options) {
+  const auto require_finite = [](std::string_view option, double value) {
+    if (!std::isfinite(value)) {
+      throw Error(fmt::format("{} must be finite (got {})", option, value));
+    }
+  };
+  for (const double v : options.position_m) require_finite("--position", v);
+  for (const double v : options.goal_m) require_finite("--goal", v);
+  require_finite("--max-speed", options.max_speed_mps);
+  require_finite("--gamma", options.gamma_per_s);
+  require_finite("--safety-margin", options.safety_margin_m);
   const std::vector<Polygon> obstacles = demo_obstacles();
   const Vec2 p(options.position_m[0], options.position_m[1]);
   const Vec2 goal(options.goal_m[0], options.goal_m[1]);

@@ -2,7 +2,10 @@
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
+#include <charconv>
 #include <exception>
+#include <limits>
+#include <string>
 
 #include "campaign.hpp"
 #include "demo.hpp"
@@ -13,6 +16,21 @@
 
 namespace {
 
+/// A seed option's text: a decimal integer in [0, 2^63 − 1], as the scenario files' `seed`, checked
+/// before CLI11 converts it (which would clamp a larger one).
+const CLI::Validator seed_range(
+    [](const std::string& text) -> std::string {
+      long long value = 0;
+      const char* end = text.data() + text.size();
+      const auto [at, error] = std::from_chars(text.data(), end, value);
+      if (error != std::errc() || at != end || value < 0) {
+        return fmt::format("a seed is an integer in [0, {}], not '{}'",
+                           std::numeric_limits<long long>::max(), text);
+      }
+      return {};
+    },
+    "SEED");
+
 int run_cli(int argc, char** argv) {
   CLI::App app{"safeform: safe multi-robot formation control"};
   app.set_version_flag("--version", "safeform 0.1.0");
@@ -21,11 +39,8 @@ int run_cli(int argc, char** argv) {
   safeform::app::DemoOptions demo;
   CLI::App* demo_cmd = app.add_subcommand("demo", "Run the geometry and QP kernels on one robot");
   demo_cmd->add_option("--position", demo.position_m, "Robot position x y [m]")
-      ->expected(2)
       ->capture_default_str();
-  demo_cmd->add_option("--goal", demo.goal_m, "Goal position x y [m]")
-      ->expected(2)
-      ->capture_default_str();
+  demo_cmd->add_option("--goal", demo.goal_m, "Goal position x y [m]")->capture_default_str();
   demo_cmd->add_option("--max-speed", demo.max_speed_mps, "Speed bound |u|inf [m/s]")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -42,7 +57,7 @@ int run_cli(int argc, char** argv) {
   run_cmd->add_option("--controller", run.controller, "Controller name (overrides the file)");
   run_cmd->add_option("--out", run.out_dir, "Output folder (default out/<scenario name>)");
   run_cmd->add_option("--steps", run.steps, "Step limit (overrides the file)");
-  run_cmd->add_option("--seed", run.seed, "Seed (overrides the file)");
+  run_cmd->add_option("--seed", run.seed, "Seed (overrides the file)")->check(seed_range);
   run_cmd->add_option("--perception", run.perception,
                       "Perception mode, oracle or lidar (overrides the file)");
   run_cmd->add_option("--start-jitter", run.start_jitter_m,
@@ -71,6 +86,7 @@ int run_cli(int argc, char** argv) {
   campaign_cmd->add_option("--runs", campaign.runs, "Scenes, dealt round-robin over the classes")
       ->capture_default_str();
   campaign_cmd->add_option("--seed", campaign.seed, "First seed of every class")
+      ->check(seed_range)
       ->capture_default_str();
   campaign_cmd
       ->add_option("--classes", campaign.classes, "Scene classes, comma-separated (default: all)")
@@ -101,7 +117,13 @@ int run_cli(int argc, char** argv) {
   tree_cmd->add_flag("--models", tree_models,
                      "Print the TreeNodesModel of every composed-controller node (for Groot2)");
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help and --version exit 0; every malformed option or argument is an invalid input.
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
   if (demo_cmd->parsed()) return safeform::app::run_demo(demo);
   if (run_cmd->parsed()) return safeform::app::run_scenario(run);
   if (table1_cmd->parsed()) return safeform::app::run_table1(table1);

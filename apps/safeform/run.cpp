@@ -14,6 +14,7 @@
 #include "safeform/core/random.hpp"
 #include "safeform/metrics/metrics.hpp"
 #include "safeform/scenario/scenario.hpp"
+#include "staged_folder.hpp"
 #include "svg.hpp"
 
 namespace safeform::app {
@@ -42,6 +43,9 @@ sim::Perception perception_option(const std::string& name) {
 }
 
 namespace {
+
+/// The largest --start-jitter: far beyond any arena, short of positions that lose precision [m].
+constexpr double kMaxStartJitterM = 1000.0;
 
 /// Random stream of --start-jitter (apart from the simulator's streams of the same seed).
 constexpr std::uint64_t kStartJitterStream = 0x6A6974;
@@ -131,16 +135,28 @@ int run_scenario(const RunOptions& options) {
   scenario::Scenario s = scenario::load_scenario(options.scenario_path);
   if (options.controller) s.controller = *options.controller;
   if (options.steps) {
-    if (*options.steps <= 0) throw Error("--steps must be a positive integer");
-    s.simulation.steps = *options.steps;
+    if (*options.steps <= 0 || *options.steps > scenario::kMaxSteps) {
+      throw Error(
+          fmt::format("--steps must be in [1, {}] (got {})", scenario::kMaxSteps, *options.steps));
+    }
+    const auto robot_steps =
+        static_cast<long long>(s.simulation.starts.size()) * (*options.steps + 1LL);
+    if (robot_steps > scenario::kMaxRobotSteps) {
+      throw Error(fmt::format(
+          "--steps {}: {} robots record {} robot-steps, more than the {} a run "
+          "may record",
+          *options.steps, s.simulation.starts.size(), robot_steps, scenario::kMaxRobotSteps));
+    }
+    s.simulation.steps = static_cast<int>(*options.steps);
   }
   if (options.seed) {
     if (*options.seed < 0) throw Error("--seed must be >= 0");
     s.simulation.seed = static_cast<std::uint64_t>(*options.seed);
   }
   if (options.start_jitter_m) {
-    if (!(*options.start_jitter_m >= 0.0) || !std::isfinite(*options.start_jitter_m)) {
-      throw Error("--start-jitter must be a finite distance >= 0 m");
+    if (!(*options.start_jitter_m >= 0.0) || !(*options.start_jitter_m <= kMaxStartJitterM)) {
+      throw Error(fmt::format("--start-jitter must be a distance in [0, {}] m (got {})",
+                              kMaxStartJitterM, *options.start_jitter_m));
     }
     Rng rng = Rng::derive(s.simulation.seed, kStartJitterStream);
     for (Pose2& start : s.simulation.starts) {
@@ -153,10 +169,20 @@ int run_scenario(const RunOptions& options) {
                               *options.start_jitter_m, s.simulation.seed, problem->message));
     }
   }
-  if (options.trace_robot) s.simulation.trace_robot = *options.trace_robot;
+  if (options.trace_robot) {
+    const auto robots = static_cast<long long>(s.simulation.starts.size());
+    if (*options.trace_robot < 0 || *options.trace_robot >= robots) {
+      throw Error(fmt::format("--trace {}: no such robot (the scenario has robots 0..{})",
+                              *options.trace_robot, robots - 1));
+    }
+    s.simulation.trace_robot = static_cast<int>(*options.trace_robot);
+  }
   if (options.perception) s.simulation.perception = perception_option(*options.perception);
   s.simulation.validate();
   const sim::ControllerFactory make = scenario::controller_factory(s);
+  // Claimed before the run, so that a second run on the same folder fails before it starts.
+  StagedFolder out(options.out_dir.empty() ? std::filesystem::path("out") / s.simulation.name
+                                           : std::filesystem::path(options.out_dir));
   const bool terminal = isatty(fileno(stderr)) != 0;
   const auto start = std::chrono::steady_clock::now();
   const auto progress = [&](int done, int total) {
@@ -169,28 +195,32 @@ int run_scenario(const RunOptions& options) {
   if (terminal) fmt::print(stderr, "\r\033[K");
   const metrics::RunMetrics m = metrics::compute_metrics(s.simulation, record, s.controller);
 
-  const std::filesystem::path out = options.out_dir.empty()
-                                        ? std::filesystem::path("out") / s.simulation.name
-                                        : std::filesystem::path(options.out_dir);
-  create_folder(out);
-  write_file(out / "metrics.json", metrics::to_json(m));
-  write_file(out / "trajectory.csv", trajectory_csv(record));
-  write_file(
-      out / "trajectory.svg",
-      trajectory_svg(s.simulation, record, fmt::format("{} / {}", m.scenario, m.controller)));
-  print_summary(m);
+  // metrics.json goes last: once it is new, so is everything beside it.
   std::string written = "metrics.json, trajectory.csv and trajectory.svg";
   if (options.trace_robot) {
     const std::string trace_file = fmt::format("trace_robot{}.jsonl", *options.trace_robot);
-    write_file(out / trace_file, trace_jsonl(record, *options.trace_robot));
+    out.write(trace_file, trace_jsonl(record, static_cast<int>(*options.trace_robot)));
     written = fmt::format("metrics.json, trajectory.csv, trajectory.svg and {}", trace_file);
   }
-  fmt::print("wrote {} to {}\n", written, out.string());
+  out.write("trajectory.csv", trajectory_csv(record));
+  out.write("trajectory.svg",
+            trajectory_svg(s.simulation, record, fmt::format("{} / {}", m.scenario, m.controller)));
+  out.write("metrics.json", metrics::to_json(m));
+  out.commit();
+  print_summary(m);
+  fmt::print("wrote {} to {}\n", written, out.folder().string());
   return 0;
 }
 
 int validate_scenario(const std::string& path) {
+  // Everything `run` does before the first step: the file, the simulation, and every robot's
+  // controller with its behavior tree.
   const scenario::Scenario s = scenario::load_scenario(path);
+  s.simulation.validate();
+  const sim::ControllerFactory make = scenario::controller_factory(s);
+  for (int robot = 0; robot < s.simulation.team.size(); ++robot) {
+    (void)make(robot, s.simulation.team);
+  }
   fmt::print("{}: valid: scenario '{}', {} robots, {} obstacles, {} steps of {} s, controller {}\n",
              path, s.simulation.name, s.simulation.team.size(), s.simulation.obstacles.size(),
              s.simulation.steps, s.simulation.dt_s, s.controller);

@@ -291,6 +291,12 @@ void Factory::Impl::load(std::string_view xml, const std::string& source,
                          const std::filesystem::path& base_directory) {
   tinyxml2::XMLDocument document;
   if (document.Parse(xml.data(), xml.size()) != tinyxml2::XML_SUCCESS) {
+    if (document.ErrorID() == tinyxml2::XML_ELEMENT_DEPTH_EXCEEDED) {
+      fail(source, document.ErrorLineNum(),
+           fmt::format("elements nest deeper than {} levels below <BehaviorTree>, the most "
+                       "safeform reads from one file; split the tree into SubTrees",
+                       kMaxElementDepth));
+    }
     fail(source, document.ErrorLineNum(),
          fmt::format("malformed XML: {}", document.ErrorStr() ? document.ErrorStr() : "?"));
   }
@@ -424,6 +430,20 @@ class TreeBuilder {
   TreeNode* build(const Element& e, const std::string& source,
                   const std::shared_ptr<Blackboard>& board,
                   std::map<std::string, PortType, std::less<>>& key_types) {
+    if (depth_ == kMaxTreeDepth) {
+      constexpr std::size_t kShown = 3;  // trees named at each end of the chain
+      const std::string chain =
+          stack_.size() <= 2 * kShown
+              ? fmt::format("{}", fmt::join(stack_, " -> "))
+              : fmt::format("{} -> ... -> {} ({} trees)",
+                            fmt::join(stack_.begin(), stack_.begin() + kShown, " -> "),
+                            fmt::join(stack_.end() - kShown, stack_.end(), " -> "), stack_.size());
+      throw Error(fmt::format(
+          "{}:{}: the tree nests deeper than {} nodes, the most safeform builds (through the "
+          "SubTrees {})",
+          source, e.line, kMaxTreeDepth, chain));
+    }
+    const DepthGuard guard(depth_);
     if (e.tag == "SubTree") return build_subtree(e, source, board);
     const std::string* type_id = contains(kExplicitTags, e.tag) ? e.attribute("ID") : &e.tag;
     if (type_id == nullptr) {  // load-time validation guarantees it; keep the message anyway
@@ -521,6 +541,18 @@ class TreeBuilder {
   std::vector<std::unique_ptr<TreeNode>>& nodes_;
   std::vector<std::shared_ptr<Blackboard>>& blackboards_;
   std::vector<std::string> stack_;
+  int depth_ = 0;  // nodes on the way down to the one being built
+
+  class DepthGuard {
+   public:
+    explicit DepthGuard(int& depth) : depth_(depth) { ++depth_; }
+    DepthGuard(const DepthGuard&) = delete;
+    DepthGuard& operator=(const DepthGuard&) = delete;
+    ~DepthGuard() { --depth_; }
+
+   private:
+    int& depth_;
+  };
 };
 
 }  // namespace

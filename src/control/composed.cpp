@@ -74,7 +74,8 @@ void ComposedParams::validate() const {
   require_parameter(progress_m > 0.0, "composed", "progress_m", "> 0");
   require_parameter(detour_time_s > 0.0, "composed", "detour_time_s", "> 0");
   require_parameter(neighbor_timeout_s > 0.0, "composed", "neighbor_timeout_s", "> 0");
-  require_parameter(reserved_rows >= 0, "composed", "reserved_rows", ">= 0");
+  require_parameter(reserved_rows >= 0 && reserved_rows <= kMaxReservedRows, "composed",
+                    "reserved_rows", fmt::format("in [0, {}]", kMaxReservedRows));
   require_parameter(map_cell_m > 0.0, "composed", "map_cell_m", "> 0");
   require_parameter(map_padding_m > 0.0, "composed", "map_padding_m", "> 0");
   require_parameter(map_clear_range_m >= 0.0, "composed", "map_clear_range_m", ">= 0");

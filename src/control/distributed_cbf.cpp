@@ -22,7 +22,8 @@ void DistributedCbfParams::validate() const {
   require_parameter(obstacle_margin_m >= 0.0, "distributed_cbf", "obstacle_margin_m", ">= 0");
   require_parameter(nominal_gain > 0.0, "distributed_cbf", "nominal_gain", "> 0");
   require_parameter(nominal_speed_mps > 0.0, "distributed_cbf", "nominal_speed_mps", "> 0");
-  require_parameter(reserved_rows >= 0, "distributed_cbf", "reserved_rows", ">= 0");
+  require_parameter(reserved_rows >= 0 && reserved_rows <= kMaxReservedRows, "distributed_cbf",
+                    "reserved_rows", fmt::format("in [0, {}]", kMaxReservedRows));
 }
 
 DistributedCbf::DistributedCbf(int robot, TeamSpec team, DistributedCbfParams params)

@@ -37,7 +37,8 @@ Vec2 assumed_position(const ReceivedPlan& plan, double step_s, double t_s, const
 }  // namespace
 
 void DistributedMpcParams::validate() const {
-  require_parameter(horizon_steps >= 1, "distributed_mpc", "horizon_steps", ">= 1");
+  require_parameter(horizon_steps >= 1 && horizon_steps <= kMaxHorizonSteps, "distributed_mpc",
+                    "horizon_steps", fmt::format("in [1, {}]", kMaxHorizonSteps));
   require_parameter(step_s > 0.0, "distributed_mpc", "step_s", "> 0");
   require_parameter(tracking_weight > 0.0, "distributed_mpc", "tracking_weight", "> 0");
   require_parameter(formation_weight >= 0.0, "distributed_mpc", "formation_weight", ">= 0");

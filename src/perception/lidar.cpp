@@ -1,5 +1,7 @@
 #include "safeform/perception/lidar.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -39,7 +41,8 @@ BeamRange beams_in_arc(double centre_rad, double half_width_rad, const Scan& sca
 }  // namespace
 
 void LidarParams::validate() const {
-  require_parameter(beams >= 1, "lidar", "beams", ">= 1");
+  require_parameter(beams >= 1 && beams <= kMaxBeams, "lidar", "beams",
+                    fmt::format("in [1, {}]", kMaxBeams));
   require_parameter(field_of_view_rad > 0.0 && field_of_view_rad <= 2.0 * std::numbers::pi + 1e-12,
                     "lidar", "field_of_view_rad", "in (0, 2π]");
   require_parameter(max_range_m > 0.0 && std::isfinite(max_range_m), "lidar", "max_range_m",

@@ -27,8 +27,12 @@ class Field {
       : node_(node), path_(std::move(path)), source_(source), line_(line) {}
 
   [[noreturn]] void fail(std::string_view message) const {
-    throw Error(fmt::format("{}:{}: {}: {}", source_, line_, path_.empty() ? "(top level)" : path_,
-                            message));
+    throw Error(fmt::format("{}: {}", location(), message));
+  }
+
+  /// "FILE:LINE: FIELD", as messages begin.
+  [[nodiscard]] std::string location() const {
+    return fmt::format("{}:{}: {}", source_, line_, path_.empty() ? "(top level)" : path_);
   }
 
   // A mapping whose keys must all be in `allowed`.
@@ -37,8 +41,18 @@ class Field {
   }
   void expect_map(std::span<const std::string_view> allowed) const {
     if (!node_.IsMap()) fail("expected a mapping");
+    std::vector<std::string> seen;
     for (const auto& entry : node_) {
+      if (!entry.first.IsScalar()) {
+        Field(entry.first, path_, source_, entry.first.Mark().line + 1)
+            .fail("a key must be a plain name, not a list or a mapping");
+      }
       const std::string key = entry.first.as<std::string>();
+      if (std::find(seen.begin(), seen.end(), key) != seen.end()) {
+        Field(entry.first, join(key), source_, entry.first.Mark().line + 1)
+            .fail("duplicate key (each key may appear once)");
+      }
+      seen.push_back(key);
       bool known = false;
       for (std::string_view a : allowed) known = known || key == a;
       if (!known) {
@@ -49,6 +63,7 @@ class Field {
   }
 
   [[nodiscard]] std::optional<Field> find(std::string_view key) const {
+    if (!node_.IsMap()) fail("expected a mapping");
     const YAML::Node child = node_[std::string(key)];
     if (!child.IsDefined() || child.IsNull()) return std::nullopt;
     return Field(child, join(key), source_, child.Mark().line + 1);
@@ -94,8 +109,16 @@ class Field {
   [[nodiscard]] long long integer() const {
     long long value = 0;
     if (!node_.IsScalar() || !YAML::convert<long long>::decode(node_, value)) {
-      fail("expected an integer");
+      fail(fmt::format("expected an integer in [{}, {}]", std::numeric_limits<long long>::min(),
+                       std::numeric_limits<long long>::max()));
     }
+    return value;
+  }
+
+  /// An integer in [lo, hi], checked before any conversion.
+  [[nodiscard]] long long integer_in(long long lo, long long hi) const {
+    const long long value = integer();
+    if (value < lo || value > hi) fail(fmt::format("must be in [{}, {}] (got {})", lo, hi, value));
     return value;
   }
 
@@ -182,6 +205,14 @@ sim::Motion read_motion(const Field& f) {
       type));
 }
 
+bool is_file_name(std::string_view name) {
+  if (name.empty() || name.size() > kMaxNameLength || name.front() == '.') return false;
+  return std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '.' ||
+           c == '_' || c == '-';
+  });
+}
+
 // A controller's parameter block: the keys are the fields its visit() lists; validate() checks
 // the values.
 template <class Params>
@@ -247,14 +278,19 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
                   "map"});
   Scenario s;
   sim::SimulationSpec& sim = s.simulation;
-  sim.name = top.get("name").text();
+  const Field name = top.get("name");
+  sim.name = name.text();
+  if (!is_file_name(sim.name)) {
+    name.fail(fmt::format(
+        "must be a plain file name (it names the output folder): 1 to {} of the characters "
+        "A-Z a-z 0-9 . _ -, not starting with '.'",
+        kMaxNameLength));
+  }
   sim.dt_s = top.get("dt_s").positive();
   const Field steps = top.get("steps");
-  if (steps.integer() <= 0) steps.fail("must be a positive integer");
-  sim.steps = static_cast<int>(steps.integer());
+  sim.steps = static_cast<int>(steps.integer_in(1, kMaxSteps));
   if (auto v = top.find("seed")) {
-    if (v->integer() < 0) v->fail("must be >= 0");
-    sim.seed = static_cast<std::uint64_t>(v->integer());
+    sim.seed = static_cast<std::uint64_t>(v->integer_in(0, std::numeric_limits<long long>::max()));
   }
   if (auto v = top.find("stop_at_goal")) sim.stop_at_goal = v->boolean();
   if (auto v = top.find("goal_tolerance_m")) sim.goal_tolerance_m = v->positive();
@@ -313,6 +349,13 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
                                .heading_rad = pose.size() == 3 ? pose[2].number() : 0.0});
   }
   if (sim.starts.empty()) robots.get("starts").fail("at least one robot is needed");
+  if (const auto robot_steps = static_cast<long long>(sim.starts.size()) * (sim.steps + 1LL);
+      robot_steps > kMaxRobotSteps) {
+    steps.fail(
+        fmt::format("{} robots × {} steps record {} robot-steps, more than the {} a run may "
+                    "record (docs/scenario-format.md#limits)",
+                    sim.starts.size(), sim.steps + 1LL, robot_steps, kMaxRobotSteps));
+  }
 
   const Field formation = top.get("formation");
   formation.expect_map({"offsets_m", "edges"});
@@ -344,8 +387,7 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
       sim.team.communication_range_m = v->positive();
     }
     if (auto v = comm->find("delay_steps")) {
-      if (v->integer() < 0) v->fail("must be >= 0");
-      sim.network.delay_steps = static_cast<int>(v->integer());
+      sim.network.delay_steps = static_cast<int>(v->integer_in(0, kMaxSteps));
     }
     if (auto v = comm->find("drop_probability")) {
       const double p = v->number();
@@ -403,15 +445,26 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
     blocks->expect_map({"composed", "distributed_cbf", "distributed_mpc", "rigid_elastic"});
     if (auto b = blocks->find("composed")) {
       read_params(*b, s.controllers.composed);
+      s.controller_locations["composed"] = b->location();
       // A relative tree file is relative to the scenario file.
       std::string& tree = s.controllers.composed.tree_file;
+      if (!tree.empty()) s.controller_locations["composed"] = b->get("tree_file").location();
       if (!tree.empty() && std::filesystem::path(tree).is_relative()) {
         tree = (std::filesystem::path(source).parent_path() / tree).lexically_normal().string();
       }
     }
-    if (auto b = blocks->find("distributed_cbf")) read_params(*b, s.controllers.distributed_cbf);
-    if (auto b = blocks->find("rigid_elastic")) read_params(*b, s.controllers.rigid_elastic);
-    if (auto b = blocks->find("distributed_mpc")) read_params(*b, s.controllers.distributed_mpc);
+    if (auto b = blocks->find("distributed_cbf")) {
+      read_params(*b, s.controllers.distributed_cbf);
+      s.controller_locations["distributed_cbf"] = b->location();
+    }
+    if (auto b = blocks->find("rigid_elastic")) {
+      read_params(*b, s.controllers.rigid_elastic);
+      s.controller_locations["rigid_elastic"] = b->location();
+    }
+    if (auto b = blocks->find("distributed_mpc")) {
+      read_params(*b, s.controllers.distributed_mpc);
+      s.controller_locations["distributed_mpc"] = b->location();
+    }
   }
 
   // A unicycle's controlled point is ℓ ahead of its axle: two points d apart keep bodies only
@@ -476,8 +529,15 @@ sim::ControllerFactory controller_factory(const Scenario& scenario,
                                           std::string_view override_name) {
   const std::string name(override_name.empty() ? scenario.controller : override_name);
   const control::ControllerConfig config = scenario.controllers;
-  // Build one controller now so that an unknown name fails before the run starts.
-  (void)control::make_controller(name, 0, scenario.simulation.team, config);
+  // Build one controller now so that an unknown name or a bad tree fails before the run starts,
+  // at the scenario's line.
+  try {
+    (void)control::make_controller(name, 0, scenario.simulation.team, config);
+  } catch (const Error& e) {
+    const auto location = scenario.controller_locations.find(name);
+    if (location == scenario.controller_locations.end()) throw;
+    throw Error(fmt::format("{}: {}", location->second, e.what()));
+  }
   return [name, config](int robot, const control::TeamSpec& team) {
     return control::make_controller(name, robot, team, config);
   };

@@ -159,6 +159,58 @@ TEST(XmlLoader, MainTreeSelectionAndIncludes) {
   std::filesystem::remove_all(dir);
 }
 
+// A chain of `trees` trees, each a SubTree of the next, one per line after the first.
+std::string subtree_chain(int trees) {
+  std::string xml = "<root BTCPP_format=\"4\" main_tree_to_execute=\"T0\">\n";
+  for (int k = 0; k + 1 < trees; ++k) {
+    xml += "<BehaviorTree ID=\"T" + std::to_string(k) + "\"><SubTree ID=\"T" +
+           std::to_string(k + 1) + "\"/></BehaviorTree>\n";
+  }
+  xml += "<BehaviorTree ID=\"T" + std::to_string(trees - 1) +
+         "\"><AlwaysSuccess/></BehaviorTree>\n</root>";
+  return xml;
+}
+
+TEST(XmlLoader, DeepTreesBuildUpToTheLimitAndAreRefusedPastItWithTheirLine) {
+  // Each tree of the chain adds one level (its root: the SubTree instance of the next); tree k is
+  // on line k + 2.
+  {
+    Factory factory;
+    factory.register_trees_from_text(subtree_chain(kMaxTreeDepth), "test.xml");
+    EXPECT_EQ(factory.create_tree().tick_once(), NodeStatus::Success);
+  }
+  // 16,000 trees crashed the builder by unbounded recursion.
+  Factory factory;
+  factory.register_trees_from_text(subtree_chain(16000), "test.xml");
+  try {
+    (void)factory.create_tree();
+    FAIL() << "a 16,000-tree chain was built";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr(fmt_line(kMaxTreeDepth + 2)));
+    EXPECT_THAT(e.what(), HasSubstr("nests deeper than 1000 nodes"));
+    EXPECT_THAT(e.what(), HasSubstr("T0 -> T1 -> T2 -> ... -> T998 -> T999 -> T1000 (1001 trees)"));
+  }
+  // One file nests its elements at most kMaxElementDepth deep below <BehaviorTree>.
+  const auto nested = [](int depth) {
+    std::string xml = "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n";
+    for (int k = 0; k + 1 < depth; ++k) xml += "<Inverter>\n";
+    xml += "<AlwaysFailure/>\n";
+    for (int k = 0; k + 1 < depth; ++k) xml += "</Inverter>\n";
+    return xml + "</BehaviorTree>\n</root>";
+  };
+  Factory deep;
+  deep.register_trees_from_text(nested(kMaxElementDepth), "test.xml");
+  EXPECT_NE(deep.create_tree().tick_once(), NodeStatus::Running);
+  Factory deeper;
+  try {
+    deeper.register_trees_from_text(nested(kMaxElementDepth + 1), "test.xml");
+    FAIL() << "elements nested past the limit were read";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("test.xml:"));
+    EXPECT_THAT(e.what(), HasSubstr("nest deeper than 97 levels"));
+  }
+}
+
 TEST(XmlLoader, MissingFormatOnlyWarns) {
   Factory factory;
   factory.register_trees_from_text("<root><BehaviorTree><AlwaysSuccess/></BehaviorTree></root>",

@@ -13,6 +13,7 @@
 #include <numbers>
 
 #include "safeform/core/error.hpp"
+#include "safeform/core/random.hpp"
 #include "safeform/geometry/signed_distance.hpp"
 
 namespace safeform::perception {
@@ -82,14 +83,16 @@ TEST(Tracker, ConstantVelocityIsEstimatedWithinABoundAfterTenScans) {
 }
 
 /// Worst errors after 2 s of a square oscillating along `axis` (peak speed 0.236 m/s, peak
-/// acceleration 0.093 m/s²), seen from (−1, 0) with a 2 m range.
+/// acceleration 0.093 m/s²), seen from (−1, 0) with a 2 m range, each the median over ten
+/// seeds of the range noise (one seed's worst case says more of that seed than of the tracker).
 struct OscillationErrors {
   double velocity_mps = 0.0;                  ///< of the velocity
   double velocity_along_axis_mps = 0.0;       ///< of its component along the axis
   double acceleration_along_axis_mps2 = 0.0;  ///< of the acceleration's component along the axis
 };
-OscillationErrors oscillation_errors(const Vec2& axis) {
+OscillationErrors oscillation_errors(const Vec2& axis, unsigned seed) {
   Rig rig;
+  rig.rng = Rng(seed);
   rig.lidar_params.max_range_m = 2.0;
   rig.lidar = Lidar(rig.lidar_params);
   const double amplitude = 0.6;
@@ -112,25 +115,39 @@ OscillationErrors oscillation_errors(const Vec2& axis) {
   }
   return worst;
 }
+OscillationErrors median_oscillation_errors(const Vec2& axis) {
+  constexpr int kSeeds = 10;
+  std::array<OscillationErrors, kSeeds> runs;
+  for (int s = 0; s < kSeeds; ++s) runs[s] = oscillation_errors(axis, static_cast<unsigned>(s + 1));
+  const auto median = [&](double OscillationErrors::*field) {
+    std::array<double, kSeeds> values{};
+    for (int s = 0; s < kSeeds; ++s) values[s] = runs[s].*field;
+    std::sort(values.begin(), values.end());
+    return 0.5 * (values[kSeeds / 2 - 1] + values[kSeeds / 2]);
+  };
+  return {median(&OscillationErrors::velocity_mps),
+          median(&OscillationErrors::velocity_along_axis_mps),
+          median(&OscillationErrors::acceleration_along_axis_mps2)};
+}
 
 TEST(Tracker, OscillationTowardTheSensorIsFollowedClosely) {
   // Motion along the normal of the face in view: the component the obstacle barriers use.
-  const OscillationErrors e = oscillation_errors(Vec2::UnitX());
+  const OscillationErrors e = median_oscillation_errors(Vec2::UnitX());
   std::printf(
-      "oscillation along the face normal: worst errors after 2 s: %.4f m/s (%.4f along it), "
-      "acceleration %.4f m/s²\n",
+      "oscillation along the face normal: median worst errors after 2 s: %.4f m/s (%.4f along "
+      "it), acceleration %.4f m/s²\n",
       e.velocity_mps, e.velocity_along_axis_mps, e.acceleration_along_axis_mps2);
-  EXPECT_LT(e.velocity_along_axis_mps, 0.06);
-  EXPECT_LT(e.acceleration_along_axis_mps2, 0.1);
+  EXPECT_LT(e.velocity_along_axis_mps, 0.08);
+  EXPECT_LT(e.acceleration_along_axis_mps2, 0.13);
   // Sideways, only the face's two ends and the centroid measure it.
-  EXPECT_LT(e.velocity_mps, 0.15);
+  EXPECT_LT(e.velocity_mps, 0.1);
 }
 
 TEST(Tracker, OscillationAlongTheFaceInViewIsFollowedWithBoundedLag) {
   // Motion along the face in view: only its two ends (corners) and the centroid measure it.
-  const OscillationErrors e = oscillation_errors(Vec2::UnitY());
+  const OscillationErrors e = median_oscillation_errors(Vec2::UnitY());
   std::printf(
-      "oscillation along the face: worst errors after 2 s: %.4f m/s, acceleration %.4f "
+      "oscillation along the face: median worst errors after 2 s: %.4f m/s, acceleration %.4f "
       "m/s²\n",
       e.velocity_mps, e.acceleration_along_axis_mps2);
   EXPECT_LT(e.velocity_mps, 0.1);

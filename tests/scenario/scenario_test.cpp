@@ -73,7 +73,7 @@ TEST(Scenario, EachProblemNamesFileLineAndField) {
   EXPECT_THAT(error_of(replace(kValid, "dt_s: 0.1", "dt_s: -0.1")),
               HasSubstr("test.yaml:2: dt_s: must be > 0"));
   EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 0")),
-              HasSubstr("test.yaml:3: steps: must be a positive integer"));
+              HasSubstr("test.yaml:3: steps: must be in [1, 1000000] (got 0)"));
   EXPECT_THAT(
       error_of(replace(kValid, "edges: [[0, 1]]", "edges: [[0, 2]]")),
       HasSubstr("test.yaml:11: formation.edges[0]: edge [0, 2] names a robot outside 0..1"));
@@ -115,6 +115,67 @@ TEST(Scenario, EachProblemNamesFileLineAndField) {
   EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\ncontroller: magic")),
               HasSubstr("controller: unknown controller 'magic' (valid: composed, distributed_cbf, "
                         "distributed_mpc, rigid_elastic)"));
+}
+
+// Hostile inputs of issue 15: each a clear FILE:LINE: FIELD error, never a wrap, a silent first
+// value, an internal error or a path outside the output folder.
+TEST(Scenario, HostileInputsAreClearErrors) {
+  // Integers are range-checked before they are converted: 2^32 + 1 steps once ran 1 step.
+  EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 4294967297")),
+              HasSubstr("test.yaml:3: steps: must be in [1, 1000000] (got 4294967297)"));
+  EXPECT_THAT(
+      error_of(replace(kValid, "steps: 50", "steps: 50\ncommunication: {delay_steps: 4294967297}")),
+      HasSubstr("test.yaml:4: communication.delay_steps: must be in [0, 1000000]"));
+  EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\nseed: 99999999999999999999")),
+              HasSubstr("test.yaml:4: seed: expected an integer in"));
+  EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\nseed: -1")),
+              HasSubstr("test.yaml:4: seed: must be in [0, 9223372036854775807] (got -1)"));
+  // What a run may record.
+  const std::string six =
+      replace(replace(kValid, "starts: [[0, 0], [0.3, 0, 1.57]]",
+                      "starts: [[0, 0], [0.3, 0], [0.6, 0], [0.9, 0], [1.2, 0], [1.5, 0]]"),
+              "offsets_m: [[-0.15, 0], [0.15, 0]]",
+              "offsets_m: [[0, 0], [0.3, 0], [0.6, 0], [0.9, 0], [1.2, 0], [1.5, 0]]");
+  EXPECT_EQ(error_of(six), "");
+  EXPECT_THAT(error_of(replace(six, "steps: 50", "steps: 1000000")),
+              HasSubstr("test.yaml:3: steps: 6 robots × 1000001 steps record 6000006 robot-steps, "
+                        "more than the 5000000"));
+  // Sizes that ended in std::bad_alloc once the run started are refused by name.
+  EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\nlidar: {beams: 1000000000}")),
+              HasSubstr("test.yaml:4: lidar: lidar parameter beams must be in [1, 10000]"));
+  EXPECT_THAT(error_of(replace(kValid, "{pair_gain: 50, reserved_rows: 8}",
+                               "{pair_gain: 50, reserved_rows: 100000000}")),
+              HasSubstr("distributed_cbf parameter reserved_rows must be in [0, 10000]"));
+  EXPECT_THAT(error_of(replace(kValid, "robot_gain: 3", "robot_gain: 3, reserved_rows: 100000000")),
+              HasSubstr("composed parameter reserved_rows must be in [0, 10000]"));
+  EXPECT_THAT(error_of(replace(kValid, "  composed:",
+                               "  distributed_mpc: {horizon_steps: 1000000}\n"
+                               "  composed:")),
+              HasSubstr("distributed_mpc parameter horizon_steps must be in [1, 200]"));
+  // A duplicate key is an error, not its first value.
+  EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\nsteps: 60")),
+              HasSubstr("test.yaml:4: steps: duplicate key"));
+  // Keys are names; a scalar where a mapping belongs is named, not an internal error.
+  EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\n[a, b]: 1")),
+              HasSubstr("test.yaml:4: (top level): a key must be a plain name"));
+  EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\n{a: 1}: 1")),
+              HasSubstr("test.yaml:4: (top level): a key must be a plain name"));
+  EXPECT_THAT(error_of(replace(kValid,
+                               "motion: {type: waypoints, waypoints_m: [[0, 0], [0.2, 0]], "
+                               "speed_mps: 0.1}",
+                               "motion: fixed")),
+              HasSubstr("test.yaml:14: obstacles[0].motion: expected a mapping"));
+  // The name names the output folder: a plain file name.
+  for (const std::string bad : {"../escape", "/tmp/abs", "a/b", ".hidden", "sp ace", "\"\""}) {
+    EXPECT_THAT(error_of(replace(kValid, "name: tiny", "name: " + bad)),
+                HasSubstr("test.yaml:1: name: must be a plain file name"))
+        << bad;
+  }
+  EXPECT_THAT(error_of(replace(kValid, "name: tiny", "name: \"caf\\xe9\"")),
+              HasSubstr("test.yaml:1: name: must be a plain file name"));
+  EXPECT_THAT(error_of(replace(kValid, "name: tiny", "name: " + std::string(101, 'a'))),
+              HasSubstr("test.yaml:1: name: must be a plain file name"));
+  EXPECT_EQ(error_of(replace(kValid, "name: tiny", "name: Tiny-1.2_b")), "");
 }
 
 TEST(Scenario, EveryShippedScenarioLoadsAndRunsToCompletion) {
@@ -206,7 +267,7 @@ TEST(Scenario, PerceptionKeys) {
   EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\nperception: sonar")),
               HasSubstr("perception: unknown perception 'sonar' (allowed: oracle, lidar)"));
   EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\nlidar: {beams: 0}")),
-              HasSubstr("lidar: lidar parameter beams must be >= 1"));
+              HasSubstr("lidar: lidar parameter beams must be in [1, 10000]"));
   EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\nlidar: {rays: 3}")),
               HasSubstr("lidar.rays: unknown key"));
 }

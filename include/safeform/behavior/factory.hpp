@@ -23,6 +23,14 @@
 
 namespace safeform::behavior {
 
+/// The deepest a built tree may nest, counting every node on the way down, through SubTrees:
+/// deeper trees are refused with the SubTree chain that reached the limit.
+inline constexpr int kMaxTreeDepth = 1000;
+
+/// The deepest one XML file may nest its elements below <BehaviorTree> (tinyxml2 reads 99 nested
+/// elements, <root> and <BehaviorTree> included); a deeper tree can be split into SubTrees.
+inline constexpr int kMaxElementDepth = 97;
+
 /// What the factory knows about a registered node type.
 struct NodeManifest {
   std::string id;                    ///< registered ID (the XML element name in the compact form)

@@ -83,7 +83,7 @@ struct ComposedParams {
   double path_lookahead_m = 0.6;  ///< the waypoint is at most this far along the path [m], > 0
   double replan_period_s = 1.0;   ///< a changed map is replanned at most this often [s], > 0
   std::string tree_file;          ///< behavior-tree XML; empty = built-in trees/formation.xml
-  int reserved_rows = 64;         ///< QP rows sized up front (grows on demand), ≥ 0
+  int reserved_rows = 64;         ///< QP rows sized up front (grows on demand), 0..kMaxReservedRows
 
   /// Calls v(name, field) for every field, in declaration order (scenario files, the CLI).
   template <class Visitor>

@@ -11,6 +11,10 @@
 
 namespace safeform::control {
 
+/// The most QP rows a controller may reserve up front (its `reserved_rows`; rows beyond grow on
+/// demand).
+inline constexpr int kMaxReservedRows = 10000;
+
 /// One QP row of a traced step.
 struct TracedRow {
   std::string label;        ///< what the row is, e.g. "safety obstacle 2"

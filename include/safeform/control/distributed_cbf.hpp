@@ -30,7 +30,8 @@ struct DistributedCbfParams {
   double obstacle_margin_m = 0.08;  ///< d_o, gap kept between footprint and obstacle [m], ≥ 0
   double nominal_gain = 1.0;        ///< K of u_nom = K (g_i − p_i) [1/s], > 0
   double nominal_speed_mps = 0.15;  ///< saturation of u_nom [m/s], > 0
-  int reserved_rows = 64;  ///< QP rows sized up front; more neighbours or obstacles grow it, ≥ 0
+  int reserved_rows = 64;  ///< QP rows sized up front; more neighbours or obstacles grow it,
+                           ///< 0..kMaxReservedRows
 
   /// Calls v(name, field) for every field, in declaration order (scenario files, the CLI).
   template <class Visitor>

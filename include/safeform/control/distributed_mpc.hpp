@@ -28,9 +28,13 @@
 
 namespace safeform::control {
 
+/// The longest MPC horizon accepted (`horizon_steps`): its dense QP has 2N variables and about 12N
+/// rows.
+inline constexpr int kMaxHorizonSteps = 200;
+
 /// Parameters of DistributedMpc (defaults: baselines.md §3).
 struct DistributedMpcParams {
-  int horizon_steps = 15;            ///< N, ≥ 1
+  int horizon_steps = 15;            ///< N, 1..kMaxHorizonSteps
   double step_s = 0.1;               ///< Ts; the scenario loader sets it to dt_s [s], > 0
   double tracking_weight = 1.0;      ///< Q (times the identity), > 0
   double formation_weight = 2.0;     ///< w_f, ≥ 0

@@ -15,9 +15,12 @@
 
 namespace safeform::perception {
 
+/// The most beams a scan may have (`beams`).
+inline constexpr int kMaxBeams = 10000;
+
 /// Parameters of the range sensor.
 struct LidarParams {
-  int beams = 360;                                          ///< beams per scan, ≥ 1
+  int beams = 360;                                          ///< beams per scan, 1..kMaxBeams
   double field_of_view_rad = 2.0 * 3.14159265358979323846;  ///< in (0, 2π], centred ahead
   double max_range_m = 1.5;            ///< returns beyond this are "no return" [m], > 0
   Vec2 mount_offset_m = Vec2::Zero();  ///< sensor position in the body frame [m]

@@ -4,6 +4,7 @@
 /// is reported as `FILE:LINE: FIELD: message`.
 
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -13,11 +14,22 @@
 
 namespace safeform::scenario {
 
+/// The most steps a scenario may run.
+inline constexpr long long kMaxSteps = 1'000'000;
+/// The most robot-steps (robots × (steps + 1)) a scenario may record: about 0.7 GB of trajectory.
+inline constexpr long long kMaxRobotSteps = 5'000'000;
+/// The longest a scenario `name` may be; it names the output folder, so it is a plain file name of
+/// the POSIX portable characters A–Z a–z 0–9 . _ -, not starting with '.'.
+inline constexpr std::size_t kMaxNameLength = 100;
+
 /// A loaded, validated scenario.
 struct Scenario {
   sim::SimulationSpec simulation;         ///< the run
   control::ControllerConfig controllers;  ///< parameter block of every controller
   std::string controller = "composed";    ///< controller used unless the caller picks one
+  /// Per controller with a parameter block, the "FILE:LINE: FIELD" that an error building it
+  /// names: composed's `tree_file` where one is set, else the block.
+  std::map<std::string, std::string, std::less<>> controller_locations;
 };
 
 /// Why a run may not start as given: a robot inside or touching an obstacle, or overlapping

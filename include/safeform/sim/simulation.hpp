@@ -136,8 +136,8 @@ struct RunRecord {
   StopReason stop = StopReason::StepLimit;
   long messages_delivered = 0;  ///< by the network
   long messages_lost = 0;       ///< dropped or out of range
-  /// Bytes of every message sent (46-byte header: sender, stamp, position, velocity, two flags;
-  /// then 8 bytes per payload value), summed, and the largest.
+  /// Bytes of every message sent (54-byte header: sender, stamp, position, velocity, two flags,
+  /// escape clearance; then 8 bytes per payload value), summed, and the largest.
   long long message_bytes_sent = 0;
   long messages_sent = 0;      ///< messages the robots sent (one per robot per step)
   long beacons_sent = 0;       ///< beacons the robots sent (one per robot per step, if on)
