@@ -2,7 +2,7 @@ find_package(Threads REQUIRED)
 
 # One library per module; see docs/architecture.md for the layering (checked by scripts/check-layering).
 safeform_add_module(core
-  SOURCES core/angles.cpp core/random.cpp core/parallel.cpp
+  SOURCES core/angles.cpp core/random.cpp core/parallel.cpp core/text_file.cpp
   PUBLIC_DEPS Eigen3::Eigen
   PRIVATE_DEPS Threads::Threads)
 

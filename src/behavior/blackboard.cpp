@@ -4,6 +4,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <type_traits>
 
 #include "safeform/core/error.hpp"
 
@@ -25,12 +26,16 @@ PortType type_of(const PortValue& value) {
 
 namespace {
 
-/// The whole of `text` as a number of type T, or nullopt.
+/// The whole of `text` as a number of type T, or nullopt (nan is no port value; inf is, as in
+/// "never").
 template <class T>
 std::optional<PortValue> parse_number(std::string_view text) {
   T value{};
   const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
   if (error != std::errc() || end != text.data() + text.size() || text.empty()) return std::nullopt;
+  if constexpr (std::is_floating_point_v<T>) {
+    if (std::isnan(value)) return std::nullopt;
+  }
   return value;
 }
 

@@ -6,11 +6,10 @@
 
 #include <algorithm>
 #include <array>
-#include <fstream>
-#include <sstream>
 #include <utility>
 
 #include "builtin_nodes.hpp"
+#include "safeform/core/text_file.hpp"
 
 namespace safeform::behavior {
 namespace {
@@ -78,14 +77,6 @@ std::optional<std::string> blackboard_key(std::string_view value, std::string_vi
   while (!key.empty() && key.back() == ' ') key.remove_suffix(1);
   if (key == "=") return std::string(port);
   return std::string(key);
-}
-
-std::string read_file(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw Error(fmt::format("{}: cannot read the file", file.string()));
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
 }
 
 [[noreturn]] void fail(const std::string& source, int line, std::string_view message) {
@@ -341,7 +332,7 @@ void Factory::Impl::load(std::string_view xml, const std::string& source,
         fail(source, c->GetLineNum(), fmt::format("<include path=\"{}\"> includes itself", path));
       }
       loading.push_back(std::filesystem::weakly_canonical(file));
-      load(read_file(file), file.string(), file.parent_path());
+      load(read_text_file(file), file.string(), file.parent_path());
       loading.pop_back();
       continue;
     }
@@ -394,7 +385,7 @@ void Factory::register_trees_from_text(std::string_view xml, const std::string& 
 void Factory::register_trees_from_file(const std::filesystem::path& file) {
   impl_->loading.push_back(std::filesystem::weakly_canonical(file));
   try {
-    impl_->load(read_file(file), file.string(), file.parent_path());
+    impl_->load(read_text_file(file), file.string(), file.parent_path());
   } catch (...) {
     impl_->loading.pop_back();
     throw;

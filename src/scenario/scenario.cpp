@@ -1,17 +1,17 @@
 #include "safeform/scenario/scenario.hpp"
 
 #include <fmt/format.h>
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
-#include <fstream>
 #include <initializer_list>
 #include <limits>
 #include <optional>
 #include <span>
-#include <sstream>
 
 #include "safeform/core/error.hpp"
+#include "safeform/core/text_file.hpp"
 #include "safeform/geometry/signed_distance.hpp"
 
 namespace safeform::scenario {
@@ -138,7 +138,16 @@ class Field {
   [[nodiscard]] Vec2 vec2() const {
     const std::vector<Field> xy = items();
     if (xy.size() != 2) fail("expected [x, y]");
-    return {xy[0].number(), xy[1].number()};
+    return {xy[0].coordinate(), xy[1].coordinate()};
+  }
+
+  /// A number within ±kMaxCoordinate (a position [m], a velocity [m/s] or a direction).
+  [[nodiscard]] double coordinate() const {
+    const double value = number();
+    if (!(std::abs(value) <= kMaxCoordinate)) {
+      fail(fmt::format("must be within ±{:g} (got {:g})", kMaxCoordinate, value));
+    }
+    return value;
   }
 
   [[nodiscard]] std::vector<Vec2> points() const {
@@ -167,8 +176,20 @@ void read_unicycle(const Field& f, sim::UnicycleParams& u) {
   if (auto v = f.find("max_wheel_speed_radps")) u.max_wheel_speed_radps = v->positive();
 }
 
-// Polygon validation messages carry no location: add it.
-geometry::Polygon read_polygon(const Field& f) {
+// Polygon validation messages carry no location: add it. `total_vertices` counts the vertices of
+// the scenario's polygons so far; both it and the polygon's own count are limited, which bounds
+// the work of the edge-pair self-intersection test (YAML aliases can repeat one large polygon).
+geometry::Polygon read_polygon(const Field& f, std::size_t& total_vertices) {
+  const std::size_t count = f.items().size();
+  if (count > kMaxPolygonVertices) {
+    f.fail(fmt::format("{} vertices, more than the {} a polygon may have", count,
+                       kMaxPolygonVertices));
+  }
+  total_vertices += count;
+  if (total_vertices > kMaxScenarioVertices) {
+    f.fail(fmt::format("the polygons so far have {} vertices, more than the {} a scenario may have",
+                       total_vertices, kMaxScenarioVertices));
+  }
   std::vector<Vec2> vertices = f.points();
   try {
     return geometry::Polygon(std::move(vertices));
@@ -189,7 +210,12 @@ sim::Motion read_motion(const Field& f) {
   }
   if (type == "waypoints") {
     f.expect_map({"type", "waypoints_m", "speed_mps"});
-    return sim::WaypointLoop{f.get("waypoints_m").points(), f.get("speed_mps").positive()};
+    const Field waypoints = f.get("waypoints_m");
+    if (waypoints.items().size() > kMaxPolygonVertices) {
+      waypoints.fail(
+          fmt::format("more than the {} waypoints a loop may have", kMaxPolygonVertices));
+    }
+    return sim::WaypointLoop{waypoints.points(), f.get("speed_mps").positive()};
   }
   if (type == "oscillation") {
     f.expect_map({"type", "axis", "amplitude_m", "period_s", "phase_rad"});
@@ -250,6 +276,9 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
   YAML::Node root;
   try {
     root = YAML::Load(std::string(yaml_text));
+  } catch (const YAML::DeepRecursion& e) {
+    throw Error(fmt::format("{}:{}: YAML nested {} levels deep, deeper than the YAML reader goes",
+                            source, e.mark.line + 1, e.depth()));
   } catch (const YAML::Exception& e) {
     throw Error(fmt::format("{}:{}: YAML syntax error: {}", source, e.mark.line + 1, e.msg));
   }
@@ -342,11 +371,15 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
   }
   if (auto v = robots.find("unicycle")) read_unicycle(*v, sim.unicycle);
   const std::vector<Field> starts = robots.get("starts").items();
+  if (starts.size() > kMaxRobots) {
+    robots.get("starts").fail(
+        fmt::format("{} robots, more than the {} a scenario may have", starts.size(), kMaxRobots));
+  }
   for (const Field& start : starts) {
     const std::vector<Field> pose = start.items();
     if (pose.size() != 2 && pose.size() != 3) start.fail("expected [x, y] or [x, y, heading_rad]");
-    sim.starts.push_back(Pose2{.position_m = Vec2(pose[0].number(), pose[1].number()),
-                               .heading_rad = pose.size() == 3 ? pose[2].number() : 0.0});
+    sim.starts.push_back(Pose2{.position_m = Vec2(pose[0].coordinate(), pose[1].coordinate()),
+                               .heading_rad = pose.size() == 3 ? pose[2].coordinate() : 0.0});
   }
   if (sim.starts.empty()) robots.get("starts").fail("at least one robot is needed");
   if (const auto robot_steps = static_cast<long long>(sim.starts.size()) * (sim.steps + 1LL);
@@ -365,8 +398,25 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
     offsets.fail(fmt::format("{} offsets for {} robots", sim.team.formation_offsets_m.size(),
                              sim.starts.size()));
   }
+  // Two slots closer than a robot's diameter cannot both be held.
+  const std::vector<Vec2>& slots = sim.team.formation_offsets_m;
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if ((slots[i] - slots[j]).norm() < 2.0 * sim.team.robot_radius_m) {
+        offsets.items()[i].fail(fmt::format(
+            "robot {}'s slot is {:.3f} m from robot {}'s: closer than a robot's diameter {} m, "
+            "so the formation cannot be held",
+            i, (slots[i] - slots[j]).norm(), j, 2.0 * sim.team.robot_radius_m));
+      }
+    }
+  }
   if (auto edges = formation.find("edges")) {
-    for (const Field& edge : edges->items()) {
+    const std::vector<Field> edge_fields = edges->items();
+    if (edge_fields.size() > kMaxFormationEdges) {
+      edges->fail(fmt::format("{} edges, more than the {} a formation may have", edge_fields.size(),
+                              kMaxFormationEdges));
+    }
+    for (const Field& edge : edge_fields) {
       const std::vector<Field> ends = edge.items();
       if (ends.size() != 2) edge.fail("expected [i, j]");
       const long long a = ends[0].integer();
@@ -396,10 +446,11 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
     }
   }
 
+  std::size_t total_vertices = 0;
   if (auto obstacles = top.find("obstacles")) {
     for (const Field& o : obstacles->items()) {
       o.expect_map({"name", "vertices_m", "motion"});
-      geometry::Polygon shape = read_polygon(o.get("vertices_m"));
+      geometry::Polygon shape = read_polygon(o.get("vertices_m"), total_vertices);
       sim::Motion motion = sim::Fixed{};
       if (auto m = o.find("motion")) motion = read_motion(*m);
       try {
@@ -413,7 +464,7 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
   if (auto map = top.find("map")) {
     for (const Field& o : map->items()) {
       o.expect_map({"name", "vertices_m"});
-      sim.team.prior_map.push_back(read_polygon(o.get("vertices_m")));
+      sim.team.prior_map.push_back(read_polygon(o.get("vertices_m"), total_vertices));
     }
   }
 
@@ -486,6 +537,19 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
   if (const std::optional<StartProblem> problem = find_start_problem(sim)) {
     robots.get("starts").items()[static_cast<std::size_t>(problem->robot)].fail(problem->message);
   }
+  // Where each robot must be when the formation is at the goal; none may lie inside a static
+  // obstacle, where no run could reach it.
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    for (std::size_t o = 0; o < sim.obstacles.size(); ++o) {
+      if (!sim.obstacles[o].is_static()) continue;
+      const Vec2 place = sim.team.goal_m + slots[i];
+      if (geometry::signed_distance(sim.obstacles[o].shape_at_start(), place).distance_m < 0.0) {
+        top.get("goal_m").fail(fmt::format(
+            "robot {}'s place at the goal, ({:.3f}, {:.3f}), lies inside static obstacle {}", i,
+            place.x(), place.y(), o));
+      }
+    }
+  }
   try {
     sim.validate();
   } catch (const Error& e) {
@@ -544,11 +608,7 @@ sim::ControllerFactory controller_factory(const Scenario& scenario,
 }
 
 Scenario load_scenario(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw Error(fmt::format("{}: cannot open the scenario file", file.string()));
-  std::stringstream text;
-  text << in.rdbuf();
-  return parse_scenario(text.str(), file.string());
+  return parse_scenario(read_text_file(file), file.string());
 }
 
 }  // namespace safeform::scenario

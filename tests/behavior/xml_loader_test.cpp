@@ -330,6 +330,10 @@ INSTANTIATE_TEST_SUITE_P(
                   "</Sequence>\n</BehaviorTree>\n<BehaviorTree ID=\"B\">\n<SubTree ID=\"A\"/>\n"
                   "</BehaviorTree>\n</root>",
                   "makes a cycle: Main -> A -> B -> A", 11},
+        Malformed{"nan port value",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n"
+                  "<Threshold count=\"1\" d_min=\"nan\"/>\n</BehaviorTree>\n</root>",
+                  "port [d_min] of Threshold: 'nan' is not a valid double", 3},
         Malformed{"unknown subtree",
                   "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n"
                   "<SubTree ID=\"Nope\"/>\n</BehaviorTree>\n</root>",

@@ -1,12 +1,16 @@
 #include "safeform/scenario/scenario.hpp"
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "safeform/core/error.hpp"
+#include "safeform/core/text_file.hpp"
 #include "safeform/metrics/metrics.hpp"
 
 namespace safeform::scenario {
@@ -152,6 +156,20 @@ TEST(Scenario, HostileInputsAreClearErrors) {
                                "  distributed_mpc: {horizon_steps: 1000000}\n"
                                "  composed:")),
               HasSubstr("distributed_mpc parameter horizon_steps must be in [1, 200]"));
+  // Positions are bounded: a start or a goal at 1e308 passed validate once and failed later.
+  EXPECT_THAT(error_of(replace(kValid, "goal_m: [1.0, 0.0]", "goal_m: [1e308, 0.0]")),
+              HasSubstr("test.yaml:4: goal_m[0]: must be within ±1e+06 (got 1e+308)"));
+  EXPECT_THAT(error_of(replace(kValid, "[0.3, 0, 1.57]", "[1e308, 0, 1.57]")),
+              HasSubstr("test.yaml:8: robots.starts[1][0]: must be within ±1e+06"));
+  // Slots that cannot both be held, and a robot's place at the goal inside a static wall.
+  EXPECT_THAT(error_of(replace(kValid, "[[-0.15, 0], [0.15, 0]]", "[[0.1, 0], [0.1, 0]]")),
+              HasSubstr("test.yaml:10: formation.offsets_m[1]: robot 1's slot is 0.000 m from "
+                        "robot 0's"));
+  EXPECT_THAT(error_of(replace(kValid, "obstacles:\n",
+                               "obstacles:\n  - vertices_m: [[0.9, -0.1], [1.3, -0.1], [1.3, 0.1], "
+                               "[0.9, 0.1]]\n")),
+              HasSubstr("test.yaml:4: goal_m: robot 1's place at the goal, (1.150, 0.000), lies "
+                        "inside static obstacle 0"));
   // A duplicate key is an error, not its first value.
   EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\nsteps: 60")),
               HasSubstr("test.yaml:4: steps: duplicate key"));
@@ -176,6 +194,10 @@ TEST(Scenario, HostileInputsAreClearErrors) {
   EXPECT_THAT(error_of(replace(kValid, "name: tiny", "name: " + std::string(101, 'a'))),
               HasSubstr("test.yaml:1: name: must be a plain file name"));
   EXPECT_EQ(error_of(replace(kValid, "name: tiny", "name: Tiny-1.2_b")), "");
+  // Nesting past the YAML reader's depth is named, with its line.
+  EXPECT_THAT(error_of("name: " + std::string(600, '[') + std::string(600, ']')),
+              HasSubstr("test.yaml:1: YAML nested 500 levels deep, deeper than the YAML reader "
+                        "goes"));
 }
 
 TEST(Scenario, EveryShippedScenarioLoadsAndRunsToCompletion) {
@@ -339,9 +361,46 @@ TEST(Scenario, NarrowPassageHasNoRobotRobotCollision) {
   EXPECT_GT(m.min_robot_robot_distance_m, 0.0);
 }
 
-TEST(Scenario, MissingFileIsAnError) {
+TEST(Scenario, MissingFileAFolderAndAnOversizedFileAreErrors) {
   EXPECT_THAT([] { (void)load_scenario("/nonexistent.yaml"); },
-              ::testing::ThrowsMessage<Error>(HasSubstr("/nonexistent.yaml: cannot open")));
+              ::testing::ThrowsMessage<Error>(
+                  HasSubstr("/nonexistent.yaml: cannot read the file: it does not exist")));
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "safeform_input_test";
+  std::filesystem::create_directories(dir);
+  EXPECT_THAT([&] { (void)load_scenario(dir); },
+              ::testing::ThrowsMessage<Error>(HasSubstr("is a folder, not a file")));
+  {
+    std::ofstream big(dir / "big.yaml");
+    big << std::string(kMaxInputFileBytes + 1, '#');
+  }
+  EXPECT_THAT([&] { (void)load_scenario(dir / "big.yaml"); },
+              ::testing::ThrowsMessage<Error>(
+                  HasSubstr("big.yaml: is 10485761 bytes, more than the 10485760")));
+  std::filesystem::remove_all(dir);
+}
+
+// Sizes whose checks would take quadratic time are bounded before they are checked.
+TEST(Scenario, PolygonAndTeamSizesAreLimited) {
+  std::string big_polygon = "[";
+  for (std::size_t k = 0; k <= kMaxPolygonVertices; ++k) {
+    const double a = 6.283185307179586 * static_cast<double>(k) / (kMaxPolygonVertices + 1.0);
+    big_polygon +=
+        fmt::format("{}[{:.6f}, {:.6f}]", k == 0 ? "" : ", ", 5 + std::cos(a), 5 + std::sin(a));
+  }
+  big_polygon += "]";
+  EXPECT_THAT(
+      error_of(replace(kValid, "[[0.5, 0.5], [0.7, 0.5], [0.7, 0.7]]", big_polygon)),
+      HasSubstr("test.yaml:13: obstacles[0].vertices_m: 2001 vertices, more than the 2000"));
+  // Aliases repeat one polygon: the scenario's total is limited too.
+  std::string aliased = "obstacles:\n  - vertices_m: &ring " +
+                        big_polygon.substr(0, big_polygon.rfind(", [")) + "]\n";
+  for (int k = 0; k < 60; ++k) aliased += "  - vertices_m: *ring\n";
+  const std::string text =
+      replace(kValid,
+              "obstacles:\n  - vertices_m: [[0.5, 0.5], [0.7, 0.5], [0.7, 0.7]]\n"
+              "    motion: {type: waypoints, waypoints_m: [[0, 0], [0.2, 0]], speed_mps: 0.1}\n",
+              aliased);
+  EXPECT_THAT(error_of(text), HasSubstr("more than the 100000 a scenario may have"));
 }
 
 }  // namespace

@@ -18,6 +18,17 @@ namespace safeform::scenario {
 inline constexpr long long kMaxSteps = 1'000'000;
 /// The most robot-steps (robots × (steps + 1)) a scenario may record: about 0.7 GB of trajectory.
 inline constexpr long long kMaxRobotSteps = 5'000'000;
+/// The largest magnitude of a scenario's positions [m], velocities [m/s] and directions: far
+/// beyond any arena, well short of where double arithmetic loses the millimetre.
+inline constexpr double kMaxCoordinate = 1e6;
+/// The most robots a scenario may have (its start checks compare every pair).
+inline constexpr std::size_t kMaxRobots = 10'000;
+/// The most formation edges.
+inline constexpr std::size_t kMaxFormationEdges = 100'000;
+/// The most vertices of one polygon (obstacle or map) or waypoint loop.
+inline constexpr std::size_t kMaxPolygonVertices = 2'000;
+/// The most vertices of all of a scenario's polygons together.
+inline constexpr std::size_t kMaxScenarioVertices = 100'000;
 /// The longest a scenario `name` may be; it names the output folder, so it is a plain file name of
 /// the POSIX portable characters A–Z a–z 0–9 . _ -, not starting with '.'.
 inline constexpr std::size_t kMaxNameLength = 100;
