@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <array>
+#include <set>
 #include <utility>
 
 #include "builtin_nodes.hpp"
@@ -313,6 +314,7 @@ void Factory::Impl::load(std::string_view xml, const std::string& source,
   any_document = true;
   // Definitions are staged and committed only if the whole document (and its includes) is valid.
   std::vector<TreeDefinition> staged;
+  std::set<std::string, std::less<>> staged_ids;  // their IDs, for the duplicate test
   int anonymous = 0;
   std::size_t tree_count = 0;
   for (const tinyxml2::XMLElement* c = root->FirstChildElement(); c != nullptr;
@@ -353,10 +355,9 @@ void Factory::Impl::load(std::string_view xml, const std::string& source,
     if (manifests.contains(id)) {
       fail(source, c->GetLineNum(), fmt::format("tree ID '{}' is the name of a node type", id));
     }
-    const bool duplicate =
-        trees.contains(id) || std::any_of(staged.begin(), staged.end(),
-                                          [&](const TreeDefinition& t) { return t.id == id; });
-    if (duplicate) fail(source, c->GetLineNum(), fmt::format("tree '{}' is defined twice", id));
+    if (trees.contains(id) || !staged_ids.insert(id).second) {
+      fail(source, c->GetLineNum(), fmt::format("tree '{}' is defined twice", id));
+    }
     int children = 0;
     for (const tinyxml2::XMLElement* g = c->FirstChildElement(); g != nullptr;
          g = g->NextSiblingElement()) {
