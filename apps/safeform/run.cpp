@@ -139,20 +139,13 @@ int run_scenario(const RunOptions& options) {
       throw Error(
           fmt::format("--steps must be in [1, {}] (got {})", scenario::kMaxSteps, *options.steps));
     }
-    const auto robot_steps =
-        static_cast<long long>(s.simulation.starts.size()) * (*options.steps + 1LL);
-    if (robot_steps > scenario::kMaxRobotSteps) {
-      throw Error(fmt::format(
-          "--steps {}: {} robots record {} robot-steps, more than the {} a run "
-          "may record",
-          *options.steps, s.simulation.starts.size(), robot_steps, scenario::kMaxRobotSteps));
+    if (const std::optional<std::string> problem =
+            scenario::recording_problem(s.simulation.starts.size(), *options.steps)) {
+      throw Error(fmt::format("--steps {}: {}", *options.steps, *problem));
     }
     s.simulation.steps = static_cast<int>(*options.steps);
   }
-  if (options.seed) {
-    if (*options.seed < 0) throw Error("--seed must be >= 0");
-    s.simulation.seed = static_cast<std::uint64_t>(*options.seed);
-  }
+  if (options.seed) s.simulation.seed = static_cast<std::uint64_t>(*options.seed);
   if (options.start_jitter_m) {
     if (!(*options.start_jitter_m >= 0.0) || !(*options.start_jitter_m <= kMaxStartJitterM)) {
       throw Error(fmt::format("--start-jitter must be a distance in [0, {}] m (got {})",
@@ -217,8 +210,8 @@ int validate_scenario(const std::string& path) {
   // controller with its behavior tree.
   const scenario::Scenario s = scenario::load_scenario(path);
   s.simulation.validate();
-  const sim::ControllerFactory make = scenario::controller_factory(s);
-  for (int robot = 0; robot < s.simulation.team.size(); ++robot) {
+  const sim::ControllerFactory make = scenario::controller_factory(s);  // it builds robot 0
+  for (int robot = 1; robot < s.simulation.team.size(); ++robot) {
     (void)make(robot, s.simulation.team);
   }
   fmt::print("{}: valid: scenario '{}', {} robots, {} obstacles, {} steps of {} s, controller {}\n",

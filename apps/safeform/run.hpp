@@ -16,7 +16,7 @@ struct RunOptions {
   std::optional<std::string> controller;  ///< overrides the scenario's controller
   std::string out_dir;                    ///< output folder; empty: out/<scenario name>
   std::optional<long long> steps;         ///< overrides the scenario's step limit
-  std::optional<long long> seed;          ///< overrides the scenario's seed
+  std::optional<long long> seed;          ///< overrides the scenario's seed; ≥ 0 (the CLI checks)
   std::optional<long long> trace_robot;   ///< write this robot's controller internals
   std::optional<std::string> perception;  ///< overrides the scenario's perception mode
   /// moves each start by up to this much per axis [m], uniformly, drawn from the run's seed

@@ -382,12 +382,8 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
                                .heading_rad = pose.size() == 3 ? pose[2].coordinate() : 0.0});
   }
   if (sim.starts.empty()) robots.get("starts").fail("at least one robot is needed");
-  if (const auto robot_steps = static_cast<long long>(sim.starts.size()) * (sim.steps + 1LL);
-      robot_steps > kMaxRobotSteps) {
-    steps.fail(
-        fmt::format("{} robots × {} steps record {} robot-steps, more than the {} a run may "
-                    "record (docs/scenario-format.md#limits)",
-                    sim.starts.size(), sim.steps + 1LL, robot_steps, kMaxRobotSteps));
+  if (const std::optional<std::string> problem = recording_problem(sim.starts.size(), sim.steps)) {
+    steps.fail(*problem);
   }
 
   const Field formation = top.get("formation");
@@ -496,10 +492,10 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
     blocks->expect_map({"composed", "distributed_cbf", "distributed_mpc", "rigid_elastic"});
     if (auto b = blocks->find("composed")) {
       read_params(*b, s.controllers.composed);
-      s.controller_locations["composed"] = b->location();
       // A relative tree file is relative to the scenario file.
       std::string& tree = s.controllers.composed.tree_file;
-      if (!tree.empty()) s.controller_locations["composed"] = b->get("tree_file").location();
+      s.controller_locations["composed"] =
+          tree.empty() ? b->location() : b->get("tree_file").location();
       if (!tree.empty() && std::filesystem::path(tree).is_relative()) {
         tree = (std::filesystem::path(source).parent_path() / tree).lexically_normal().string();
       }
@@ -556,6 +552,15 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
     top.fail(e.what());
   }
   return s;
+}
+
+std::optional<std::string> recording_problem(std::size_t robots, long long steps) {
+  const long long robot_steps = static_cast<long long>(robots) * (steps + 1);
+  if (robot_steps <= kMaxRobotSteps) return std::nullopt;
+  return fmt::format(
+      "{} robots × {} steps record {} robot-steps, more than the {} a run may record "
+      "(docs/scenario-format.md#limits)",
+      robots, steps + 1, robot_steps, kMaxRobotSteps);
 }
 
 std::optional<StartProblem> find_start_problem(const sim::SimulationSpec& spec) {

@@ -55,6 +55,10 @@ struct StartProblem {
 /// starts moved after loading (`safeform run --start-jitter`).
 [[nodiscard]] std::optional<StartProblem> find_start_problem(const sim::SimulationSpec& spec);
 
+/// Why `robots` robots cannot run `steps` steps (more than kMaxRobotSteps samples to record), or
+/// nullopt. Scenario files are checked with it, and so is `safeform run --steps`.
+[[nodiscard]] std::optional<std::string> recording_problem(std::size_t robots, long long steps);
+
 /// Builds the scenario's controller (its `controller`, or `override_name` when not empty) for
 /// each robot, with the scenario's parameter blocks.
 /// @throws safeform::Error for an unknown controller name, before any run starts.
