@@ -6,6 +6,7 @@ include(GNUInstallDirs)
 option(SAFEFORM_BUILD_TESTS "Build the GoogleTest suite" ${PROJECT_IS_TOP_LEVEL})
 option(SAFEFORM_BUILD_BENCHMARKS "Build the Google Benchmark binaries (needs ALGLIB)" OFF)
 option(SAFEFORM_BUILD_APPS "Build the safeform command-line tool" ${PROJECT_IS_TOP_LEVEL})
+option(SAFEFORM_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang; the fuzz preset)" OFF)
 option(SAFEFORM_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 
 if(PROJECT_IS_TOP_LEVEL)
@@ -32,6 +33,10 @@ endif()
 
 if(SAFEFORM_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
+endif()
+
+if(SAFEFORM_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 
 include(CMakePackageConfigHelpers)

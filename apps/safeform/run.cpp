@@ -206,14 +206,8 @@ int run_scenario(const RunOptions& options) {
 }
 
 int validate_scenario(const std::string& path) {
-  // Everything `run` does before the first step: the file, the simulation, and every robot's
-  // controller with its behavior tree.
   const scenario::Scenario s = scenario::load_scenario(path);
-  s.simulation.validate();
-  const sim::ControllerFactory make = scenario::controller_factory(s);  // it builds robot 0
-  for (int robot = 1; robot < s.simulation.team.size(); ++robot) {
-    (void)make(robot, s.simulation.team);
-  }
+  scenario::check_runnable(s);
   fmt::print("{}: valid: scenario '{}', {} robots, {} obstacles, {} steps of {} s, controller {}\n",
              path, s.simulation.name, s.simulation.team.size(), s.simulation.obstacles.size(),
              s.simulation.steps, s.simulation.dt_s, s.controller);

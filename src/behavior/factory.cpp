@@ -80,6 +80,15 @@ std::optional<std::string> blackboard_key(std::string_view value, std::string_vi
   return std::string(key);
 }
 
+// Whether a parsed value lies in the port's range (a port without one, or a non-number, accepts
+// it).
+bool in_range(const PortInfo& port, const PortValue& value) {
+  if (!port.range) return true;
+  if (const double* number = std::get_if<double>(&value)) return port.range->contains(*number);
+  if (const int* number = std::get_if<int>(&value)) return port.range->contains(*number);
+  return true;
+}
+
 [[noreturn]] void fail(const std::string& source, int line, std::string_view message) {
   throw Error(fmt::format("{}:{}: {}", source, line, message));
 }
@@ -106,7 +115,7 @@ std::map<std::string, PortBinding, std::less<>> bind_ports(const Element& e,
     }
     if (auto key = blackboard_key(value, name)) {
       if (key->empty()) fail(source, e.line, fmt::format("port [{}]: empty blackboard key", name));
-      bindings[name] = {std::nullopt, *key};
+      bindings[name] = {std::nullopt, *key, port->range};
       continue;
     }
     if (port->direction != PortDirection::Input) {
@@ -121,7 +130,12 @@ std::map<std::string, PortBinding, std::less<>> bind_ports(const Element& e,
            fmt::format("port [{}] of {}: '{}' is not a valid {}", name, manifest.id, value,
                        to_string(port->type)));
     }
-    bindings[name] = {std::move(literal), {}};
+    if (!in_range(*port, *literal)) {
+      fail(source, e.line,
+           fmt::format("port [{}] of {}: {} is outside {}", name, manifest.id, value,
+                       port->range->text()));
+    }
+    bindings[name] = {std::move(literal), {}, port->range};
   }
   for (const PortInfo& port : manifest.ports) {
     if (bindings.contains(port.name) || port.direction == PortDirection::Output) continue;
@@ -129,7 +143,7 @@ std::map<std::string, PortBinding, std::less<>> bind_ports(const Element& e,
       fail(source, e.line,
            fmt::format("{} needs input port [{}], which has no default", manifest.id, port.name));
     }
-    bindings[port.name] = {parse_port_value(port.type, *port.default_value), {}};
+    bindings[port.name] = {parse_port_value(port.type, *port.default_value), {}, port.range};
   }
   return bindings;
 }
@@ -141,6 +155,7 @@ struct Factory::Impl {
   std::map<std::string, NodeBuilder, std::less<>> builders;
   std::map<std::string, TreeDefinition, std::less<>> trees;
   std::string main_tree;
+  std::string main_location;  // "SOURCE:LINE" of the first document's <root>, empty before one
   bool any_document = false;
   std::vector<std::string> warnings;
   std::vector<std::filesystem::path> loading;  // files being loaded, to reject include cycles
@@ -233,9 +248,15 @@ void Factory::register_builder(NodeManifest manifest, NodeBuilder builder) {
     if (!is_legal_id(port.name) || !std::isalpha(static_cast<unsigned char>(port.name.front()))) {
       throw Error(fmt::format("node {}: '{}' is not a legal port name", manifest.id, port.name));
     }
-    if (port.default_value && !parse_port_value(port.type, *port.default_value)) {
+    const std::optional<PortValue> default_value =
+        port.default_value ? parse_port_value(port.type, *port.default_value) : std::nullopt;
+    if (port.default_value && !default_value) {
       throw Error(fmt::format("node {}: default '{}' of port [{}] is not a valid {}", manifest.id,
                               *port.default_value, port.name, to_string(port.type)));
+    }
+    if (default_value && !in_range(port, *default_value)) {
+      throw Error(fmt::format("node {}: default '{}' of port [{}] is outside {}", manifest.id,
+                              *port.default_value, port.name, port.range->text()));
     }
   }
   const std::string id = manifest.id;
@@ -311,6 +332,7 @@ void Factory::Impl::load(std::string_view xml, const std::string& source,
   }
   // The first document loaded (not one it includes) names the main tree.
   const bool first_document = !any_document;
+  if (first_document) main_location = fmt::format("{}:{}", source, root->GetLineNum());
   any_document = true;
   // Definitions are staged and committed only if the whole document (and its includes) is valid.
   std::vector<TreeDefinition> staged;
@@ -333,8 +355,14 @@ void Factory::Impl::load(std::string_view xml, const std::string& source,
           loading.end()) {
         fail(source, c->GetLineNum(), fmt::format("<include path=\"{}\"> includes itself", path));
       }
+      std::string text;
+      try {
+        text = read_text_file(file);
+      } catch (const Error& e) {
+        fail(source, c->GetLineNum(), fmt::format("<include path=\"{}\">: {}", path, e.what()));
+      }
       loading.push_back(std::filesystem::weakly_canonical(file));
-      load(read_text_file(file), file.string(), file.parent_path());
+      load(text, file.string(), file.parent_path());
       loading.pop_back();
       continue;
     }
@@ -551,20 +579,33 @@ class TreeBuilder {
 
 Tree Factory::create_tree(std::string_view tree_id, std::shared_ptr<Blackboard> blackboard) const {
   std::string id(tree_id);
-  if (id.empty()) id = impl_->main_tree;
+  const std::string loaded =
+      impl_->trees.empty() ? "none" : fmt::format("{}", fmt::join(tree_ids(), ", "));
+  if (id.empty() && impl_->main_location.empty()) throw Error("no behavior tree file is loaded");
+  if (id.empty() && !impl_->main_tree.empty()) {
+    if (!impl_->trees.contains(impl_->main_tree)) {
+      throw Error(
+          fmt::format("{}: main_tree_to_execute=\"{}\": no tree with that ID is loaded "
+                      "(loaded: {})",
+                      impl_->main_location, impl_->main_tree, loaded));
+    }
+    id = impl_->main_tree;
+  }
   if (id.empty()) {
+    if (impl_->trees.empty()) {
+      throw Error(fmt::format("{}: no <BehaviorTree> is defined", impl_->main_location));
+    }
     if (impl_->trees.size() != 1) {
       throw Error(
-          fmt::format("main_tree_to_execute was not specified and {} trees are loaded; "
-                      "name the tree to build",
-                      impl_->trees.size()));
+          fmt::format("{}: {} trees are loaded ({}) and <root> names none in "
+                      "main_tree_to_execute",
+                      impl_->main_location, impl_->trees.size(), loaded));
     }
     id = impl_->trees.begin()->first;
   }
   const auto tree = impl_->trees.find(id);
   if (tree == impl_->trees.end()) {
-    throw Error(fmt::format("no behavior tree '{}' is loaded (loaded: {})", id,
-                            fmt::join(tree_ids(), ", ")));
+    throw Error(fmt::format("no behavior tree '{}' is loaded (loaded: {})", id, loaded));
   }
   Tree out;
   out.blackboard_ = blackboard ? std::move(blackboard) : Blackboard::create();
@@ -607,7 +648,11 @@ std::string Factory::tree_nodes_model_xml() const {
       element->SetAttribute("name", port.name.c_str());
       element->SetAttribute("type", std::string(to_string(port.type)).c_str());
       if (port.default_value) element->SetAttribute("default", port.default_value->c_str());
-      if (!port.description.empty()) element->SetText(port.description.c_str());
+      std::string description = port.description;
+      if (port.range) {
+        description += fmt::format("{}in {}", description.empty() ? "" : "; ", port.range->text());
+      }
+      if (!description.empty()) element->SetText(description.c_str());
       node->InsertEndChild(element);
     }
     model->InsertEndChild(node);

@@ -78,6 +78,21 @@ void TreeNode::throw_missing_input(std::string_view port) const {
                           name_, config_.type_id, port, where));
 }
 
+void TreeNode::check_range(std::string_view port, double value) const {
+  const auto binding = config_.ports.find(port);
+  if (binding == config_.ports.end() || binding->second.literal || !binding->second.range) return;
+  if (binding->second.range->contains(value)) return;
+  throw Error(
+      fmt::format("{}:{}: node '{}' ({}): input port [{}]: blackboard entry '{}' is {}, "
+                  "outside {}",
+                  config_.source, config_.line, name_, config_.type_id, port, binding->second.key,
+                  value, binding->second.range->text()));
+}
+
+std::string NumberRange::text() const {
+  return fmt::format("{}{}, {}{}", min_open ? '(' : '[', min, max, max_open ? ')' : ']');
+}
+
 void TreeNode::set_output(std::string_view port, PortValue value) {
   const auto binding = config_.ports.find(port);
   if (binding == config_.ports.end() || binding->second.key.empty()) return;

@@ -62,7 +62,8 @@ class IsTerminationReached final : public Condition {
   using Condition::Condition;
   static PortList provided_ports() {
     return {input_port<double>("goal_tolerance", "0.02",
-                               "distance to the robot's slot goal that counts as arrived [m]")};
+                               "distance to the robot's slot goal that counts as arrived [m]")
+                .within(behavior::kPositive)};
   }
 
  private:
@@ -77,10 +78,12 @@ class IsObstacleTooClose final : public Condition {
   static PortList provided_ports() {
     return {input_port<double>("d_min", "0.02",
                                "obstacle barrier value h = sd − clearance below which only "
-                               "safety is kept [m]"),
+                               "safety is kept [m]")
+                .within(behavior::kNonNegative),
             input_port<double>("robot_d_min", "0.01",
                                "gap ‖p_ij‖ − d_min to a teammate below which only safety is "
-                               "kept [m]")};
+                               "kept [m]")
+                .within(behavior::kNonNegative)};
   }
 
  private:
@@ -95,12 +98,15 @@ class IsConnectivityAtRisk final : public Condition {
  public:
   using Condition::Condition;
   static PortList provided_ports() {
-    return {input_port<double>("horizon_s", "1.0", "prediction horizon τ [s]"),
+    return {input_port<double>("horizon_s", "1.0", "prediction horizon τ [s]")
+                .within(behavior::kPositive),
             input_port<double>("range_margin_m", "0.05",
                                "a link is at risk if the predicted distance exceeds R_c minus "
-                               "this [m]"),
+                               "this [m]")
+                .within(behavior::kNonNegative),
             input_port<double>("max_silence_s", "0.5",
-                               "a neighbour unheard for longer is a broken link [s]")};
+                               "a neighbour unheard for longer is a broken link [s]")
+                .within(behavior::kNonNegative)};
   }
 
  private:
@@ -125,7 +131,8 @@ class IsDeadlocked final : public Condition {
   static PortList provided_ports() {
     return {input_port<double>("stall_time_s", "2.0",
                                "time without progress toward the goal that counts as a "
-                               "deadlock [s]")};
+                               "deadlock [s]")
+                .within(behavior::kNonNegativeOrInfinite)};
   }
 
  private:
@@ -138,9 +145,11 @@ class SafeSeparationPreservesComm final : public Condition {
  public:
   using Condition::Condition;
   static PortList provided_ports() {
-    return {input_port<double>("comm_range", "communication range R_c [m]"),
-            input_port<double>("margin_m", "0.2",
-                               "room below R_c every link must have to separate safely [m]")};
+    return {
+        input_port<double>("comm_range", "communication range R_c [m]").within(behavior::kPositive),
+        input_port<double>("margin_m", "0.2",
+                           "room below R_c every link must have to separate safely [m]")
+            .within(behavior::kNonNegative)};
   }
 
  private:
@@ -159,10 +168,12 @@ class IsObstacleProximityHighOrSlackExceeded final : public Condition {
   static PortList provided_ports() {
     return {input_port<double>("proximity_m", "0.2",
                                "obstacle barrier value h below which an obstacle presses on the "
-                               "formation [m]"),
+                               "formation [m]")
+                .within(behavior::kNonNegative),
             input_port<double>("slack_max", "0.02",
                                "formation slack δ₃ of the last step above which the tube is "
-                               "relaxed")};
+                               "relaxed")
+                .within(behavior::kNonNegativeOrInfinite)};
   }
 
  private:
@@ -181,8 +192,10 @@ class UpdatePassedFlag final : public Action {
   using Action::Action;
   static PortList provided_ports() {
     return {input_port<double>("clearance_m", "0.25",
-                               "obstacle barrier value h above which the way is clear [m]"),
-            input_port<double>("hold_time_s", "1.0", "how long the way must stay clear [s]"),
+                               "obstacle barrier value h above which the way is clear [m]")
+                .within(behavior::kNonNegative),
+            input_port<double>("hold_time_s", "1.0", "how long the way must stay clear [s]")
+                .within(behavior::kNonNegative),
             output_port<bool>("passed_flag", "true once the obstacle has been passed")};
   }
 
@@ -226,7 +239,8 @@ class ModeAction : public Action {
                              "H3 (formation tube) rows active"),
             input_port<double>("detour_after_s", detour_after,
                                "a robot without progress for this long takes the tangential "
-                               "detour (inf: never) [s]")};
+                               "detour (inf: never) [s]")
+                .within(behavior::kNonNegativeOrInfinite)};
   }
 
  protected:
@@ -283,7 +297,8 @@ class GoalClf final : public Action {
   using Action::Action;
   static PortList provided_ports() {
     return {input_port<double>("rate_per_s", "0.5",
-                               "α of the CLF row −∇Vᵀu ≥ α·V − δ_clf, V = ‖p − p_goal‖² [1/s]")};
+                               "α of the CLF row −∇Vᵀu ≥ α·V − δ_clf, V = ‖p − p_goal‖² [1/s]")
+                .within(behavior::kPositive)};
   }
 
  private:
@@ -318,6 +333,9 @@ class FollowPath final : public Action {
   }
 };
 
+// KeepRight's largest turn: up to a right angle [rad].
+constexpr behavior::NumberRange kTurnRange{0.0, 0.5 * std::numbers::pi, false, false};
+
 class KeepRightAction final : public Action {
  public:
   using Action::Action;
@@ -325,40 +343,28 @@ class KeepRightAction final : public Action {
     const KeepRight defaults;
     const auto text = [](double v) { return fmt::format("{}", v); };
     return {input_port<double>("range_m", text(defaults.range_m),
-                               "how far ahead oncoming teammates count [m], > 0"),
+                               "how far ahead oncoming teammates count [m]")
+                .within(behavior::kPositive),
             input_port<double>("gain_rad", text(defaults.gain_rad),
-                               "turn per unit of weighted approach [rad], >= 0"),
-            input_port<double>("max_turn_rad", text(defaults.max_turn_rad),
-                               "largest turn [rad], in [0, pi/2]"),
+                               "turn per unit of weighted approach [rad]")
+                .within(behavior::kNonNegative),
+            input_port<double>("max_turn_rad", text(defaults.max_turn_rad), "largest turn [rad]")
+                .within(kTurnRange),
             input_port<double>("horizon_s", text(defaults.horizon_s),
-                               "the turned CLF target's distance over v_max [s], > 0")};
+                               "the turned CLF target's distance over v_max [s]")
+                .within(behavior::kPositive)};
   }
 
  private:
   NodeStatus tick() override {
     KeepRight k;
     k.active = true;
-    k.range_m = port(
-        "range_m", [](double v) { return v > 0.0; }, "> 0");
-    k.gain_rad = port(
-        "gain_rad", [](double v) { return v >= 0.0; }, ">= 0");
-    k.max_turn_rad = port(
-        "max_turn_rad", [](double v) { return v >= 0.0 && v <= 0.5 * std::numbers::pi; },
-        "in [0, pi/2]");
-    k.horizon_s = port(
-        "horizon_s", [](double v) { return v > 0.0; }, "> 0");
+    k.range_m = require_input<double>("range_m");
+    k.gain_rad = require_input<double>("gain_rad");
+    k.max_turn_rad = require_input<double>("max_turn_rad");
+    k.horizon_s = require_input<double>("horizon_s");
     context().decision.keep_right = k;
     return NodeStatus::Success;
-  }
-
-  template <class Valid>
-  [[nodiscard]] double port(std::string_view name, Valid valid, std::string_view allowed) const {
-    const double value = require_input<double>(name);
-    if (!std::isfinite(value) || !valid(value)) {
-      throw Error("KeepRight node '" + this->name() + "': port " + std::string(name) + " must be " +
-                  std::string(allowed));
-    }
-    return value;
   }
 };
 
@@ -380,7 +386,8 @@ void register_composed_nodes(behavior::Factory& factory, ComposedStepContext* co
   factory.register_node_type<KeepRightAction>("KeepRight", context);
 
   const PortList slack_out = {output_port<double>("slack", "formation slack δ₃ of the last step")};
-  const PortList rate = {input_port<double>("rate_mps", "0.05", "|dε_ij/dt| [m/s]")};
+  const PortList rate = {
+      input_port<double>("rate_mps", "0.05", "|dε_ij/dt| [m/s]").within(behavior::kNonNegative)};
   PortList rate_and_slack = rate;
   rate_and_slack.push_back(slack_out.front());
   // Level defaults follow Algorithm 1, except that SlackMode keeps H3 with the raised ε_ij

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <initializer_list>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <span>
 
@@ -594,22 +595,45 @@ std::optional<StartProblem> find_start_problem(const sim::SimulationSpec& spec) 
   return std::nullopt;
 }
 
-sim::ControllerFactory controller_factory(const Scenario& scenario,
-                                          std::string_view override_name) {
-  const std::string name(override_name.empty() ? scenario.controller : override_name);
-  const control::ControllerConfig config = scenario.controllers;
-  // Build one controller now so that an unknown name or a bad tree fails before the run starts,
-  // at the scenario's line.
+namespace {
+
+// Builds robot `robot`'s controller `name`; a build error (a bad tree) is prefixed with the
+// scenario line that configured the controller.
+std::unique_ptr<control::Controller> build_controller_at_its_line(const Scenario& scenario,
+                                                                  const std::string& name,
+                                                                  int robot) {
   try {
-    (void)control::make_controller(name, 0, scenario.simulation.team, config);
+    return control::make_controller(name, robot, scenario.simulation.team, scenario.controllers);
   } catch (const Error& e) {
     const auto location = scenario.controller_locations.find(name);
     if (location == scenario.controller_locations.end()) throw;
     throw Error(fmt::format("{}: {}", location->second, e.what()));
   }
-  return [name, config](int robot, const control::TeamSpec& team) {
+}
+
+std::string controller_name(const Scenario& scenario, std::string_view override_name) {
+  return std::string(override_name.empty() ? scenario.controller : override_name);
+}
+
+}  // namespace
+
+sim::ControllerFactory controller_factory(const Scenario& scenario,
+                                          std::string_view override_name) {
+  const std::string name = controller_name(scenario, override_name);
+  // Build one controller now so that an unknown name or a bad tree fails before the run starts,
+  // at the scenario's line.
+  (void)build_controller_at_its_line(scenario, name, 0);
+  return [name, config = scenario.controllers](int robot, const control::TeamSpec& team) {
     return control::make_controller(name, robot, team, config);
   };
+}
+
+void check_runnable(const Scenario& scenario, std::string_view override_name) {
+  scenario.simulation.validate();
+  const std::string name = controller_name(scenario, override_name);
+  for (int robot = 0; robot < scenario.simulation.team.size(); ++robot) {
+    (void)build_controller_at_its_line(scenario, name, robot);
+  }
 }
 
 Scenario load_scenario(const std::filesystem::path& file) {

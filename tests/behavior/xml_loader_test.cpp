@@ -31,8 +31,8 @@ class Threshold final : public ConditionNode {
   Threshold(const std::string& name, NodeConfig config, Seen* seen)
       : ConditionNode(name, std::move(config)), seen_(seen) {}
   static PortList provided_ports() {
-    return {input_port<double>("d_min", "0.4", "minimum distance [m]"),
-            input_port<int>("count", "number of things"),
+    return {input_port<double>("d_min", "0.4", "minimum distance [m]").within(kNonNegative),
+            input_port<int>("count", "number of things").within({-10.0, 10.0, false, false}),
             input_port<bool>("flag", "false", "a flag"),
             input_port<std::string>("label", "none", "a label"),
             output_port<double>("out", "twice d_min")};
@@ -104,6 +104,12 @@ TEST(XmlLoader, BlackboardReferencesReadAndWrite) {
   // A string entry converts to the port's type; a missing entry is a clear error at tick time.
   tree.root_blackboard()->set("distance", std::string("0.2"));
   EXPECT_EQ(tree.tick_once(), NodeStatus::Failure);
+  // A blackboard number outside the port's range is an error at tick time, naming node and entry.
+  tree.root_blackboard()->set("distance", -0.5);
+  EXPECT_THAT([&] { (void)tree.tick_once(); },
+              ::testing::ThrowsMessage<Error>(HasSubstr(
+                  "test.xml:3: node 'Threshold' (Threshold): input port [d_min]: blackboard entry "
+                  "'distance' is -0.5, outside [0, inf)")));
   Tree missing = l.factory.create_tree("Main");
   try {
     (void)missing.tick_once();
@@ -157,6 +163,46 @@ TEST(XmlLoader, MainTreeSelectionAndIncludes) {
   Tree tree = factory.create_tree();  // main_tree_to_execute
   EXPECT_EQ(tree.tick_once(), NodeStatus::Success);
   std::filesystem::remove_all(dir);
+}
+
+TEST(XmlLoader, ADefaultOutsideItsPortsRangeIsARegistrationError) {
+  Factory factory;
+  EXPECT_THAT(
+      [&] {
+        factory.register_simple_action(
+            "Negative", [](TreeNode&) { return NodeStatus::Success; },
+            {input_port<double>("length_m", "-1", "a length [m]").within(kNonNegative)});
+      },
+      ::testing::ThrowsMessage<Error>(
+          HasSubstr("node Negative: default '-1' of port [length_m] is outside [0, inf)")));
+}
+
+TEST(XmlLoader, MainTreeProblemsAndMissingIncludesNameTheLine) {
+  const auto expect_error = [](const std::string& xml, const std::string& message) {
+    Loader l;
+    try {
+      (void)l.load(xml);  // main_tree_to_execute, or the only tree
+      FAIL() << "loaded: " << xml;
+    } catch (const Error& e) {
+      EXPECT_THAT(e.what(), HasSubstr(message)) << e.what();
+    }
+  };
+  // The <root> line names the file's main-tree problems.
+  expect_error("<root BTCPP_format=\"4\">\n<TreeNodesModel/>\n</root>",
+               "test.xml:1: no <BehaviorTree> is defined");
+  expect_error(
+      "\n<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"A\"><AlwaysSuccess/></BehaviorTree>\n"
+      "<BehaviorTree ID=\"B\"><AlwaysSuccess/></BehaviorTree>\n</root>",
+      "test.xml:2: 2 trees are loaded (A, B) and <root> names none in main_tree_to_execute");
+  expect_error(
+      "<root BTCPP_format=\"4\" main_tree_to_execute=\"Main\">\n"
+      "<BehaviorTree ID=\"A\"><AlwaysSuccess/></BehaviorTree>\n</root>",
+      "test.xml:1: main_tree_to_execute=\"Main\": no tree with that ID is loaded (loaded: A)");
+  // A missing include names the including file and line, then the missing file.
+  expect_error(
+      "<root BTCPP_format=\"4\">\n<include path=\"no_such_file.xml\"/>\n"
+      "<BehaviorTree ID=\"A\"><AlwaysSuccess/></BehaviorTree>\n</root>",
+      "test.xml:2: <include path=\"no_such_file.xml\">: ./no_such_file.xml: cannot read the file");
 }
 
 // A chain of `trees` trees, each a SubTree of the next, one per line after the first.
@@ -227,7 +273,7 @@ TEST(XmlLoader, TreeNodesModelListsCustomNodesOnly) {
   EXPECT_THAT(xml, HasSubstr("<Condition ID=\"Threshold\">"));
   EXPECT_THAT(
       xml, HasSubstr("<input_port name=\"d_min\" type=\"double\" default=\"0.4\">minimum distance "
-                     "[m]</input_port>"));
+                     "[m]; in [0, inf)</input_port>"));
   EXPECT_THAT(xml, HasSubstr("<output_port name=\"out\" type=\"double\">"));
   EXPECT_THAT(xml, HasSubstr("<Action ID=\"Act\"/>"));
   EXPECT_EQ(xml.find("Sequence"), std::string::npos);
@@ -330,6 +376,18 @@ INSTANTIATE_TEST_SUITE_P(
                   "</Sequence>\n</BehaviorTree>\n<BehaviorTree ID=\"B\">\n<SubTree ID=\"A\"/>\n"
                   "</BehaviorTree>\n</root>",
                   "makes a cycle: Main -> A -> B -> A", 11},
+        Malformed{"port value below its range",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n"
+                  "<Threshold count=\"1\" d_min=\"-1\"/>\n</BehaviorTree>\n</root>",
+                  "port [d_min] of Threshold: -1 is outside [0, inf)", 3},
+        Malformed{"inf for a finite port",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n"
+                  "<Threshold count=\"1\" d_min=\"inf\"/>\n</BehaviorTree>\n</root>",
+                  "port [d_min] of Threshold: inf is outside [0, inf)", 3},
+        Malformed{"int port value above its range",
+                  "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n"
+                  "<Threshold count=\"11\"/>\n</BehaviorTree>\n</root>",
+                  "port [count] of Threshold: 11 is outside [-10, 10]", 3},
         Malformed{"nan port value",
                   "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"Main\">\n"
                   "<Threshold count=\"1\" d_min=\"nan\"/>\n</BehaviorTree>\n</root>",

@@ -5,6 +5,7 @@
 /// (ConditionNode, SyncActionNode, StatefulActionNode) and the Control and Decorator bases.
 
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -32,6 +33,31 @@ enum class NodeKind : std::uint8_t { Action, Condition, Control, Decorator, SubT
 /// Whether a port is read, written or both.
 enum class PortDirection : std::uint8_t { Input, Output, InOut };
 
+/// The numbers an int or double port accepts: an interval, each end open or closed. NaN lies in
+/// none.
+struct NumberRange {
+  double min = -std::numeric_limits<double>::infinity();  ///< lower end
+  double max = std::numeric_limits<double>::infinity();   ///< upper end
+  bool min_open = false;                                  ///< min itself is refused
+  bool max_open = false;                                  ///< max itself is refused
+
+  /// Whether `value` lies in the interval.
+  [[nodiscard]] constexpr bool contains(double value) const {
+    return (min_open ? value > min : value >= min) && (max_open ? value < max : value <= max);
+  }
+  /// The interval as "[0, inf)".
+  [[nodiscard]] std::string text() const;
+};
+
+/// A finite number ≥ 0: a distance, a duration, a rate.
+inline constexpr NumberRange kNonNegative{0.0, std::numeric_limits<double>::infinity(), false,
+                                          true};
+/// A number ≥ 0, or inf for "never".
+inline constexpr NumberRange kNonNegativeOrInfinite{0.0, std::numeric_limits<double>::infinity(),
+                                                    false, false};
+/// A finite number > 0.
+inline constexpr NumberRange kPositive{0.0, std::numeric_limits<double>::infinity(), true, true};
+
 /// A declared port of a node type.
 struct PortInfo {
   std::string name;                                ///< attribute name in the XML
@@ -39,6 +65,15 @@ struct PortInfo {
   PortType type = PortType::String;                ///< value type
   std::optional<std::string> default_value;        ///< used when the XML does not set the port
   std::string description;                         ///< shown in Groot2
+  /// Int and double ports: the values accepted, from the XML, the default or the blackboard
+  /// (none: every value that parses).
+  std::optional<NumberRange> range;
+
+  /// This port, accepting only the numbers in `accepted`.
+  [[nodiscard]] PortInfo within(NumberRange accepted) && {
+    range = accepted;
+    return std::move(*this);
+  }
 };
 
 /// The ports of a node type.
@@ -47,28 +82,29 @@ using PortList = std::vector<PortInfo>;
 /// An input port of type T with no default (the XML must set it).
 template <class T>
 PortInfo input_port(std::string name, std::string description = {}) {
-  return {std::move(name), PortDirection::Input, port_type_of<T>(), std::nullopt,
-          std::move(description)};
+  return {std::move(name), PortDirection::Input,   port_type_of<T>(),
+          std::nullopt,    std::move(description), std::nullopt};
 }
 
 /// An input port of type T with a default value, written as the XML would write it.
 template <class T>
 PortInfo input_port(std::string name, std::string default_text, std::string description) {
-  return {std::move(name), PortDirection::Input, port_type_of<T>(), std::move(default_text),
-          std::move(description)};
+  return {std::move(name),         PortDirection::Input,   port_type_of<T>(),
+          std::move(default_text), std::move(description), std::nullopt};
 }
 
 /// An output port of type T.
 template <class T>
 PortInfo output_port(std::string name, std::string description = {}) {
-  return {std::move(name), PortDirection::Output, port_type_of<T>(), std::nullopt,
-          std::move(description)};
+  return {std::move(name), PortDirection::Output,  port_type_of<T>(),
+          std::nullopt,    std::move(description), std::nullopt};
 }
 
 /// How one port of a node instance is bound: a literal (already parsed) or a blackboard key.
 struct PortBinding {
   std::optional<PortValue> literal;  ///< set for a literal value or a default
   std::string key;                   ///< blackboard key, for "{key}"
+  std::optional<NumberRange> range;  ///< the port's accepted numbers, checked on the blackboard's
 };
 
 /// What a node instance is built with: its blackboard, its port bindings and where it came from.
@@ -111,11 +147,17 @@ class TreeNode {
 
   /// The value of input port `port` converted to T: its literal, its default, or the blackboard
   /// entry it names. nullopt if the entry is missing or does not convert.
+  /// @throws safeform::Error naming the node, its line and the port if a blackboard number lies
+  ///         outside the port's range (literals and defaults are checked when the tree loads).
   template <class T>
   [[nodiscard]] std::optional<T> get_input(std::string_view port) const {
     const PortValue* value = input_value(port);
     if (value == nullptr) return std::nullopt;
-    return convert_port_value<T>(*value);
+    std::optional<T> converted = convert_port_value<T>(*value);
+    if constexpr (std::is_same_v<T, double> || std::is_same_v<T, int>) {
+      if (converted) check_range(port, static_cast<double>(*converted));
+    }
+    return converted;
   }
   /// The value of input port `port`.
   /// @throws safeform::Error naming the node, its line and the port if it has no value.
@@ -137,6 +179,8 @@ class TreeNode {
  private:
   [[nodiscard]] const PortValue* input_value(std::string_view port) const;
   [[noreturn]] void throw_missing_input(std::string_view port) const;
+  // Throws if `value`, read from the blackboard for `port`, lies outside the port's range.
+  void check_range(std::string_view port, double value) const;
 
   std::string name_;
   NodeConfig config_;

@@ -65,6 +65,12 @@ struct StartProblem {
 [[nodiscard]] sim::ControllerFactory controller_factory(const Scenario& scenario,
                                                         std::string_view override_name = {});
 
+/// Everything `safeform run` checks before its first step, so that a scenario that passes runs:
+/// the simulation spec, and every robot's controller (the scenario's, or `override_name` when not
+/// empty) built with its behavior tree. `safeform validate` is this check.
+/// @throws safeform::Error, "FILE:LINE: FIELD: message" where the problem has a line.
+void check_runnable(const Scenario& scenario, std::string_view override_name = {});
+
 /// Parses and validates scenario text; `source` names it in messages (a file path).
 /// @throws safeform::Error "SOURCE:LINE: FIELD: message" for the first problem found.
 [[nodiscard]] Scenario parse_scenario(std::string_view yaml_text, std::string_view source);
