@@ -18,6 +18,30 @@
 namespace safeform::scenario {
 namespace {
 
+// An obstacle closer to a point than asked, and how close.
+struct NearObstacle {
+  std::size_t index = 0;
+  double distance_m = 0.0;  // signed distance at t = 0 [m]
+};
+
+// The first obstacle (static ones only, if asked) whose signed distance at t = 0 from `point_m` is
+// below `distance_m`. An obstacle whose bounding box lies farther than that is not measured, so
+// that checking every robot against every obstacle stays fast at the size limits.
+std::optional<NearObstacle> first_obstacle_closer_than(
+    const std::vector<sim::MovingObstacle>& obstacles, const Vec2& point_m, double distance_m,
+    bool static_only) {
+  for (std::size_t o = 0; o < obstacles.size(); ++o) {
+    if (static_only && !obstacles[o].is_static()) continue;
+    const geometry::Polygon& shape = obstacles[o].shape_at_start();
+    const geometry::Aabb& box = shape.bounds();
+    const Vec2 outside = (box.min_m - point_m).cwiseMax(point_m - box.max_m).cwiseMax(0.0);
+    if (outside.maxCoeff() > std::max(distance_m, 0.0)) continue;  // sd ≥ box distance
+    const double d = geometry::signed_distance(shape, point_m).distance_m;
+    if (d < distance_m) return NearObstacle{o, d};
+  }
+  return std::nullopt;
+}
+
 /// The tracker's split tolerance is at least this multiple of the lidar's noise bound.
 constexpr double kSplitToleranceOverNoise = 1.25;
 
@@ -537,14 +561,11 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
   // Where each robot must be when the formation is at the goal; none may lie inside a static
   // obstacle, where no run could reach it.
   for (std::size_t i = 0; i < slots.size(); ++i) {
-    for (std::size_t o = 0; o < sim.obstacles.size(); ++o) {
-      if (!sim.obstacles[o].is_static()) continue;
-      const Vec2 place = sim.team.goal_m + slots[i];
-      if (geometry::signed_distance(sim.obstacles[o].shape_at_start(), place).distance_m < 0.0) {
-        top.get("goal_m").fail(fmt::format(
-            "robot {}'s place at the goal, ({:.3f}, {:.3f}), lies inside static obstacle {}", i,
-            place.x(), place.y(), o));
-      }
+    const Vec2 place = sim.team.goal_m + slots[i];
+    if (const auto inside = first_obstacle_closer_than(sim.obstacles, place, 0.0, true)) {
+      top.get("goal_m").fail(fmt::format(
+          "robot {}'s place at the goal, ({:.3f}, {:.3f}), lies inside static obstacle {}", i,
+          place.x(), place.y(), inside->index));
     }
   }
   try {
@@ -573,14 +594,11 @@ std::optional<StartProblem> find_start_problem(const sim::SimulationSpec& spec) 
                                                            "position",
                                                            i)};
     }
-    for (std::size_t o = 0; o < spec.obstacles.size(); ++o) {
-      const double d = geometry::signed_distance(spec.obstacles[o].shape_at_start(), p).distance_m;
-      if (d < r) {
-        return StartProblem{static_cast<int>(i),
-                            fmt::format("robot {} starts {:.3f} m from obstacle {}, closer than "
-                                        "its radius {} m (inside or touching it)",
-                                        i, d, o, r)};
-      }
+    if (const auto near = first_obstacle_closer_than(spec.obstacles, p, r, false)) {
+      return StartProblem{static_cast<int>(i),
+                          fmt::format("robot {} starts {:.3f} m from obstacle {}, closer than "
+                                      "its radius {} m (inside or touching it)",
+                                      i, near->distance_m, near->index, r)};
     }
     for (std::size_t j = 0; j < i; ++j) {
       const double d = (p - spec.starts[j].position_m).norm();

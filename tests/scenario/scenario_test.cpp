@@ -170,6 +170,20 @@ TEST(Scenario, HostileInputsAreClearErrors) {
                                "[0.9, 0.1]]\n")),
               HasSubstr("test.yaml:4: goal_m: robot 1's place at the goal, (1.150, 0.000), lies "
                         "inside static obstacle 0"));
+  // A start closer to an obstacle than its radius (0.05 m) is refused, next to a side or
+  // diagonally off a corner of its bounding box; one just clear of it loads.
+  const auto square_at = [](double x0, double y0) {
+    return fmt::format(
+        "obstacles:\n  - vertices_m: [[{0}, {1}], [{2}, {1}], [{2}, {3}], [{0}, {3}]]\n", x0, y0,
+        x0 + 0.1, y0 + 0.1);
+  };
+  EXPECT_THAT(error_of(replace(kValid, "obstacles:\n", square_at(0.04, -0.05))),
+              HasSubstr("robots.starts[0]: robot 0 starts 0.040 m from obstacle 0, closer than its "
+                        "radius 0.05 m"));
+  EXPECT_THAT(error_of(replace(kValid, "obstacles:\n", square_at(0.03, 0.03))),
+              HasSubstr("robot 0 starts 0.042 m from obstacle 0"));
+  EXPECT_NO_THROW((void)parse_scenario(replace(kValid, "obstacles:\n", square_at(0.04, 0.04)),
+                                       "test.yaml"));  // 0.057 m off the corner
   // A duplicate key is an error, not its first value.
   EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\nsteps: 60")),
               HasSubstr("test.yaml:4: steps: duplicate key"));
