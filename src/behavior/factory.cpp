@@ -302,6 +302,7 @@ void Factory::register_simple_action(const std::string& id,
 
 void Factory::Impl::load(std::string_view xml, const std::string& source,
                          const std::filesystem::path& base_directory) {
+  require_no_nul(xml, source);
   tinyxml2::XMLDocument document;
   if (document.Parse(xml.data(), xml.size()) != tinyxml2::XML_SUCCESS) {
     if (document.ErrorID() == tinyxml2::XML_ELEMENT_DEPTH_EXCEEDED) {

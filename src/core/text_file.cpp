@@ -1,5 +1,6 @@
 #include "safeform/core/text_file.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <string_view>
@@ -33,6 +34,17 @@ std::string read_text_file(const std::filesystem::path& file) {
   std::ostringstream text;
   text << in.rdbuf();
   return text.str();
+}
+
+void require_no_nul(std::string_view text, std::string_view source) {
+  const std::size_t at = text.find('\0');
+  if (at == std::string_view::npos) return;
+  const auto line =
+      1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n');
+  throw Error(std::string(source)
+                  .append(":")
+                  .append(std::to_string(line))
+                  .append(": a NUL byte (0x00): not a text file"));
 }
 
 }  // namespace safeform

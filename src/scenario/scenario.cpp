@@ -298,6 +298,7 @@ void read_params(const Field& f, Params& params) {
 }  // namespace
 
 Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
+  require_no_nul(yaml_text, source);
   YAML::Node root;
   try {
     root = YAML::Load(std::string(yaml_text));

@@ -198,6 +198,12 @@ TEST(XmlLoader, MainTreeProblemsAndMissingIncludesNameTheLine) {
       "<root BTCPP_format=\"4\" main_tree_to_execute=\"Main\">\n"
       "<BehaviorTree ID=\"A\"><AlwaysSuccess/></BehaviorTree>\n</root>",
       "test.xml:1: main_tree_to_execute=\"Main\": no tree with that ID is loaded (loaded: A)");
+  // A NUL byte is named as such (tinyxml2 reports a malformed attribute).
+  using namespace std::string_literals;
+  expect_error(
+      "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"A\">\n<AlwaysSuccess name=\"a\0b\"/>\n"
+      "</BehaviorTree>\n</root>"s,
+      "test.xml:3: a NUL byte (0x00): not a text file");
   // A missing include names the including file and line, then the missing file.
   expect_error(
       "<root BTCPP_format=\"4\">\n<include path=\"no_such_file.xml\"/>\n"

@@ -184,6 +184,9 @@ TEST(Scenario, HostileInputsAreClearErrors) {
               HasSubstr("robot 0 starts 0.042 m from obstacle 0"));
   EXPECT_NO_THROW((void)parse_scenario(replace(kValid, "obstacles:\n", square_at(0.04, 0.04)),
                                        "test.yaml"));  // 0.057 m off the corner
+  // A NUL byte is named as such, with its line (yaml-cpp calls it an unknown escape).
+  EXPECT_THAT(error_of(replace(kValid, "name: tiny", std::string("name: ti\0ny", 11))),
+              HasSubstr("test.yaml:1: a NUL byte (0x00): not a text file"));
   // A duplicate key is an error, not its first value.
   EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\nsteps: 60")),
               HasSubstr("test.yaml:4: steps: duplicate key"));
