@@ -399,7 +399,7 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
       }
       perceived[i].clear();
       const auto perception_start = std::chrono::steady_clock::now();
-      // Every robot scans in both modes: the raw points go to controllers that use them.
+      // A robot scans where its perception needs it (lidar) or its controller reads the points.
       other_robots.clear();
       other_velocities.clear();
       for (std::size_t j = 0; j < count; ++j) {
@@ -407,10 +407,12 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
         other_robots.push_back({poses[j].position_m, spec.team.robot_radius_m});
         other_velocities.push_back(velocities[j]);
       }
-      lidar.scan(poses[i], shapes, other_robots, sensor_rngs[i], scan);
       scan_points[i].clear();
-      for (std::size_t b = 0; b < scan.ranges_m.size(); ++b) {
-        if (scan.hit(b)) scan_points[i].push_back(scan.point_m(b));
+      if (lidar_mode || controllers[i]->reads_scan_points()) {
+        lidar.scan(poses[i], shapes, other_robots, sensor_rngs[i], scan);
+        for (std::size_t b = 0; b < scan.ranges_m.size(); ++b) {
+          if (scan.hit(b)) scan_points[i].push_back(scan.point_m(b));
+        }
       }
       if (lidar_mode) {
         teammates.clear();

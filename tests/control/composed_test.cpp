@@ -198,33 +198,25 @@ TEST(Composed, EditedThresholdInACopyOfTheTreeChangesTheMode) {
 
 TEST(Composed, BadTreeFileIsAnErrorWithItsLine) {
   ComposedParams params;
-  params.tree_file = write_tree("safeform_bad_tree.xml",
-                                "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"T\">\n"
-                                "<IsObstacleTooClose dmin=\"0.1\"/>\n</BehaviorTree>\n</root>")
-                         .string();
-  EXPECT_THAT([&] { ComposedController c(0, pair_team(), params); },
-              ::testing::ThrowsMessage<Error>(HasSubstr("safeform_bad_tree.xml:3: a port with name "
-                                                        "[dmin]")));
+  // The tree `body` (lines 3 on, inside one <BehaviorTree>) is refused with `message`.
+  const auto expect_refused = [&](const std::string& body, const std::string& message) {
+    params.tree_file =
+        write_tree("safeform_bad_tree.xml", "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"T\">\n" +
+                                                body + "</BehaviorTree>\n</root>")
+            .string();
+    EXPECT_THAT([&] { ComposedController c(0, pair_team(), params); },
+                ::testing::ThrowsMessage<Error>(HasSubstr(message)));
+  };
+  expect_refused("<IsObstacleTooClose dmin=\"0.1\"/>\n",
+                 "safeform_bad_tree.xml:3: a port with name [dmin]");
   // Every number port has a range: a clearance of -1e308 m or a turn past a right angle is refused
   // at its line.
-  params.tree_file =
-      write_tree("safeform_bad_tree.xml",
-                 "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"T\">\n<Sequence>\n"
-                 "<IsObstacleTooClose d_min=\"-1e308\"/>\n"
-                 "<KeepRight max_turn_rad=\"2\"/>\n</Sequence>\n</BehaviorTree>\n</root>")
-          .string();
-  EXPECT_THAT([&] { ComposedController c(0, pair_team(), params); },
-              ::testing::ThrowsMessage<Error>(HasSubstr(
-                  "safeform_bad_tree.xml:4: port [d_min] of IsObstacleTooClose: -1e308 is outside "
-                  "[0, inf)")));
-  params.tree_file = write_tree("safeform_bad_tree.xml",
-                                "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"T\">\n"
-                                "<KeepRight max_turn_rad=\"2\"/>\n</BehaviorTree>\n</root>")
-                         .string();
-  EXPECT_THAT([&] { ComposedController c(0, pair_team(), params); },
-              ::testing::ThrowsMessage<Error>(HasSubstr(
-                  "safeform_bad_tree.xml:3: port [max_turn_rad] of KeepRight: 2 is outside [0, "
-                  "1.5707963267948966]")));
+  expect_refused(
+      "<Sequence>\n<IsObstacleTooClose d_min=\"-1e308\"/>\n<KeepRight/>\n</Sequence>\n",
+      "safeform_bad_tree.xml:4: port [d_min] of IsObstacleTooClose: -1e308 is outside [0, inf)");
+  expect_refused("<KeepRight max_turn_rad=\"2\"/>\n",
+                 "safeform_bad_tree.xml:3: port [max_turn_rad] of KeepRight: 2 is outside [0, "
+                 "1.5707963267948966]");
   params.tree_file = "/nonexistent/tree.xml";
   EXPECT_THROW(ComposedController(0, pair_team(), params), Error);
   std::filesystem::remove(std::filesystem::temp_directory_path() / "safeform_bad_tree.xml");

@@ -235,6 +235,40 @@ TEST(Simulation, EverySlotProgressCountsOneStragglerInFull) {
 }
 const geometry::Polygon kWall({{0.3, -1.0}, {0.5, -1.0}, {0.5, 1.0}, {0.3, 1.0}});
 
+// A controller that stands still and counts the scan points it was given.
+class ScanCounter final : public control::Controller {
+ public:
+  ScanCounter(bool reads, std::size_t* points) : reads_(reads), points_(points) {}
+  control::StepStatus step(const control::AgentInput& in, control::AgentOutput& out) override {
+    *points_ += in.scan_points_m.size();
+    out.command_mps.setZero();
+    return control::StepStatus::Ok;
+  }
+  void reset() override {}
+  [[nodiscard]] std::string_view name() const override { return "scan_counter"; }
+  [[nodiscard]] bool reads_scan_points() const override { return reads_; }
+
+ private:
+  bool reads_;
+  std::size_t* points_;
+};
+
+TEST(Simulation, ARobotScansOnlyWhereItsPerceptionOrItsControllerNeedsTheScan) {
+  SimulationSpec spec = drivers({Vec2::Zero()}, 5);
+  spec.obstacles.emplace_back(kWall, Fixed{});
+  const auto points_given = [&](Perception perception, bool reads) {
+    spec.perception = perception;
+    std::size_t points = 0;
+    (void)run_simulation(spec, [&](int, const control::TeamSpec&) {
+      return std::make_unique<ScanCounter>(reads, &points);
+    });
+    return points;
+  };
+  EXPECT_EQ(points_given(Perception::Oracle, false), 0U);  // no scan is cast
+  EXPECT_GT(points_given(Perception::Oracle, true), 0U);   // the wall's returns
+  EXPECT_GT(points_given(Perception::Lidar, false), 0U);
+}
+
 TEST(Simulation, BlockStopsARobotAtAWallAndStillCountsTheContact) {
   SimulationSpec spec = drivers({Vec2::Zero()}, 30);  // 0.6 m at 0.2 m/s: into the wall at 0.3
   spec.obstacles.emplace_back(kWall, Fixed{});

@@ -43,6 +43,9 @@ class Controller {
   virtual void trace(StepTrace& out) const { (void)out; }
   /// The registry name of this controller.
   [[nodiscard]] virtual std::string_view name() const = 0;
+  /// Whether step() reads AgentInput::scan_points_m. A simulator scans for a controller that does,
+  /// whatever the perception; for one that does not, only where perception needs the scan.
+  [[nodiscard]] virtual bool reads_scan_points() const { return false; }
 };
 
 }  // namespace safeform::control

@@ -77,6 +77,8 @@ class RigidElastic final : public Controller {
   void reset() override;
   void trace(StepTrace& out) const override;
   [[nodiscard]] std::string_view name() const override { return "rigid_elastic"; }
+  /// True: its obstacle rows are built from the scan's points (baselines.md).
+  [[nodiscard]] bool reads_scan_points() const override { return true; }
 
   /// The QP rows of the last step (A, b of A x ≥ b), for inspection and tests.
   [[nodiscard]] const qp::RowMatrix& rows() const { return rows_; }
