@@ -580,15 +580,17 @@ class TreeBuilder {
 
 Tree Factory::create_tree(std::string_view tree_id, std::shared_ptr<Blackboard> blackboard) const {
   std::string id(tree_id);
-  const std::string loaded =
-      impl_->trees.empty() ? "none" : fmt::format("{}", fmt::join(tree_ids(), ", "));
+  const auto loaded = [&] {  // for the messages only
+    return impl_->trees.empty() ? std::string("none")
+                                : fmt::format("{}", fmt::join(tree_ids(), ", "));
+  };
   if (id.empty() && impl_->main_location.empty()) throw Error("no behavior tree file is loaded");
   if (id.empty() && !impl_->main_tree.empty()) {
     if (!impl_->trees.contains(impl_->main_tree)) {
       throw Error(
           fmt::format("{}: main_tree_to_execute=\"{}\": no tree with that ID is loaded "
                       "(loaded: {})",
-                      impl_->main_location, impl_->main_tree, loaded));
+                      impl_->main_location, impl_->main_tree, loaded()));
     }
     id = impl_->main_tree;
   }
@@ -600,13 +602,13 @@ Tree Factory::create_tree(std::string_view tree_id, std::shared_ptr<Blackboard> 
       throw Error(
           fmt::format("{}: {} trees are loaded ({}) and <root> names none in "
                       "main_tree_to_execute",
-                      impl_->main_location, impl_->trees.size(), loaded));
+                      impl_->main_location, impl_->trees.size(), loaded()));
     }
     id = impl_->trees.begin()->first;
   }
   const auto tree = impl_->trees.find(id);
   if (tree == impl_->trees.end()) {
-    throw Error(fmt::format("no behavior tree '{}' is loaded (loaded: {})", id, loaded));
+    throw Error(fmt::format("no behavior tree '{}' is loaded (loaded: {})", id, loaded()));
   }
   Tree out;
   out.blackboard_ = blackboard ? std::move(blackboard) : Blackboard::create();

@@ -58,11 +58,9 @@ std::pair<Blackboard*, std::string> target(Blackboard& board, const std::string&
 
 }  // namespace
 
-const PortValue* TreeNode::input_value(std::string_view port) const {
-  const auto binding = config_.ports.find(port);
-  if (binding == config_.ports.end()) return nullptr;
-  if (binding->second.literal) return &*binding->second.literal;
-  const auto [board, key] = target(*config_.blackboard, binding->second.key);
+const PortValue* TreeNode::input_value(const PortBinding& binding) const {
+  if (binding.literal) return &*binding.literal;
+  const auto [board, key] = target(*config_.blackboard, binding.key);
   return board->find(key);
 }
 
@@ -78,15 +76,13 @@ void TreeNode::throw_missing_input(std::string_view port) const {
                           name_, config_.type_id, port, where));
 }
 
-void TreeNode::check_range(std::string_view port, double value) const {
-  const auto binding = config_.ports.find(port);
-  if (binding == config_.ports.end() || binding->second.literal || !binding->second.range) return;
-  if (binding->second.range->contains(value)) return;
+void TreeNode::throw_out_of_range(std::string_view port, const PortBinding& binding,
+                                  double value) const {
   throw Error(
       fmt::format("{}:{}: node '{}' ({}): input port [{}]: blackboard entry '{}' is {}, "
                   "outside {}",
-                  config_.source, config_.line, name_, config_.type_id, port, binding->second.key,
-                  value, binding->second.range->text()));
+                  config_.source, config_.line, name_, config_.type_id, port, binding.key, value,
+                  binding.range->text()));
 }
 
 std::string NumberRange::text() const {

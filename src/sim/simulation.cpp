@@ -400,15 +400,15 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
       perceived[i].clear();
       const auto perception_start = std::chrono::steady_clock::now();
       // A robot scans where its perception needs it (lidar) or its controller reads the points.
-      other_robots.clear();
-      other_velocities.clear();
-      for (std::size_t j = 0; j < count; ++j) {
-        if (j == i) continue;
-        other_robots.push_back({poses[j].position_m, spec.team.robot_radius_m});
-        other_velocities.push_back(velocities[j]);
-      }
       scan_points[i].clear();
       if (lidar_mode || controllers[i]->reads_scan_points()) {
+        other_robots.clear();
+        other_velocities.clear();
+        for (std::size_t j = 0; j < count; ++j) {
+          if (j == i) continue;
+          other_robots.push_back({poses[j].position_m, spec.team.robot_radius_m});
+          other_velocities.push_back(velocities[j]);
+        }
         lidar.scan(poses[i], shapes, other_robots, sensor_rngs[i], scan);
         for (std::size_t b = 0; b < scan.ranges_m.size(); ++b) {
           if (scan.hit(b)) scan_points[i].push_back(scan.point_m(b));

@@ -151,11 +151,16 @@ class TreeNode {
   ///         outside the port's range (literals and defaults are checked when the tree loads).
   template <class T>
   [[nodiscard]] std::optional<T> get_input(std::string_view port) const {
-    const PortValue* value = input_value(port);
+    const auto binding = config_.ports.find(port);
+    if (binding == config_.ports.end()) return std::nullopt;
+    const PortValue* value = input_value(binding->second);
     if (value == nullptr) return std::nullopt;
     std::optional<T> converted = convert_port_value<T>(*value);
     if constexpr (std::is_same_v<T, double> || std::is_same_v<T, int>) {
-      if (converted) check_range(port, static_cast<double>(*converted));
+      const PortBinding& b = binding->second;
+      if (converted && !b.literal && b.range && !b.range->contains(*converted)) {
+        throw_out_of_range(port, b, static_cast<double>(*converted));
+      }
     }
     return converted;
   }
@@ -177,10 +182,12 @@ class TreeNode {
   virtual void halt() {}
 
  private:
-  [[nodiscard]] const PortValue* input_value(std::string_view port) const;
+  // The literal of a bound port, or the blackboard entry it names (null if missing).
+  [[nodiscard]] const PortValue* input_value(const PortBinding& binding) const;
   [[noreturn]] void throw_missing_input(std::string_view port) const;
-  // Throws if `value`, read from the blackboard for `port`, lies outside the port's range.
-  void check_range(std::string_view port, double value) const;
+  // `value`, read from the blackboard for `port`, lies outside the port's range.
+  [[noreturn]] void throw_out_of_range(std::string_view port, const PortBinding& binding,
+                                       double value) const;
 
   std::string name_;
   NodeConfig config_;
