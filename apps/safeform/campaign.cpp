@@ -4,12 +4,35 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 
 #include "run.hpp"
 #include "safeform/campaign/campaign.hpp"
 #include "safeform/core/error.hpp"
 
 namespace safeform::app {
+namespace {
+
+/// Prints the summary of `runs` and writes it to out_dir/summary.md; 1 with fail_on_contact when a
+/// run breaks the safety bar, else 0.
+int report(const std::vector<campaign::CampaignRun>& runs, const std::string& what,
+           const std::filesystem::path& out_dir, bool fail_on_contact) {
+  const std::string table = campaign::summary_table(runs);
+  const int contact = campaign::runs_with_contact(runs);
+  const auto failures = std::count_if(
+      runs.begin(), runs.end(),
+      [](const campaign::CampaignRun& run) { return campaign::is_safety_failure(run); });
+  const std::string summary = fmt::format(
+      "safeform campaign: {} runs ({}), {} with a contact or an error, {} below the safety bar "
+      "(any contact but with movers faster than the robots)\n\n{}",
+      runs.size(), what, contact, failures, table);
+  write_file(out_dir / "summary.md", summary);
+  fmt::print("{}", summary);
+  fmt::print("wrote campaign.sqlite, scenes/ and summary.md to {}\n", out_dir.string());
+  return fail_on_contact && failures > 0 ? 1 : 0;
+}
+
+}  // namespace
 
 int run_campaign_cli(const CampaignCliOptions& options) {
   if (options.seed < 0) throw Error(fmt::format("--seed must be >= 0 (got {})", options.seed));
@@ -21,6 +44,7 @@ int run_campaign_cli(const CampaignCliOptions& options) {
   if (!options.perception.empty()) c.perception = perception_option(options.perception);
   c.jobs = options.jobs;
   c.out_dir = options.out_dir;
+  if (!options.shard.empty()) c.shard = campaign::Shard::parse(options.shard);
   const auto start = std::chrono::steady_clock::now();
   const std::vector<campaign::CampaignRun> runs =
       campaign::run_campaign(c, [&](int done, int total, const campaign::CampaignRun& run) {
@@ -32,19 +56,20 @@ int run_campaign_cli(const CampaignCliOptions& options) {
         fmt::print(stderr, "[{}/{}] {:>7.1f} s  {} / {} / {}: {}\n", done, total, elapsed,
                    run.scene.file.stem().string(), run.controller, run.perception, outcome);
       });
-  const std::string table = campaign::summary_table(runs);
-  const int contact = campaign::runs_with_contact(runs);
-  const auto failures = std::count_if(
-      runs.begin(), runs.end(),
-      [](const campaign::CampaignRun& run) { return campaign::is_safety_failure(run); });
-  const std::string report = fmt::format(
-      "safeform campaign: {} runs ({} scenes from seed {}), {} with a contact or an error, {} "
-      "below the safety bar (any contact but with movers faster than the robots)\n\n{}",
-      runs.size(), c.runs, c.seed, contact, failures, table);
-  write_file(c.out_dir / "summary.md", report);
-  fmt::print("{}", report);
-  fmt::print("wrote {} scenes, campaign.sqlite and summary.md to {}\n", c.runs, c.out_dir.string());
-  return options.fail_on_contact && failures > 0 ? 1 : 0;
+  const std::string what = c.shard.count > 1 ? fmt::format("shard {}/{} of {} scenes",
+                                                           c.shard.index, c.shard.count, c.runs)
+                                             : fmt::format("{} scenes", c.runs);
+  return report(runs, fmt::format("{} from seed {}", what, c.seed), c.out_dir,
+                options.fail_on_contact);
+}
+
+int merge_campaigns_cli(const CampaignMergeOptions& options) {
+  std::vector<std::filesystem::path> inputs(options.inputs.begin(), options.inputs.end());
+  const std::vector<campaign::CampaignRun> runs =
+      campaign::merge_campaigns(inputs, options.out_dir);
+  return report(
+      runs, fmt::format("merged from {} folder{}", inputs.size(), inputs.size() == 1 ? "" : "s"),
+      options.out_dir, options.fail_on_contact);
 }
 
 }  // namespace safeform::app

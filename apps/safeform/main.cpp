@@ -103,6 +103,16 @@ int run_cli(int argc, char** argv) {
   campaign_cmd->add_flag("--fail-on-contact", campaign.fail_on_contact,
                          "Exit 1 on any contact (or error) but with movers faster than the "
                          "robots (for CI)");
+  campaign_cmd->add_option("--shard", campaign.shard,
+                           "Run only the K-th of N disjoint slices of the scenes, K/N (for job "
+                           "arrays; join them with 'campaign merge')");
+  safeform::app::CampaignMergeOptions merge;
+  CLI::App* merge_cmd = campaign_cmd->add_subcommand(
+      "merge", "Join campaign folders (the shards of one campaign) into one");
+  merge_cmd->add_option("folders", merge.inputs, "Campaign folders")->required();
+  merge_cmd->add_option("--out", merge.out_dir, "Merged folder")->capture_default_str();
+  merge_cmd->add_flag("--fail-on-contact", merge.fail_on_contact,
+                      "Exit 1 on any contact (or error) but with movers faster than the robots");
 
   std::string validate_path;
   CLI::App* validate_cmd =
@@ -127,6 +137,7 @@ int run_cli(int argc, char** argv) {
   if (demo_cmd->parsed()) return safeform::app::run_demo(demo);
   if (run_cmd->parsed()) return safeform::app::run_scenario(run);
   if (table1_cmd->parsed()) return safeform::app::run_table1(table1);
+  if (merge_cmd->parsed()) return safeform::app::merge_campaigns_cli(merge);
   if (campaign_cmd->parsed()) return safeform::app::run_campaign_cli(campaign);
   if (validate_cmd->parsed()) return safeform::app::validate_scenario(validate_path);
   if (tree_cmd->parsed()) {

@@ -3,17 +3,20 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <tuple>
 
 #include "safeform/campaign/generators.hpp"
 #include "safeform/campaign/store.hpp"
 #include "safeform/control/registry.hpp"
 #include "safeform/core/error.hpp"
 #include "safeform/core/parallel.hpp"
+#include "safeform/core/text_file.hpp"
 #include "safeform/scenario/scenario.hpp"
 
 namespace safeform::campaign {
@@ -64,8 +67,32 @@ bool has_contact(const CampaignRun& run) {
 
 }  // namespace
 
+Shard Shard::parse(std::string_view text) {
+  const auto number = [&](std::string_view part, int& value) {
+    const char* end = part.data() + part.size();
+    const auto [at, error] = std::from_chars(part.data(), end, value);
+    return !part.empty() && error == std::errc() && at == end;
+  };
+  const std::size_t slash = text.find('/');
+  Shard shard;
+  if (slash == std::string_view::npos || !number(text.substr(0, slash), shard.index) ||
+      !number(text.substr(slash + 1), shard.count) || shard.count < 1 || shard.index < 1 ||
+      shard.index > shard.count) {
+    throw Error(fmt::format("--shard: '{}' is not K/N with integers 1 <= K <= N", text));
+  }
+  return shard;
+}
+
 void CampaignOptions::validate() const {
   if (runs <= 0) throw Error(fmt::format("--runs must be > 0 (got {})", runs));
+  if (shard.count < 1 || shard.index < 1 || shard.index > shard.count) {
+    throw Error(
+        fmt::format("--shard: {}/{} is not K/N with 1 <= K <= N", shard.index, shard.count));
+  }
+  if (shard.count > runs) {
+    throw Error(
+        fmt::format("--shard: {} shards of {} runs would leave some empty", shard.count, runs));
+  }
   if (jobs < 0) throw Error(fmt::format("--jobs must be >= 0 (got {})", jobs));
   for (const std::string& c : classes) (void)scene_class(c);
   if (controllers.empty()) throw Error("--controllers: at least one controller is needed");
@@ -84,7 +111,7 @@ void CampaignOptions::validate() const {
 std::vector<SceneRef> plan_scenes(const CampaignOptions& options) {
   const std::vector<std::string> classes = chosen_classes(options);
   std::vector<SceneRef> scenes;
-  for (int k = 0; k < options.runs; ++k) {
+  for (int k = options.shard.index - 1; k < options.runs; k += options.shard.count) {
     const std::string& c = classes[static_cast<std::size_t>(k) % classes.size()];
     const std::uint64_t seed = options.seed + static_cast<std::uint64_t>(k) / classes.size();
     scenes.push_back({c, seed, options.out_dir / "scenes" / scene_file_name(c, seed)});
@@ -105,6 +132,7 @@ std::vector<CampaignRun> run_campaign(const CampaignOptions& options,
   for (const SceneRef& scene : scenes) {
     write_text(scene.file, generate_scene(scene.scene_class, scene.seed));
   }
+
   ResultStore store(options.out_dir / "campaign.sqlite");
 
   const std::size_t per_scene = options.controllers.size();
@@ -128,6 +156,55 @@ std::vector<CampaignRun> run_campaign(const CampaignOptions& options,
   });
   if (!store_error.empty()) throw Error(store_error);
   return runs;
+}
+
+std::vector<CampaignRun> merge_campaigns(const std::vector<std::filesystem::path>& inputs,
+                                         const std::filesystem::path& out_dir) {
+  if (inputs.empty()) throw Error("campaign merge: name at least one campaign folder");
+  // Every input is read (and its rows checked against the others') before anything is written.
+  std::map<std::tuple<std::string, std::string, std::string>, std::filesystem::path> owner;
+  std::vector<std::vector<CampaignRun>> input_runs;
+  for (const std::filesystem::path& input : inputs) {
+    input_runs.push_back(ResultStore(input / "campaign.sqlite", StoreAccess::ReadOnly).runs());
+    for (const CampaignRun& run : input_runs.back()) {
+      const auto key = std::tuple(run.scene.file.stem().string(), run.controller, run.perception);
+      const auto [at, fresh] = owner.emplace(key, input);
+      if (!fresh) {
+        throw Error(fmt::format("{}: run {} / {} / {} is in {} too: merge disjoint shards",
+                                input.string(), std::get<0>(key), std::get<1>(key),
+                                std::get<2>(key), at->second.string()));
+      }
+    }
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir / "scenes", ec);
+  if (ec) {
+    throw Error(fmt::format("{}: cannot create the output folder: {}",
+                            (out_dir / "scenes").string(), ec.message()));
+  }
+  for (const std::vector<CampaignRun>& runs : input_runs) {
+    for (const CampaignRun& run : runs) {
+      const std::filesystem::path target = out_dir / "scenes" / run.scene.file.filename();
+      const std::string text = read_text_file(run.scene.file);
+      if (std::filesystem::exists(target, ec)) {
+        if (std::filesystem::equivalent(target, run.scene.file, ec)) continue;
+        if (read_text_file(target) != text) {
+          throw Error(
+              fmt::format("{}: differs from {}, a scene of the same name: the inputs are "
+                          "not shards of one campaign",
+                          run.scene.file.string(), target.string()));
+        }
+        continue;
+      }
+      write_text(target, text);
+    }
+  }
+  ResultStore store(out_dir / "campaign.sqlite");
+  for (const std::filesystem::path& input : inputs) {
+    const std::filesystem::path file = input / "campaign.sqlite";
+    if (!std::filesystem::equivalent(file, out_dir / "campaign.sqlite", ec)) store.copy_from(file);
+  }
+  return store.runs();
 }
 
 bool is_safety_failure(const CampaignRun& run) {

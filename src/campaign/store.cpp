@@ -3,11 +3,15 @@
 #include <fmt/format.h>
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <array>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string_view>
+#include <tuple>
 
+#include "safeform/campaign/generators.hpp"
 #include "safeform/core/error.hpp"
 
 namespace safeform::campaign {
@@ -54,8 +58,14 @@ std::vector<std::string> run_columns() {
   return columns;
 }
 
-ResultStore::ResultStore(const std::filesystem::path& file) : file_(file) {
-  if (sqlite3_open(file.string().c_str(), &db_) != SQLITE_OK) {
+ResultStore::ResultStore(const std::filesystem::path& file, StoreAccess access) : file_(file) {
+  const bool read_only = access == StoreAccess::ReadOnly;
+  std::error_code ec;
+  if (read_only && !std::filesystem::is_regular_file(file, ec)) {
+    throw Error(fmt::format("{}: no campaign database there (not a file)", file.string()));
+  }
+  const int flags = read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+  if (sqlite3_open_v2(file.string().c_str(), &db_, flags, nullptr) != SQLITE_OK) {
     const std::string message = db_ != nullptr ? sqlite3_errmsg(db_) : "out of memory";
     sqlite3_close(db_);
     db_ = nullptr;
@@ -65,8 +75,10 @@ ResultStore::ResultStore(const std::filesystem::path& file) : file_(file) {
   std::string columns;
   for (const std::string& c : run_columns()) columns += fmt::format("\"{}\", ", c);
   try {
-    execute(fmt::format(
-        "CREATE TABLE IF NOT EXISTS runs ({}UNIQUE (scene, controller, perception))", columns));
+    if (!read_only) {
+      execute(fmt::format(
+          "CREATE TABLE IF NOT EXISTS runs ({}UNIQUE (scene, controller, perception))", columns));
+    }
     check_columns();
   } catch (const Error&) {
     sqlite3_close(db_);
@@ -86,6 +98,9 @@ void ResultStore::check_columns() {
     present.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(statement, 0)));
   }
   sqlite3_finalize(statement);
+  if (present.empty()) {
+    throw Error(fmt::format("{}: not a campaign database (it has no table runs)", file_.string()));
+  }
   if (present != run_columns()) {
     throw Error(fmt::format(
         "{}: its table runs has other columns than this safeform writes (it was written by "
@@ -98,7 +113,7 @@ ResultStore::~ResultStore() {
   sqlite3_close(db_);
 }
 
-void ResultStore::execute(const std::string& sql) {
+void ResultStore::execute(const std::string& sql) const {
   char* message = nullptr;
   if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &message) != SQLITE_OK) {
     const std::string text = message != nullptr ? message : "unknown error";
@@ -159,6 +174,98 @@ void ResultStore::insert(const CampaignRun& run) {
   if (status != SQLITE_DONE) {
     throw Error(fmt::format("{}: cannot store the run: {}", file_.string(), sqlite3_errmsg(db_)));
   }
+}
+
+std::vector<CampaignRun> ResultStore::runs() const {
+  constexpr const char* kSql =
+      "SELECT scene, class, seed, wall_time_s, error, controller, perception, stop_reason, robots, "
+      "steps, reached_goal, deadlock, min_robot_obstacle_distance_m, min_robot_robot_distance_m, "
+      "min_static_obstacle_distance_m, collisions, static_obstacle_contacts, "
+      "moving_obstacle_contacts, robot_contacts, halted_robot_contacts, qp_fallbacks FROM runs";
+  sqlite3_stmt* statement = nullptr;
+  if (sqlite3_prepare_v2(db_, kSql, -1, &statement, nullptr) != SQLITE_OK) {
+    throw Error(fmt::format("{}: {}", file_.string(), sqlite3_errmsg(db_)));
+  }
+  const auto text = [&](int column) {
+    const unsigned char* value = sqlite3_column_text(statement, column);
+    return value != nullptr ? std::string(reinterpret_cast<const char*>(value)) : std::string();
+  };
+  const auto distance = [&](int column) {  // null: no such pair in the run
+    return sqlite3_column_type(statement, column) == SQLITE_NULL
+               ? std::numeric_limits<double>::infinity()
+               : sqlite3_column_double(statement, column);
+  };
+  const auto count = [&](int column) { return sqlite3_column_int(statement, column); };
+  const std::filesystem::path scenes = file_.parent_path() / "scenes";
+  std::vector<CampaignRun> out;
+  int status = SQLITE_ROW;
+  while ((status = sqlite3_step(statement)) == SQLITE_ROW) {
+    CampaignRun run;
+    run.scene.file = scenes / (text(0) + ".yaml");
+    run.scene.scene_class = text(1);
+    run.scene.seed = static_cast<std::uint64_t>(sqlite3_column_int64(statement, 2));
+    run.wall_time_s = sqlite3_column_double(statement, 3);
+    run.error = text(4);
+    run.controller = text(5);
+    run.perception = text(6);
+    run.stop_reason = text(7);
+    metrics::RunMetrics& m = run.metrics;
+    m.controller = run.controller;
+    m.perception = run.perception;
+    m.stop_reason = run.stop_reason;
+    m.robots = count(8);
+    m.steps = count(9);
+    m.reached_goal = count(10) != 0;
+    m.deadlock = count(11) != 0;
+    m.min_robot_obstacle_distance_m = distance(12);
+    m.min_robot_robot_distance_m = distance(13);
+    m.min_static_obstacle_distance_m = distance(14);
+    m.collisions = count(15);
+    m.static_obstacle_contacts = count(16);
+    m.moving_obstacle_contacts = count(17);
+    m.robot_contacts = count(18);
+    m.halted_robot_contacts = count(19);
+    m.qp_fallbacks = count(20);
+    out.push_back(std::move(run));
+  }
+  sqlite3_finalize(statement);
+  if (status != SQLITE_DONE) {
+    throw Error(fmt::format("{}: cannot read the runs: {}", file_.string(), sqlite3_errmsg(db_)));
+  }
+  std::map<std::string, std::size_t> class_order;
+  for (const SceneClass& c : scene_classes()) class_order.emplace(c.name, class_order.size());
+  const auto rank = [&](const CampaignRun& run) {
+    const auto found = class_order.find(run.scene.scene_class);
+    return std::tuple(run.scene.seed,
+                      found != class_order.end() ? found->second : class_order.size(),
+                      run.scene.scene_class, run.controller, run.perception);
+  };
+  std::sort(out.begin(), out.end(),
+            [&](const CampaignRun& a, const CampaignRun& b) { return rank(a) < rank(b); });
+  return out;
+}
+
+void ResultStore::copy_from(const std::filesystem::path& other) {
+  (void)ResultStore(other, StoreAccess::ReadOnly);  // a campaign database of this version
+  sqlite3_stmt* statement = nullptr;
+  if (sqlite3_prepare_v2(db_, "ATTACH DATABASE ? AS source", -1, &statement, nullptr) !=
+      SQLITE_OK) {
+    throw Error(fmt::format("{}: {}", file_.string(), sqlite3_errmsg(db_)));
+  }
+  const std::string name = other.string();
+  sqlite3_bind_text(statement, 1, name.c_str(), static_cast<int>(name.size()), SQLITE_TRANSIENT);
+  const int status = sqlite3_step(statement);
+  sqlite3_finalize(statement);
+  if (status != SQLITE_DONE) {
+    throw Error(fmt::format("{}: cannot read the database: {}", name, sqlite3_errmsg(db_)));
+  }
+  try {
+    execute("INSERT OR REPLACE INTO runs SELECT * FROM source.runs");
+  } catch (const Error&) {
+    execute("DETACH DATABASE source");
+    throw;
+  }
+  execute("DETACH DATABASE source");
 }
 
 }  // namespace safeform::campaign

@@ -193,6 +193,113 @@ TEST(Campaign, StoresOneRowPerRunWithEveryMetric) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(Campaign, ShardsParseAndSliceThePlanDisjointly) {
+  const Shard shard = Shard::parse("2/3");
+  EXPECT_EQ(shard.index, 2);
+  EXPECT_EQ(shard.count, 3);
+  for (const char* bad :
+       {"0/3", "4/3", "1/0", "-1/2", "a/b", "3", "1/2/3", "", "/", "1/", " 1/2"}) {
+    EXPECT_THROW((void)Shard::parse(bad), Error) << bad;
+  }
+  CampaignOptions options;
+  options.runs = 11;
+  const std::vector<SceneRef> all = plan_scenes(options);
+  std::vector<std::string> joined;
+  joined.reserve(all.size());
+  for (int k = 1; k <= 3; ++k) {
+    options.shard = {k, 3};
+    options.validate();
+    for (const SceneRef& scene : plan_scenes(options)) joined.push_back(scene.file.string());
+  }
+  std::vector<std::string> whole;
+  for (const SceneRef& scene : all) whole.push_back(scene.file.string());
+  std::sort(joined.begin(), joined.end());
+  std::sort(whole.begin(), whole.end());
+  EXPECT_EQ(joined, whole);  // disjoint (no file twice) and together the whole plan
+  options.shard = {1, 12};
+  EXPECT_THROW(options.validate(), Error);  // more shards than runs
+  options.shard = {3, 2};
+  EXPECT_THROW(options.validate(), Error);
+}
+
+// Every column of every row, but the wall-clock timings, ordered by scene, controller, perception.
+std::vector<std::string> stored_rows(const std::filesystem::path& file) {
+  sqlite3* db = nullptr;
+  EXPECT_EQ(sqlite3_open(file.string().c_str(), &db), SQLITE_OK);
+  sqlite3_stmt* statement = nullptr;
+  EXPECT_EQ(sqlite3_prepare_v2(db, "SELECT * FROM runs ORDER BY scene, controller, perception", -1,
+                               &statement, nullptr),
+            SQLITE_OK);
+  std::vector<std::string> rows;
+  while (sqlite3_step(statement) == SQLITE_ROW) {
+    std::string row;
+    for (int c = 0; c < sqlite3_column_count(statement); ++c) {
+      const std::string name = sqlite3_column_name(statement, c);
+      if (name == "wall_time_s" || name.ends_with("_time_ms")) continue;
+      const unsigned char* text = sqlite3_column_text(statement, c);
+      row += name + "=" + (text != nullptr ? reinterpret_cast<const char*>(text) : "NULL") + ";";
+    }
+    rows.push_back(row);
+  }
+  sqlite3_finalize(statement);
+  sqlite3_close(db);
+  return rows;
+}
+
+TEST(Campaign, MergedShardsEqualOneUnshardedCampaign) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "safeform_shard_test";
+  std::filesystem::remove_all(dir);
+  CampaignOptions options;
+  options.runs = 5;
+  options.classes = {"clutter", "tight_starts"};
+  options.controllers = {"composed", "distributed_cbf"};
+  options.perception = sim::Perception::Oracle;
+  options.jobs = 2;
+  options.out_dir = dir / "whole";
+  const std::vector<CampaignRun> whole = run_campaign(options);
+  std::vector<std::filesystem::path> shards;
+  for (int k = 1; k <= 2; ++k) {
+    options.shard = {k, 2};
+    options.out_dir = dir / fmt::format("shard{}", k);
+    EXPECT_EQ(run_campaign(options).size(), k == 1 ? 6U : 4U);
+    shards.push_back(options.out_dir);
+  }
+  const std::vector<CampaignRun> merged = merge_campaigns(shards, dir / "merged");
+  const std::vector<std::string> expected = stored_rows(dir / "whole" / "campaign.sqlite");
+  ASSERT_EQ(expected.size(), 10U);
+  EXPECT_EQ(stored_rows(dir / "merged" / "campaign.sqlite"), expected);
+  // The runs read back, in plan order, summarise as the unsharded campaign's do.
+  ASSERT_EQ(merged.size(), whole.size());
+  for (std::size_t k = 0; k < whole.size(); ++k) {
+    EXPECT_EQ(merged[k].scene.file.filename(), whole[k].scene.file.filename()) << k;
+    EXPECT_EQ(merged[k].controller, whole[k].controller) << k;
+    EXPECT_TRUE(std::filesystem::exists(merged[k].scene.file)) << merged[k].scene.file;
+    EXPECT_EQ(is_safety_failure(merged[k]), is_safety_failure(whole[k])) << k;
+  }
+  EXPECT_EQ(summary_table(merged), summary_table(whole));
+  // Overlapping inputs are refused, naming both, and nothing is merged from them.
+  shards.push_back(dir / "whole");
+  try {
+    (void)merge_campaigns(shards, dir / "overlap");
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("whole"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("shard1"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "overlap" / "campaign.sqlite"));
+  // A folder without a campaign database is named, and not created.
+  try {
+    (void)merge_campaigns({dir / "none"}, dir / "merged");
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find((dir / "none" / "campaign.sqlite").string()),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "none"));
+  std::filesystem::remove_all(dir);
+}
+
 TEST(ResultStore, NamesTheFileItCannotOpen) {
   try {
     ResultStore store("/nonexistent_folder/x/campaign.sqlite");
