@@ -8,7 +8,7 @@ safeform_add_module(core
 
 safeform_add_module(geometry
   SOURCES geometry/polygon.cpp geometry/signed_distance.cpp geometry/raycast.cpp
-          geometry/convex_hull.cpp geometry/lattice_index.cpp
+          geometry/convex_hull.cpp geometry/lattice_index.cpp geometry/neighbor_grid.cpp
   PUBLIC_DEPS safeform::core
   PRIVATE_DEPS fmt::fmt)
 

@@ -15,6 +15,7 @@ target_link_libraries(safeform_test_support PUBLIC safeform::safeform PRIVATE sa
 
 safeform_add_test(core_test core core/angles_test.cpp core/random_test.cpp)
 safeform_add_test(geometry_test geometry geometry/polygon_test.cpp geometry/signed_distance_test.cpp
+                  geometry/neighbor_grid_test.cpp
                   geometry/raycast_test.cpp geometry/convex_hull_test.cpp
                   geometry/lattice_index_test.cpp)
 target_link_libraries(geometry_test PRIVATE Boost::headers)

@@ -63,6 +63,9 @@ int run_cli(int argc, char** argv) {
   run_cmd->add_option("--start-jitter", run.start_jitter_m,
                       "Move each start by a uniform draw of up to this many metres per axis, "
                       "from the run's seed (robustness sweeps)");
+  run_cmd->add_option("--threads", run.threads,
+                      "Threads the robots of each step run on, 0: one per core (default 1; the "
+                      "run is the same for any count)");
   run_cmd->add_option("--trace", run.trace_robot,
                       "Write this robot's per-step controller internals to trace_robot<N>.jsonl");
 

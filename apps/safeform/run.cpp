@@ -46,6 +46,7 @@ namespace {
 
 /// The largest --start-jitter: far beyond any arena, short of positions that lose precision [m].
 constexpr double kMaxStartJitterM = 1000.0;
+constexpr long long kMaxThreads = 1024;  // --threads: more than any machine this runs on
 
 /// Random stream of --start-jitter (apart from the simulator's streams of the same seed).
 constexpr std::uint64_t kStartJitterStream = 0x6A6974;
@@ -171,6 +172,13 @@ int run_scenario(const RunOptions& options) {
     s.simulation.trace_robot = static_cast<int>(*options.trace_robot);
   }
   if (options.perception) s.simulation.perception = perception_option(*options.perception);
+  if (options.threads) {
+    if (*options.threads < 0 || *options.threads > kMaxThreads) {
+      throw Error(
+          fmt::format("--threads must be in [0, {}] (got {})", kMaxThreads, *options.threads));
+    }
+    s.simulation.threads = static_cast<int>(*options.threads);
+  }
   s.simulation.validate();
   const sim::ControllerFactory make = scenario::controller_factory(s);
   // Claimed before the run, so that a second run on the same folder fails before it starts.

@@ -21,6 +21,9 @@ struct RunOptions {
   std::optional<std::string> perception;  ///< overrides the scenario's perception mode
   /// moves each start by up to this much per axis [m], uniformly, drawn from the run's seed
   std::optional<double> start_jitter_m;
+  /// threads the robots of a step run on (sim::SimulationSpec::threads): 0 one per hardware
+  /// thread; the run is the same for any count
+  std::optional<long long> threads;
 };
 
 /// Writes `text` to `path`. @throws safeform::Error naming the file if it cannot be written.

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "safeform/core/error.hpp"
 
@@ -83,18 +84,24 @@ void SimulatedNetwork::exchange(int step, std::span<const control::NeighborMessa
   delivered_ += deliver(step, in_flight_, inboxes_, &InFlight::message);
   if (!params_.beacons) return;
   const std::size_t robots = neighbors_.size();
+  // Who is within range of each sender, from a grid of range-sized cells (every robot where the
+  // range is unbounded); each sender's hearers in index order, as a loop over all robots would.
+  const bool bounded = std::isfinite(params_.range_m) && params_.range_m > 0.0;
+  if (bounded) grid_.build(positions_m.first(robots), params_.range_m);
   for (std::size_t sender = 0; sender < robots; ++sender) {
     if (is_silent(sender)) continue;
     ++beacons_sent_;
     const control::NeighborMessage& m = messages[sender];
     const control::Beacon beacon{m.sender,   m.stamp_s,  m.position_m,        m.velocity_mps,
                                  m.escaping, m.yielding, m.escape_clearance_m};
-    for (std::size_t receiver = 0; receiver < robots; ++receiver) {
-      if (receiver == sender ||
-          (positions_m[sender] - positions_m[receiver]).norm() > params_.range_m ||
-          beacon_rng_.bernoulli(params_.drop_probability)) {
-        continue;
-      }
+    if (bounded) {
+      grid_.within(positions_m[sender], params_.range_m, hearers_);
+    } else {
+      hearers_.resize(robots);
+      for (std::size_t r = 0; r < robots; ++r) hearers_[r] = r;
+    }
+    for (const std::size_t receiver : hearers_) {
+      if (receiver == sender || beacon_rng_.bernoulli(params_.drop_probability)) continue;
       beacons_in_flight_.push_back(
           {step + params_.delay_steps, static_cast<int>(receiver), beacon});
     }

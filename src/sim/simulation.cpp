@@ -5,12 +5,15 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <memory>
 #include <span>
 
 #include "safeform/control/controller.hpp"
 #include "safeform/core/error.hpp"
+#include "safeform/core/parallel.hpp"
+#include "safeform/geometry/neighbor_grid.hpp"
 #include "safeform/geometry/signed_distance.hpp"
 #include "safeform/planning/grid_search.hpp"
 
@@ -63,6 +66,7 @@ void SimulationSpec::validate() const {
   if (!(deadlock_duration_s > 0.0)) fail("deadlock_duration_s must be > 0");
   if (!(progress_m > 0.0) || !std::isfinite(progress_m)) fail("progress_m must be finite and > 0");
   if (!(no_progress_s > 0.0)) fail("no_progress_s must be > 0");
+  if (threads < 0) fail(fmt::format("threads must be >= 0 (got {})", threads));
   network.validate();
   std::vector<bool> faulty(static_cast<std::size_t>(std::max(0, team.size())), false);
   for (const RobotFault& fault : faults) {
@@ -119,7 +123,8 @@ constexpr std::size_t kMessageHeaderBytes = 4 + 8 + 16 + 16 + 2 + 8;
 void score_estimate(const perception::EstimatedObstacle& e,
                     const std::vector<geometry::Polygon>& shapes,
                     const std::vector<Vec2>& velocities, const std::vector<geometry::Disc>& robots,
-                    const std::vector<Vec2>& robot_velocities, RunRecord& record) {
+                    const std::vector<Vec2>& robot_velocities, double& max_outline_error_m,
+                    double& max_velocity_error_mps) {
   const auto nearest = [&](const Vec2& p) {
     double best = std::numeric_limits<double>::infinity();
     Vec2 velocity = Vec2::Zero();
@@ -141,13 +146,24 @@ void score_estimate(const perception::EstimatedObstacle& e,
   };
   Vec2 centre = Vec2::Zero();
   for (const Vec2& v : e.polygon.vertices()) {
-    record.max_outline_error_m = std::max(record.max_outline_error_m, nearest(v).first);
+    max_outline_error_m = std::max(max_outline_error_m, nearest(v).first);
     centre += v / static_cast<double>(e.polygon.size());
   }
   if (e.velocity_mps == Vec2::Zero()) return;
-  record.max_velocity_error_mps =
-      std::max(record.max_velocity_error_mps, (e.velocity_mps - nearest(centre).second).norm());
+  max_velocity_error_mps =
+      std::max(max_velocity_error_mps, (e.velocity_mps - nearest(centre).second).norm());
 }
+
+/// One worker thread's buffers for the sense-and-control stage, and the estimate errors it saw.
+struct SenseScratch {
+  std::vector<std::size_t> near;  // indices of robots near the one at hand
+  perception::Scan scan;
+  std::vector<geometry::Disc> other_robots;
+  std::vector<Vec2> other_velocities;
+  std::vector<geometry::Disc> teammates;
+  double max_outline_error_m = 0.0;
+  double max_velocity_error_mps = 0.0;
+};
 
 /// What ContactModel::Block did to one robot on one step.
 struct Blocked {
@@ -238,9 +254,12 @@ class ProgressMeasure {
     if (!any_static) return;
     geometry::Aabb box = geometry::Aabb::around(points);
     const Vec2 pad(kPaddingM, kPaddingM);
-    // Coarser cells for a larger world, so that the grid stays within kMaxCellsPerField.
+    // Coarser cells for a larger world or a larger team, so that a field stays within
+    // kMaxCellsPerField and all of them within kMaxCellsAllFields.
     const Vec2 size = box.max_m - box.min_m + 2.0 * pad;
-    const double cell = std::max(kCellM, std::sqrt(size.x() * size.y() / kMaxCellsPerField));
+    const double cells_per_field =
+        std::min(kMaxCellsPerField, kMaxCellsAllFields / static_cast<double>(team_.size()));
+    const double cell = std::max(kCellM, std::sqrt(size.x() * size.y() / cells_per_field));
     grid_ = planning::OccupancyGrid(box.min_m - pad, box.max_m + pad, cell, 0.0, 0.0);
     for (const MovingObstacle& o : spec.obstacles) {
       if (o.is_static()) (void)grid_.mark_outline(o.shape_at_start(), 0);
@@ -271,6 +290,7 @@ class ProgressMeasure {
   static constexpr double kCellM = 0.05;
   static constexpr double kPaddingM = 1.0;
   static constexpr double kMaxCellsPerField = 250000.0;
+  static constexpr double kMaxCellsAllFields = 4e6;  // 32 MB of fields, whatever the team
   const control::TeamSpec& team_;
   bool summed_;
   planning::OccupancyGrid grid_;
@@ -347,10 +367,15 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
     if (lidar_mode) trackers.emplace_back(spec.tracker, spec.lidar.range_noise_m);
     sensor_rngs.push_back(Rng::derive(spec.seed, 7000 + i));
   }
-  perception::Scan scan;
-  std::vector<geometry::Disc> other_robots;
-  std::vector<Vec2> other_velocities;
-  std::vector<geometry::Disc> teammates;
+  std::vector<SenseScratch> scratch(parallel_workers(count, spec.threads));
+  // The robots near each robot, from grids rebuilt each step: within the lidar's reach of its
+  // body (the beams hit nothing farther) and within the sensing range of its controlled point.
+  const double lidar_reach_m =
+      spec.lidar.max_range_m + spec.lidar.mount_offset_m.norm() + spec.team.robot_radius_m;
+  std::vector<Vec2> body_positions(count);
+  geometry::NeighborGrid body_grid;
+  geometry::NeighborGrid point_grid;
+  std::vector<std::exception_ptr> failures(count);
 
   RunRecord record;
   const int expected_samples = spec.steps + 1;
@@ -387,42 +412,50 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
       obstacle_velocities.push_back(o.velocity_mps(t));
       obstacle_accelerations.push_back(o.acceleration_mps2(t));
     }
+    // Sense and control: each robot on its own, from the state and the messages of this step
+    // only, so the robots may run on any number of threads with the same results.
+    for (std::size_t i = 0; i < count; ++i) body_positions[i] = poses[i].position_m;
+    body_grid.build(body_positions, lidar_reach_m);
+    point_grid.build(points, spec.sensing_range_m);
     std::vector<RobotSample> samples(count);
-    for (std::size_t i = 0; i < count; ++i) {
+    const auto sense_and_control = [&](std::size_t i, std::size_t worker) {
+      SenseScratch& work = scratch[worker];
       if (halted[i] != 0) {
         outputs[i].command_mps.setZero();
         samples[i].pose = poses[i];
         samples[i].point_m = points[i];
         samples[i].mode = kHaltedMode;
         samples[i].halted = true;
-        continue;
+        return;
       }
       perceived[i].clear();
       const auto perception_start = std::chrono::steady_clock::now();
       // A robot scans where its perception needs it (lidar) or its controller reads the points.
       scan_points[i].clear();
       if (lidar_mode || controllers[i]->reads_scan_points()) {
-        other_robots.clear();
-        other_velocities.clear();
-        for (std::size_t j = 0; j < count; ++j) {
+        // The other robots the beams can reach.
+        work.other_robots.clear();
+        work.other_velocities.clear();
+        body_grid.within(poses[i].position_m, lidar_reach_m, work.near);
+        for (const std::size_t j : work.near) {
           if (j == i) continue;
-          other_robots.push_back({poses[j].position_m, spec.team.robot_radius_m});
-          other_velocities.push_back(velocities[j]);
+          work.other_robots.push_back({poses[j].position_m, spec.team.robot_radius_m});
+          work.other_velocities.push_back(velocities[j]);
         }
-        lidar.scan(poses[i], shapes, other_robots, sensor_rngs[i], scan);
-        for (std::size_t b = 0; b < scan.ranges_m.size(); ++b) {
-          if (scan.hit(b)) scan_points[i].push_back(scan.point_m(b));
+        lidar.scan(poses[i], shapes, work.other_robots, sensor_rngs[i], work.scan);
+        for (std::size_t b = 0; b < work.scan.ranges_m.size(); ++b) {
+          if (work.scan.hit(b)) scan_points[i].push_back(work.scan.point_m(b));
         }
       }
       if (lidar_mode) {
-        teammates.clear();
+        work.teammates.clear();
         for (const control::NeighborMessage& m : net.inbox(static_cast<int>(i))) {
-          teammates.push_back({m.position_m, steered.robot_radius_m});
+          work.teammates.push_back({m.position_m, steered.robot_radius_m});
         }
         for (const control::Beacon& b : net.beacons(static_cast<int>(i))) {
-          teammates.push_back({b.position_at(t), steered.robot_radius_m});
+          work.teammates.push_back({b.position_at(t), steered.robot_radius_m});
         }
-        trackers[i].update(scan, teammates, t);
+        trackers[i].update(work.scan, work.teammates, t);
         for (const perception::EstimatedObstacle& e : trackers[i].estimates()) {
           perceived[i].push_back(
               {e.polygon, e.velocity_mps, e.acceleration_mps2, e.margin_m, e.confidence});
@@ -440,14 +473,14 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
               .count();
       if (lidar_mode) {  // scored against the truth outside the timed part
         for (const perception::EstimatedObstacle& e : trackers[i].estimates()) {
-          score_estimate(e, shapes, obstacle_velocities, other_robots, other_velocities, record);
+          score_estimate(e, shapes, obstacle_velocities, work.other_robots, work.other_velocities,
+                         work.max_outline_error_m, work.max_velocity_error_mps);
         }
       }
       sensed_robots[i].clear();
-      for (std::size_t j = 0; j < count; ++j) {
-        if (j != i && (points[j] - points[i]).norm() <= spec.sensing_range_m) {
-          sensed_robots[i].push_back(points[j]);
-        }
+      point_grid.within(points[i], spec.sensing_range_m, work.near);
+      for (const std::size_t j : work.near) {
+        if (j != i) sensed_robots[i].push_back(points[j]);
       }
       control::AgentInput in;
       in.robot = static_cast<int>(i);
@@ -471,11 +504,23 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
                     perception_time_s,
                     outputs[i].safety_slack_m,
                     false};
-      if (static_cast<int>(i) == spec.trace_robot) {
+      if (static_cast<int>(i) == spec.trace_robot) {  // only this robot's job writes the trace
         control::StepTrace& traced = record.trace.emplace_back();
         controllers[i]->trace(traced);
         traced.obstacles.assign(in.obstacles.begin(), in.obstacles.end());
       }
+    };
+    // An exception must not leave a worker thread: the first robot's (by index) is rethrown here.
+    std::fill(failures.begin(), failures.end(), nullptr);
+    parallel_for(count, spec.threads, [&](std::size_t i, std::size_t worker) {
+      try {
+        sense_and_control(i, worker);
+      } catch (...) {
+        failures[i] = std::current_exception();
+      }
+    });
+    for (const std::exception_ptr& failure : failures) {
+      if (failure) std::rethrow_exception(failure);
     }
     for (std::size_t i = 0; i < count; ++i) record_blocked(blocked[i], samples[i]);
     bool all_slow = true;
@@ -539,6 +584,11 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
       record.samples.push_back(std::move(final_state));
       break;
     }
+  }
+  for (const SenseScratch& work : scratch) {
+    record.max_outline_error_m = std::max(record.max_outline_error_m, work.max_outline_error_m);
+    record.max_velocity_error_mps =
+        std::max(record.max_velocity_error_mps, work.max_velocity_error_mps);
   }
   record.messages_delivered = net.delivered();
   record.messages_lost = net.lost();

@@ -71,6 +71,42 @@ TEST(Simulation, SameSeedSameTrajectory) {
   EXPECT_GT(a.messages_lost, 0);
 }
 
+// The robots of a step on 3 threads give the run of 1 thread, bit for bit: each robot senses and
+// decides from the step's state and messages only (lidar, composed, with a trace and lossy links).
+TEST(Simulation, ThreadsGiveTheSameRunAsOneThread) {
+  SimulationSpec spec = square_team();
+  spec.steps = 150;
+  spec.perception = Perception::Lidar;
+  spec.network.drop_probability = 0.2;
+  spec.trace_robot = 2;
+  const RunRecord one = run_simulation(spec, by_name("composed"));
+  spec.threads = 3;
+  const RunRecord three = run_simulation(spec, by_name("composed"));
+  ASSERT_EQ(one.samples.size(), three.samples.size());
+  for (std::size_t k = 0; k < one.samples.size(); ++k) {
+    for (std::size_t i = 0; i < one.samples[k].size(); ++i) {
+      const RobotSample& a = one.samples[k][i];
+      const RobotSample& b = three.samples[k][i];
+      ASSERT_EQ(a.pose.position_m, b.pose.position_m) << k << " " << i;
+      ASSERT_EQ(a.pose.heading_rad, b.pose.heading_rad) << k << " " << i;
+      ASSERT_EQ(a.command_mps, b.command_mps) << k << " " << i;
+      ASSERT_EQ(a.mode, b.mode) << k << " " << i;
+      ASSERT_EQ(a.status, b.status) << k << " " << i;
+      ASSERT_EQ(a.safety_slack_m, b.safety_slack_m) << k << " " << i;
+    }
+  }
+  ASSERT_EQ(one.trace.size(), three.trace.size());
+  for (std::size_t k = 0; k < one.trace.size(); ++k) {
+    ASSERT_EQ(one.trace[k].obstacles.size(), three.trace[k].obstacles.size()) << k;
+  }
+  EXPECT_EQ(one.max_outline_error_m, three.max_outline_error_m);
+  EXPECT_EQ(one.max_velocity_error_mps, three.max_velocity_error_mps);
+  EXPECT_EQ(one.messages_lost, three.messages_lost);
+  EXPECT_EQ(one.stop, three.stop);
+  spec.threads = -1;
+  EXPECT_THROW(spec.validate(), Error);
+}
+
 TEST(Simulation, StopsAtGoalWhenAsked) {
   SimulationSpec spec = square_team();
   spec.obstacles.clear();

@@ -11,6 +11,7 @@
 
 #include "safeform/control/agent_io.hpp"
 #include "safeform/core/random.hpp"
+#include "safeform/geometry/neighbor_grid.hpp"
 
 namespace safeform::comm {
 
@@ -72,6 +73,8 @@ class SimulatedNetwork {
   std::vector<InFlight> in_flight_;
   std::vector<std::vector<control::Beacon>> beacon_inboxes_;
   std::vector<BeaconInFlight> beacons_in_flight_;
+  geometry::NeighborGrid grid_;       // the positions of this step, for the beacons' range
+  std::vector<std::size_t> hearers_;  // the robots within range of one sender
   Rng rng_;
   Rng beacon_rng_;  // its own stream, so beacons leave the messages' drops unchanged
   long beacons_sent_ = 0;

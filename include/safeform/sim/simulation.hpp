@@ -89,6 +89,9 @@ struct SimulationSpec {
   bool stop_at_goal = false;                   ///< end the run when the goal is reached
   std::vector<RobotFault> faults;              ///< robots that stop responding, at most one each
   ContactModel contact = ContactModel::Block;  ///< what a contact does to the robots
+  /// Threads the robots of a step are sensed and controlled on (0: one per hardware thread);
+  /// the run is the same for any count.
+  int threads = 1;
 
   /// @throws safeform::Error naming the first inconsistent field.
   void validate() const;
