@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <set>
 #include <tuple>
 
 #include "safeform/campaign/generators.hpp"
@@ -65,6 +66,10 @@ bool has_contact(const CampaignRun& run) {
   return !run.error.empty() || run.metrics.collisions > 0;
 }
 
+bool is_valid(const Shard& shard) {
+  return shard.count >= 1 && shard.index >= 1 && shard.index <= shard.count;
+}
+
 }  // namespace
 
 Shard Shard::parse(std::string_view text) {
@@ -76,8 +81,7 @@ Shard Shard::parse(std::string_view text) {
   const std::size_t slash = text.find('/');
   Shard shard;
   if (slash == std::string_view::npos || !number(text.substr(0, slash), shard.index) ||
-      !number(text.substr(slash + 1), shard.count) || shard.count < 1 || shard.index < 1 ||
-      shard.index > shard.count) {
+      !number(text.substr(slash + 1), shard.count) || !is_valid(shard)) {
     throw Error(fmt::format("--shard: '{}' is not K/N with integers 1 <= K <= N", text));
   }
   return shard;
@@ -85,7 +89,7 @@ Shard Shard::parse(std::string_view text) {
 
 void CampaignOptions::validate() const {
   if (runs <= 0) throw Error(fmt::format("--runs must be > 0 (got {})", runs));
-  if (shard.count < 1 || shard.index < 1 || shard.index > shard.count) {
+  if (!is_valid(shard)) {
     throw Error(
         fmt::format("--shard: {}/{} is not K/N with 1 <= K <= N", shard.index, shard.count));
   }
@@ -132,7 +136,6 @@ std::vector<CampaignRun> run_campaign(const CampaignOptions& options,
   for (const SceneRef& scene : scenes) {
     write_text(scene.file, generate_scene(scene.scene_class, scene.seed));
   }
-
   ResultStore store(options.out_dir / "campaign.sqlite");
 
   const std::size_t per_scene = options.controllers.size();
@@ -182,12 +185,15 @@ std::vector<CampaignRun> merge_campaigns(const std::vector<std::filesystem::path
     throw Error(fmt::format("{}: cannot create the output folder: {}",
                             (out_dir / "scenes").string(), ec.message()));
   }
+  // Each scene once, though a row names it for every controller and perception.
+  std::set<std::filesystem::path> merged_scenes;
   for (const std::vector<CampaignRun>& runs : input_runs) {
     for (const CampaignRun& run : runs) {
       const std::filesystem::path target = out_dir / "scenes" / run.scene.file.filename();
+      if (!merged_scenes.insert(run.scene.file).second) continue;
+      if (std::filesystem::equivalent(target, run.scene.file, ec)) continue;
       const std::string text = read_text_file(run.scene.file);
       if (std::filesystem::exists(target, ec)) {
-        if (std::filesystem::equivalent(target, run.scene.file, ec)) continue;
         if (read_text_file(target) != text) {
           throw Error(
               fmt::format("{}: differs from {}, a scene of the same name: the inputs are "

@@ -87,19 +87,19 @@ void SimulatedNetwork::exchange(int step, std::span<const control::NeighborMessa
   // Who is within range of each sender, from a grid of range-sized cells (every robot where the
   // range is unbounded); each sender's hearers in index order, as a loop over all robots would.
   const bool bounded = std::isfinite(params_.range_m) && params_.range_m > 0.0;
-  if (bounded) grid_.build(positions_m.first(robots), params_.range_m);
+  if (bounded) {
+    grid_.build(positions_m.first(robots), params_.range_m);
+  } else {
+    hearers_.resize(robots);
+    for (std::size_t r = 0; r < robots; ++r) hearers_[r] = r;
+  }
   for (std::size_t sender = 0; sender < robots; ++sender) {
     if (is_silent(sender)) continue;
     ++beacons_sent_;
     const control::NeighborMessage& m = messages[sender];
     const control::Beacon beacon{m.sender,   m.stamp_s,  m.position_m,        m.velocity_mps,
                                  m.escaping, m.yielding, m.escape_clearance_m};
-    if (bounded) {
-      grid_.within(positions_m[sender], params_.range_m, hearers_);
-    } else {
-      hearers_.resize(robots);
-      for (std::size_t r = 0; r < robots; ++r) hearers_[r] = r;
-    }
+    if (bounded) grid_.within(positions_m[sender], params_.range_m, hearers_);
     for (const std::size_t receiver : hearers_) {
       if (receiver == sender || beacon_rng_.bernoulli(params_.drop_probability)) continue;
       beacons_in_flight_.push_back(

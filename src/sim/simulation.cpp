@@ -373,6 +373,12 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
   const double lidar_reach_m =
       spec.lidar.max_range_m + spec.lidar.mount_offset_m.norm() + spec.team.robot_radius_m;
   std::vector<Vec2> body_positions(count);
+  // A robot scans where its perception needs it (lidar) or its controller reads the points.
+  std::vector<std::uint8_t> scans(count, 0);
+  for (std::size_t i = 0; i < count; ++i) {
+    scans[i] = lidar_mode || controllers[i]->reads_scan_points() ? 1 : 0;
+  }
+  const bool any_scans = std::find(scans.begin(), scans.end(), 1) != scans.end();
   geometry::NeighborGrid body_grid;
   geometry::NeighborGrid point_grid;
   std::vector<std::exception_ptr> failures(count);
@@ -414,8 +420,10 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
     }
     // Sense and control: each robot on its own, from the state and the messages of this step
     // only, so the robots may run on any number of threads with the same results.
-    for (std::size_t i = 0; i < count; ++i) body_positions[i] = poses[i].position_m;
-    body_grid.build(body_positions, lidar_reach_m);
+    if (any_scans) {
+      for (std::size_t i = 0; i < count; ++i) body_positions[i] = poses[i].position_m;
+      body_grid.build(body_positions, lidar_reach_m);
+    }
     point_grid.build(points, spec.sensing_range_m);
     std::vector<RobotSample> samples(count);
     const auto sense_and_control = [&](std::size_t i, std::size_t worker) {
@@ -430,9 +438,8 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
       }
       perceived[i].clear();
       const auto perception_start = std::chrono::steady_clock::now();
-      // A robot scans where its perception needs it (lidar) or its controller reads the points.
       scan_points[i].clear();
-      if (lidar_mode || controllers[i]->reads_scan_points()) {
+      if (scans[i] != 0) {
         // The other robots the beams can reach.
         work.other_robots.clear();
         work.other_velocities.clear();
