@@ -13,7 +13,7 @@ add_library(safeform_test_support STATIC support/random_problems.cpp)
 target_include_directories(safeform_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(safeform_test_support PUBLIC safeform::safeform PRIVATE safeform_warnings)
 
-safeform_add_test(core_test core core/angles_test.cpp core/random_test.cpp)
+safeform_add_test(core_test core core/angles_test.cpp core/random_test.cpp core/parallel_test.cpp)
 safeform_add_test(geometry_test geometry geometry/polygon_test.cpp geometry/signed_distance_test.cpp
                   geometry/neighbor_grid_test.cpp
                   geometry/raycast_test.cpp geometry/convex_hull_test.cpp

@@ -737,6 +737,11 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   // escapes nothing itself; otherwise it keeps half. Two robots escaping equal threats keep half
   // each.
   bool yielding = false;
+  // A beacon changes a share only if it escapes, or yields to this robot's escape: without one,
+  // matching sensed robots to beacons is skipped.
+  const bool beacons_matter = std::any_of(
+      in.beacons.begin(), in.beacons.end(),
+      [&](const control::Beacon& b) { return b.escaping || (escaping() && b.yielding); });
   for (std::size_t k = 0; k < in.sensed_robots_m.size(); ++k) {
     const Vec2& other = in.sensed_robots_m[k];
     if (!other.allFinite() || (position_ - other).norm() > range) continue;
@@ -744,7 +749,7 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
     double gain = params_.robot_gain;
     double yield_rate = 0.0;
     barrier::BarrierValue value = barrier::pair_barrier(position_, other, d_min);
-    if (const control::Beacon* beacon = beacon_of(in, other)) {
+    if (const control::Beacon* beacon = beacons_matter ? beacon_of(in, other) : nullptr) {
       if (beacon->escaping && (!escaping() || beacon->escape_clearance_m < escape_clearance_m_)) {
         // ∇h·u ≥ max(0, the escaper's closing rate): gain 0 at full share keeps only the sweep.
         value = barrier::pair_barrier(position_, other, d_min, beacon->velocity_mps);

@@ -1,9 +1,6 @@
 #include "safeform/core/parallel.hpp"
 
 #include <algorithm>
-#include <atomic>
-#include <thread>
-#include <vector>
 
 namespace safeform {
 
@@ -13,18 +10,74 @@ std::size_t parallel_workers(std::size_t count, int threads) {
                                std::max<std::size_t>(count, 1));
 }
 
-void parallel_for(std::size_t count, int threads,
-                  const std::function<void(std::size_t, std::size_t)>& body) {
-  const std::size_t workers = parallel_workers(count, threads);
-  std::atomic<std::size_t> next{0};
-  const auto work = [&](std::size_t worker) {
-    for (std::size_t i = next++; i < count; i = next++) body(i, worker);
-  };
-  std::vector<std::thread> pool;
-  pool.reserve(workers - 1);
-  for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(work, w);
+WorkerPool::WorkerPool(std::size_t max_jobs, int threads) {
+  const std::size_t workers = parallel_workers(max_jobs, threads);
+  threads_.reserve(workers - 1);
+  for (std::size_t w = 1; w < workers; ++w) threads_.emplace_back([this, w] { serve(w); });
+}
+
+WorkerPool::~WorkerPool() {
+  {
+    const std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  wake_.notify_all();
+  for (std::thread& t : threads_) t.join();
+}
+
+void WorkerPool::work(std::size_t worker) {
+  for (;;) {
+    std::size_t i = 0;
+    {
+      const std::lock_guard lock(mutex_);
+      if (next_ >= count_) return;
+      i = next_++;
+    }
+    (*body_)(i, worker);
+  }
+}
+
+void WorkerPool::serve(std::size_t worker) {
+  std::size_t seen = 0;
+  for (;;) {
+    {
+      std::unique_lock lock(mutex_);
+      wake_.wait(lock, [&] { return stopping_ || round_ != seen; });
+      if (stopping_) return;
+      seen = round_;
+    }
+    work(worker);
+    {
+      const std::lock_guard lock(mutex_);
+      --busy_;
+    }
+    done_.notify_one();
+  }
+}
+
+void WorkerPool::run(std::size_t count, const Body& body) {
+  if (threads_.empty() || count <= 1) {
+    for (std::size_t i = 0; i < count; ++i) body(i, 0);
+    return;
+  }
+  {
+    const std::lock_guard lock(mutex_);
+    body_ = &body;
+    count_ = count;
+    next_ = 0;
+    busy_ = threads_.size();
+    ++round_;
+  }
+  wake_.notify_all();
   work(0);
-  for (std::thread& t : pool) t.join();
+  std::unique_lock lock(mutex_);
+  done_.wait(lock, [&] { return busy_ == 0; });
+  body_ = nullptr;
+}
+
+void parallel_for(std::size_t count, int threads, const WorkerPool::Body& body) {
+  WorkerPool pool(count, threads);
+  pool.run(count, body);
 }
 
 void parallel_for(std::size_t count, int threads, const std::function<void(std::size_t)>& body) {

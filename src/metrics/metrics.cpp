@@ -6,6 +6,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "safeform/geometry/neighbor_grid.hpp"
 #include "safeform/geometry/signed_distance.hpp"
 
 namespace safeform::metrics {
@@ -17,6 +18,10 @@ constexpr double kSlackThresholdM = 1e-6;
 /// Where the simulator stopped a robot at a surface (ContactModel::Block), it is left this close
 /// to it at most [m].
 constexpr double kBlockedTouchM = 1e-6;
+
+/// How far beyond the contact distance the pair search reaches at least, so that it holds every
+/// pair within kBlockedTouchM of contact [m].
+constexpr double kPairBoundPaddingM = 1e-3;
 
 // The clearance d [m] of a robot in `sample` to something, as a contact measure: where the
 // simulator blocked the robot at that thing's surface (`blocked`), the depth the step would have
@@ -70,6 +75,11 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
   double solve_max_s = 0.0;
   long solve_count = 0;
   std::map<std::string, long> mode_steps;
+  std::vector<Vec2> positions(static_cast<std::size_t>(spec.team.size()));
+  geometry::NeighborGrid grid;
+  std::vector<std::size_t> near;
+  std::pair<std::size_t, std::size_t> closest{0, 1};  // the closest pair of the last instant
+  double closest_d = kInf;
   for (std::size_t k = 0; k < record.samples.size(); ++k) {
     const std::vector<sim::RobotSample>& robots = record.samples[k];
     const double t = record.time_s[k];
@@ -99,15 +109,31 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
         }
       }
     }
-    for (std::size_t i = 0; i < robots.size(); ++i) {
-      for (std::size_t j = i + 1; j < robots.size(); ++j) {
-        const double d = contact_distance(
-            (robots[i].pose.position_m - robots[j].pose.position_m).norm() - 2 * radius,
-            robots[i].blocked_by_robot && robots[j].blocked_by_robot,
-            robots[i].blocked_depth_m > robots[j].blocked_depth_m ? robots[i] : robots[j]);
-        m.min_robot_robot_distance_m = std::min(m.min_robot_robot_distance_m, d);
-        m.robot_contacts += d < 0.0 ? 1 : 0;
+    // Every pair closer than a bound is read off a grid: the bound is at least the contact
+    // distance (with the blocked-touch tolerance) and at least the distance of the pair that was
+    // closest at the last instant, so it holds this instant's closest pair and every contact.
+    if (robots.size() >= 2) {
+      for (std::size_t i = 0; i < robots.size(); ++i) positions[i] = robots[i].pose.position_m;
+      const double bound_m = std::max((positions[closest.first] - positions[closest.second]).norm(),
+                                      2 * radius + kPairBoundPaddingM);
+      grid.build(positions, bound_m);
+      for (std::size_t i = 0; i < robots.size(); ++i) {
+        grid.within(positions[i], bound_m, near);
+        for (const std::size_t j : near) {
+          if (j <= i) continue;
+          const double d = contact_distance(
+              (positions[i] - positions[j]).norm() - 2 * radius,
+              robots[i].blocked_by_robot && robots[j].blocked_by_robot,
+              robots[i].blocked_depth_m > robots[j].blocked_depth_m ? robots[i] : robots[j]);
+          if (d < closest_d) {
+            closest_d = d;
+            closest = {i, j};
+          }
+          m.robot_contacts += d < 0.0 ? 1 : 0;
+        }
       }
+      m.min_robot_robot_distance_m = std::min(m.min_robot_robot_distance_m, closest_d);
+      closest_d = kInf;
     }
     if (k + 1 == record.samples.size()) continue;  // the final instant has no controller step
     for (const sim::RobotSample& r : robots) {

@@ -197,6 +197,22 @@ void block_contacts(const SimulationSpec& spec, double t_next, std::span<const s
   for (const MovingObstacle& o : spec.obstacles) {
     if (o.is_static()) push_out(o.shape_at_start(), false);
   }
+  // The pass below reads each pair in index order and moves robots as it goes, so that a
+  // separation may start an overlap later in the pass: it runs over all pairs, and only when some
+  // pair overlaps to begin with (found on a grid; rarely).
+  std::vector<Vec2> positions(poses.size());
+  for (std::size_t i = 0; i < poses.size(); ++i) positions[i] = poses[i].position_m;
+  geometry::NeighborGrid grid;
+  grid.build(positions, 2.0 * radius);
+  std::vector<std::size_t> near;
+  bool any_overlap = false;
+  for (std::size_t i = 0; i < poses.size() && !any_overlap; ++i) {
+    grid.within(positions[i], 2.0 * radius, near);
+    any_overlap = std::any_of(near.begin(), near.end(), [&](std::size_t j) {
+      return j != i && (positions[i] - positions[j]).norm() < 2.0 * radius;
+    });
+  }
+  if (!any_overlap) return;
   for (std::size_t i = 0; i < poses.size(); ++i) {
     for (std::size_t j = i + 1; j < poses.size(); ++j) {
       const Vec2 between = poses[i].position_m - poses[j].position_m;
@@ -297,6 +313,11 @@ class ProgressMeasure {
   std::vector<std::vector<double>> fields_;  // one per robot, to its slot goal
 };
 
+const SimulationSpec& validated(const SimulationSpec& spec) {
+  spec.validate();
+  return spec;
+}
+
 void record_blocked(const Blocked& b, RobotSample& sample) {
   sample.blocked_by_static = b.by_static;
   sample.pushed_by_mover = b.by_mover;
@@ -316,282 +337,339 @@ bool goal_reached(const SimulationSpec& spec, const std::vector<RobotSample>& ro
   return reaches_goal(spec, [&](int i) { return robots[static_cast<std::size_t>(i)].point_m; });
 }
 
-RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& make,
-                         const ProgressCallback& progress) {
-  spec.validate();
-  const int n = spec.team.size();
-  const auto count = static_cast<std::size_t>(n);
-  std::vector<std::unique_ptr<control::Controller>> controllers;
-  controllers.reserve(count);
+struct Simulation::State {
+  State(const SimulationSpec& spec_in, const ControllerFactory& make);
+
+  void broadcast(double t);
+  void observe(double t);
+  void sense_and_control(double t);
+  void sense_and_control_robot(std::size_t i, std::size_t worker, double t);
+  void advance(int k);
+  void record_step(double t);
+  void judge(int k);
+
+  SimulationSpec spec;
+  std::size_t count;
   // The controllers steer a point; what they must keep clear is the disc around it that holds the
   // robot's body (for a unicycle, ℓ ahead of the body's centre: a disc of radius r + ℓ).
-  control::TeamSpec steered = spec.team;
-  if (spec.dynamics == Dynamics::Unicycle) {
-    steered.robot_radius_m += spec.unicycle.projection_distance_m;
-  }
-  for (int i = 0; i < n; ++i) controllers.push_back(make(i, steered));
-  comm::NetworkParams network = spec.network;
-  if (std::isinf(network.range_m)) network.range_m = spec.team.communication_range_m;
-  comm::SimulatedNetwork net(n, spec.team.formation_edges, network, spec.seed);
+  control::TeamSpec steered;
+  std::vector<std::unique_ptr<control::Controller>> controllers;
+  comm::SimulatedNetwork net;
 
-  std::vector<Pose2> poses = spec.starts;
-  std::vector<control::NeighborMessage> messages(count);
-  std::vector<control::AgentOutput> outputs(count);
-  std::vector<Vec2> points(count);  // controlled points of the current state
-  for (std::size_t i = 0; i < count; ++i) {
-    points[i] = controlled_point(spec.dynamics, spec.unicycle, poses[i]);
-  }
-  std::vector<Vec2> velocities(count, Vec2::Zero());
+  std::vector<Pose2> poses;
+  std::vector<control::NeighborMessage> messages;
+  std::vector<control::AgentOutput> outputs;
+  std::vector<Vec2> points;  // controlled points of the current state
+  std::vector<Vec2> velocities;
   // When each robot halts (+∞: never), and which have.
-  std::vector<double> halt_at_s(count, std::numeric_limits<double>::infinity());
-  for (const RobotFault& fault : spec.faults) {
-    halt_at_s[static_cast<std::size_t>(fault.robot)] = fault.halt_at_s;
-  }
-  std::vector<std::uint8_t> halted(count, 0);
+  std::vector<double> halt_at_s;
+  std::vector<std::uint8_t> halted;
   // What ContactModel::Block did on the step that reached the current state, and where the
   // robots had moved to before it.
-  std::vector<Blocked> blocked(count);
+  std::vector<Blocked> blocked;
   std::vector<Pose2> moved_to;
-  std::vector<std::vector<control::ObstacleEstimate>> perceived(count);
-  std::vector<std::vector<Vec2>> sensed_robots(count);
+  std::vector<std::vector<control::ObstacleEstimate>> perceived;
+  std::vector<std::vector<Vec2>> sensed_robots;
+  // The obstacles at this step's instant.
   std::vector<geometry::Polygon> shapes;
   std::vector<Vec2> obstacle_velocities;
   std::vector<Vec2> obstacle_accelerations;
   // Lidar perception: one sensor model, and per robot its own noise stream and tracker.
-  const bool lidar_mode = spec.perception == Perception::Lidar;
-  const perception::Lidar lidar(spec.lidar);
+  perception::Lidar lidar;
   std::vector<perception::ObstacleTracker> trackers;
   std::vector<Rng> sensor_rngs;
-  std::vector<std::vector<Vec2>> scan_points(count);
+  std::vector<std::vector<Vec2>> scan_points;
+  WorkerPool pool;
+  std::vector<SenseScratch> scratch;  // one per worker
+  // The robots near each robot, from grids rebuilt each step: within the lidar's reach of its
+  // body (the beams hit nothing farther) and within the sensing range of its controlled point.
+  double lidar_reach_m;
+  std::vector<Vec2> body_positions;
+  // A robot scans where its perception needs it (lidar) or its controller reads the points.
+  std::vector<std::uint8_t> scans;
+  geometry::NeighborGrid body_grid;
+  geometry::NeighborGrid point_grid;
+  std::vector<std::exception_ptr> failures;  // per robot, of the sense-and-control stage
+  std::vector<RobotSample> samples;          // this step's
+
+  RunRecord record;
+  double slow_since_s = -1.0;  // start of the current all-robots-slow stretch
+  ProgressMeasure progress_measure;
+  double best_progress_m;         // the measure at the last progress
+  double progress_since_s = 0.0;  // and when it was made
+  int steps_done = 0;
+  bool lidar_mode;        // perception is Perception::Lidar
+  bool any_scans;         // some robot scans
+  bool all_slow = true;   // on the state just reached
+  bool finished = false;  // the final state is recorded
+};
+
+Simulation::State::State(const SimulationSpec& spec_in, const ControllerFactory& make)
+    : spec(validated(spec_in)),
+      count(static_cast<std::size_t>(spec.team.size())),
+      steered(spec.team),
+      net(
+          spec.team.size(), spec.team.formation_edges,
+          [&] {
+            comm::NetworkParams network = spec.network;
+            if (std::isinf(network.range_m)) network.range_m = spec.team.communication_range_m;
+            return network;
+          }(),
+          spec.seed),
+      poses(spec.starts),
+      messages(count),
+      outputs(count),
+      points(count),
+      velocities(count, Vec2::Zero()),
+      halt_at_s(count, std::numeric_limits<double>::infinity()),
+      halted(count, 0),
+      blocked(count),
+      perceived(count),
+      sensed_robots(count),
+      lidar(spec.lidar),
+      scan_points(count),
+      pool(count, spec.threads),
+      scratch(pool.workers()),
+      lidar_reach_m(spec.lidar.max_range_m + spec.lidar.mount_offset_m.norm() +
+                    spec.team.robot_radius_m),
+      body_positions(count),
+      scans(count, 0),
+      failures(count),
+      progress_measure(spec),
+      lidar_mode(spec.perception == Perception::Lidar),
+      any_scans(false) {
+  if (spec.dynamics == Dynamics::Unicycle) {
+    steered.robot_radius_m += spec.unicycle.projection_distance_m;
+  }
+  controllers.reserve(count);
+  for (int i = 0; i < spec.team.size(); ++i) controllers.push_back(make(i, steered));
+  for (std::size_t i = 0; i < count; ++i) {
+    points[i] = controlled_point(spec.dynamics, spec.unicycle, poses[i]);
+  }
+  for (const RobotFault& fault : spec.faults) {
+    halt_at_s[static_cast<std::size_t>(fault.robot)] = fault.halt_at_s;
+  }
   for (std::size_t i = 0; i < count; ++i) {
     if (lidar_mode) trackers.emplace_back(spec.tracker, spec.lidar.range_noise_m);
     sensor_rngs.push_back(Rng::derive(spec.seed, 7000 + i));
-  }
-  std::vector<SenseScratch> scratch(parallel_workers(count, spec.threads));
-  // The robots near each robot, from grids rebuilt each step: within the lidar's reach of its
-  // body (the beams hit nothing farther) and within the sensing range of its controlled point.
-  const double lidar_reach_m =
-      spec.lidar.max_range_m + spec.lidar.mount_offset_m.norm() + spec.team.robot_radius_m;
-  std::vector<Vec2> body_positions(count);
-  // A robot scans where its perception needs it (lidar) or its controller reads the points.
-  std::vector<std::uint8_t> scans(count, 0);
-  for (std::size_t i = 0; i < count; ++i) {
     scans[i] = lidar_mode || controllers[i]->reads_scan_points() ? 1 : 0;
   }
-  const bool any_scans = std::find(scans.begin(), scans.end(), 1) != scans.end();
-  geometry::NeighborGrid body_grid;
-  geometry::NeighborGrid point_grid;
-  std::vector<std::exception_ptr> failures(count);
+  any_scans = std::find(scans.begin(), scans.end(), 1) != scans.end();
+  const auto expected_samples = static_cast<std::size_t>(spec.steps) + 1;
+  record.time_s.reserve(expected_samples);
+  record.samples.reserve(expected_samples);
+  best_progress_m = progress_measure(points, halted);
+}
 
-  RunRecord record;
-  const int expected_samples = spec.steps + 1;
-  record.time_s.reserve(static_cast<std::size_t>(expected_samples));
-  record.samples.reserve(static_cast<std::size_t>(expected_samples));
-  double slow_since_s = -1.0;  // start of the current all-robots-slow stretch
-  const ProgressMeasure progress_measure(spec);
-  double best_progress_m = progress_measure(points, halted);  // the measure at the last progress
-  double progress_since_s = 0.0;                              // and when it was made
-  for (int k = 0; k < spec.steps; ++k) {
-    const double t = k * spec.dt_s;
-    for (std::size_t i = 0; i < count; ++i) {
-      halted[i] = t >= halt_at_s[i] - 1e-9 ? 1 : 0;
-      if (halted[i] != 0) continue;
-      messages[i].sender = static_cast<int>(i);
-      messages[i].stamp_s = t;
-      messages[i].position_m = points[i];
-      messages[i].velocity_mps = velocities[i];
-      messages[i].payload = outputs[i].outbox.payload;
-      messages[i].escaping = outputs[i].outbox.escaping;
-      messages[i].yielding = outputs[i].outbox.yielding;
-      messages[i].escape_clearance_m = outputs[i].outbox.escape_clearance_m;
-      const auto bytes = static_cast<long>(kMessageHeaderBytes + 8 * messages[i].payload.size());
-      record.message_bytes_sent += bytes;
-      record.max_message_bytes = std::max(record.max_message_bytes, bytes);
-      ++record.messages_sent;
-    }
-    net.exchange(k, messages, points, halted);
-    shapes.clear();
-    obstacle_velocities.clear();
-    obstacle_accelerations.clear();
-    for (const MovingObstacle& o : spec.obstacles) {
-      shapes.push_back(o.shape_at(t));
-      obstacle_velocities.push_back(o.velocity_mps(t));
-      obstacle_accelerations.push_back(o.acceleration_mps2(t));
-    }
-    // Sense and control: each robot on its own, from the state and the messages of this step
-    // only, so the robots may run on any number of threads with the same results.
-    if (any_scans) {
-      for (std::size_t i = 0; i < count; ++i) body_positions[i] = poses[i].position_m;
-      body_grid.build(body_positions, lidar_reach_m);
-    }
-    point_grid.build(points, spec.sensing_range_m);
-    std::vector<RobotSample> samples(count);
-    const auto sense_and_control = [&](std::size_t i, std::size_t worker) {
-      SenseScratch& work = scratch[worker];
-      if (halted[i] != 0) {
-        outputs[i].command_mps.setZero();
-        samples[i].pose = poses[i];
-        samples[i].point_m = points[i];
-        samples[i].mode = kHaltedMode;
-        samples[i].halted = true;
-        return;
-      }
-      perceived[i].clear();
-      const auto perception_start = std::chrono::steady_clock::now();
-      scan_points[i].clear();
-      if (scans[i] != 0) {
-        // The other robots the beams can reach.
-        work.other_robots.clear();
-        work.other_velocities.clear();
-        body_grid.within(poses[i].position_m, lidar_reach_m, work.near);
-        for (const std::size_t j : work.near) {
-          if (j == i) continue;
-          work.other_robots.push_back({poses[j].position_m, spec.team.robot_radius_m});
-          work.other_velocities.push_back(velocities[j]);
-        }
-        lidar.scan(poses[i], shapes, work.other_robots, sensor_rngs[i], work.scan);
-        for (std::size_t b = 0; b < work.scan.ranges_m.size(); ++b) {
-          if (work.scan.hit(b)) scan_points[i].push_back(work.scan.point_m(b));
-        }
-      }
-      if (lidar_mode) {
-        work.teammates.clear();
-        for (const control::NeighborMessage& m : net.inbox(static_cast<int>(i))) {
-          work.teammates.push_back({m.position_m, steered.robot_radius_m});
-        }
-        for (const control::Beacon& b : net.beacons(static_cast<int>(i))) {
-          work.teammates.push_back({b.position_at(t), steered.robot_radius_m});
-        }
-        trackers[i].update(work.scan, work.teammates, t);
-        for (const perception::EstimatedObstacle& e : trackers[i].estimates()) {
-          perceived[i].push_back(
-              {e.polygon, e.velocity_mps, e.acceleration_mps2, e.margin_m, e.confidence});
-        }
-      } else {
-        for (std::size_t o = 0; o < shapes.size(); ++o) {
-          if (geometry::signed_distance(shapes[o], points[i]).distance_m <= spec.sensing_range_m) {
-            perceived[i].push_back(
-                {shapes[o], obstacle_velocities[o], obstacle_accelerations[o], 0.0, 1.0});
-          }
-        }
-      }
-      const double perception_time_s =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - perception_start)
-              .count();
-      if (lidar_mode) {  // scored against the truth outside the timed part
-        for (const perception::EstimatedObstacle& e : trackers[i].estimates()) {
-          score_estimate(e, shapes, obstacle_velocities, work.other_robots, work.other_velocities,
-                         work.max_outline_error_m, work.max_velocity_error_mps);
-        }
-      }
-      sensed_robots[i].clear();
-      point_grid.within(points[i], spec.sensing_range_m, work.near);
-      for (const std::size_t j : work.near) {
-        if (j != i) sensed_robots[i].push_back(points[j]);
-      }
-      control::AgentInput in;
-      in.robot = static_cast<int>(i);
-      in.time_s = t;
-      in.self = {points[i], poses[i].heading_rad, velocities[i]};
-      in.obstacles = perceived[i];
-      in.inbox = net.inbox(static_cast<int>(i));
-      in.beacons = net.beacons(static_cast<int>(i));
-      in.sensed_robots_m = sensed_robots[i];
-      in.scan_points_m = scan_points[i];
-      const auto start = std::chrono::steady_clock::now();
-      const control::StepStatus status = controllers[i]->step(in, outputs[i]);
-      const auto stop = std::chrono::steady_clock::now();
-      samples[i] = {poses[i],
-                    points[i],
-                    outputs[i].command_mps,
-                    Vec2::Zero(),
-                    status,
-                    outputs[i].mode,
-                    std::chrono::duration<double>(stop - start).count(),
-                    perception_time_s,
-                    outputs[i].safety_slack_m,
-                    false};
-      if (static_cast<int>(i) == spec.trace_robot) {  // only this robot's job writes the trace
-        control::StepTrace& traced = record.trace.emplace_back();
-        controllers[i]->trace(traced);
-        traced.obstacles.assign(in.obstacles.begin(), in.obstacles.end());
-      }
-    };
-    // An exception must not leave a worker thread: the first robot's (by index) is rethrown here.
-    std::fill(failures.begin(), failures.end(), nullptr);
-    parallel_for(count, spec.threads, [&](std::size_t i, std::size_t worker) {
-      try {
-        sense_and_control(i, worker);
-      } catch (...) {
-        failures[i] = std::current_exception();
-      }
-    });
-    for (const std::exception_ptr& failure : failures) {
-      if (failure) std::rethrow_exception(failure);
-    }
-    for (std::size_t i = 0; i < count; ++i) record_blocked(blocked[i], samples[i]);
-    bool all_slow = true;
-    for (std::size_t i = 0; i < count; ++i) {
-      // The robot saturates its speed at v_max, whatever the controller asks (a box-limited
-      // command can exceed it diagonally); round-off above it is not worth a rescale.
-      Vec2 applied = outputs[i].command_mps;
-      if (const double speed = applied.norm();
-          speed > spec.team.max_speed_mps * (1.0 + kSpeedRoundOff)) {
-        applied *= spec.team.max_speed_mps / speed;
-      }
-      velocities[i] = advance(spec.dynamics, spec.unicycle, spec.dt_s, applied, poses[i]);
-    }
-    if (spec.contact == ContactModel::Block) {
-      moved_to = poses;
-      block_contacts(spec, (k + 1) * spec.dt_s, halted, poses, blocked);
-      for (std::size_t i = 0; i < count; ++i) {
-        velocities[i] += (poses[i].position_m - moved_to[i].position_m) / spec.dt_s;
-      }
-    }
-    for (std::size_t i = 0; i < count; ++i) {
-      samples[i].velocity_mps = velocities[i];
-      all_slow = all_slow && velocities[i].norm() < spec.deadlock_speed_mps;
-    }
-    record.time_s.push_back(t);
-    record.samples.push_back(std::move(samples));
-    if (progress) progress(k + 1, spec.steps);
+void Simulation::State::broadcast(double t) {
+  for (std::size_t i = 0; i < count; ++i) {
+    halted[i] = t >= halt_at_s[i] - 1e-9 ? 1 : 0;
+    if (halted[i] != 0) continue;
+    messages[i].sender = static_cast<int>(i);
+    messages[i].stamp_s = t;
+    messages[i].position_m = points[i];
+    messages[i].velocity_mps = velocities[i];
+    messages[i].payload = outputs[i].outbox.payload;
+    messages[i].escaping = outputs[i].outbox.escaping;
+    messages[i].yielding = outputs[i].outbox.yielding;
+    messages[i].escape_clearance_m = outputs[i].outbox.escape_clearance_m;
+    const auto bytes = static_cast<long>(kMessageHeaderBytes + 8 * messages[i].payload.size());
+    record.message_bytes_sent += bytes;
+    record.max_message_bytes = std::max(record.max_message_bytes, bytes);
+    ++record.messages_sent;
+  }
+}
 
-    // Stops are judged on the state just reached.
-    for (std::size_t i = 0; i < count; ++i) {
-      points[i] = controlled_point(spec.dynamics, spec.unicycle, poses[i]);
+void Simulation::State::observe(double t) {
+  shapes.clear();
+  obstacle_velocities.clear();
+  obstacle_accelerations.clear();
+  for (const MovingObstacle& o : spec.obstacles) {
+    shapes.push_back(o.shape_at(t));
+    obstacle_velocities.push_back(o.velocity_mps(t));
+    obstacle_accelerations.push_back(o.acceleration_mps2(t));
+  }
+}
+
+void Simulation::State::sense_and_control_robot(std::size_t i, std::size_t worker, double t) {
+  SenseScratch& work = scratch[worker];
+  if (halted[i] != 0) {
+    outputs[i].command_mps.setZero();
+    samples[i].pose = poses[i];
+    samples[i].point_m = points[i];
+    samples[i].mode = kHaltedMode;
+    samples[i].halted = true;
+    return;
+  }
+  perceived[i].clear();
+  const auto perception_start = std::chrono::steady_clock::now();
+  scan_points[i].clear();
+  if (scans[i] != 0) {
+    // The other robots the beams can reach.
+    work.other_robots.clear();
+    work.other_velocities.clear();
+    body_grid.within(poses[i].position_m, lidar_reach_m, work.near);
+    for (const std::size_t j : work.near) {
+      if (j == i) continue;
+      work.other_robots.push_back({poses[j].position_m, spec.team.robot_radius_m});
+      work.other_velocities.push_back(velocities[j]);
     }
-    const bool at_goal =
-        reaches_goal(spec, [&](int i) { return points[static_cast<std::size_t>(i)]; });
-    const double t_next = (k + 1) * spec.dt_s;
-    if (const double measure = progress_measure(points, halted);
-        at_goal || measure < best_progress_m - spec.progress_m) {
-      best_progress_m = measure;
-      progress_since_s = t_next;
-    } else if (t_next - progress_since_s >= spec.no_progress_s - 1e-9) {
-      record.stop = StopReason::NoProgress;
-    }
-    if (all_slow && !at_goal) {
-      if (slow_since_s < 0.0) slow_since_s = t;
-      if (t_next - slow_since_s >= spec.deadlock_duration_s - 1e-9) {
-        record.stop = StopReason::Deadlock;
-      }
-    } else {
-      slow_since_s = -1.0;
-    }
-    if (spec.stop_at_goal && at_goal) record.stop = StopReason::GoalReached;
-    if (record.stop != StopReason::StepLimit || k + 1 == spec.steps) {
-      std::vector<RobotSample> final_state(count);
-      for (std::size_t i = 0; i < count; ++i) {
-        final_state[i].pose = poses[i];
-        final_state[i].point_m = points[i];
-        final_state[i].halted = halted[i] != 0;
-        record_blocked(blocked[i], final_state[i]);
-      }
-      record.time_s.push_back(t_next);
-      record.samples.push_back(std::move(final_state));
-      break;
+    lidar.scan(poses[i], shapes, work.other_robots, sensor_rngs[i], work.scan);
+    for (std::size_t b = 0; b < work.scan.ranges_m.size(); ++b) {
+      if (work.scan.hit(b)) scan_points[i].push_back(work.scan.point_m(b));
     }
   }
+  if (lidar_mode) {
+    work.teammates.clear();
+    for (const control::NeighborMessage& m : net.inbox(static_cast<int>(i))) {
+      work.teammates.push_back({m.position_m, steered.robot_radius_m});
+    }
+    for (const control::Beacon& b : net.beacons(static_cast<int>(i))) {
+      work.teammates.push_back({b.position_at(t), steered.robot_radius_m});
+    }
+    trackers[i].update(work.scan, work.teammates, t);
+    for (const perception::EstimatedObstacle& e : trackers[i].estimates()) {
+      perceived[i].push_back(
+          {e.polygon, e.velocity_mps, e.acceleration_mps2, e.margin_m, e.confidence});
+    }
+  } else {
+    for (std::size_t o = 0; o < shapes.size(); ++o) {
+      if (geometry::signed_distance(shapes[o], points[i]).distance_m <= spec.sensing_range_m) {
+        perceived[i].push_back(
+            {shapes[o], obstacle_velocities[o], obstacle_accelerations[o], 0.0, 1.0});
+      }
+    }
+  }
+  const double perception_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - perception_start).count();
+  if (lidar_mode) {  // scored against the truth outside the timed part
+    for (const perception::EstimatedObstacle& e : trackers[i].estimates()) {
+      score_estimate(e, shapes, obstacle_velocities, work.other_robots, work.other_velocities,
+                     work.max_outline_error_m, work.max_velocity_error_mps);
+    }
+  }
+  sensed_robots[i].clear();
+  point_grid.within(points[i], spec.sensing_range_m, work.near);
+  for (const std::size_t j : work.near) {
+    if (j != i) sensed_robots[i].push_back(points[j]);
+  }
+  control::AgentInput in;
+  in.robot = static_cast<int>(i);
+  in.time_s = t;
+  in.self = {points[i], poses[i].heading_rad, velocities[i]};
+  in.obstacles = perceived[i];
+  in.inbox = net.inbox(static_cast<int>(i));
+  in.beacons = net.beacons(static_cast<int>(i));
+  in.sensed_robots_m = sensed_robots[i];
+  in.scan_points_m = scan_points[i];
+  const auto start = std::chrono::steady_clock::now();
+  const control::StepStatus status = controllers[i]->step(in, outputs[i]);
+  const auto stop = std::chrono::steady_clock::now();
+  samples[i] = {poses[i],
+                points[i],
+                outputs[i].command_mps,
+                Vec2::Zero(),
+                status,
+                outputs[i].mode,
+                std::chrono::duration<double>(stop - start).count(),
+                perception_time_s,
+                outputs[i].safety_slack_m,
+                false};
+  if (static_cast<int>(i) == spec.trace_robot) {  // only this robot's job writes the trace
+    control::StepTrace& traced = record.trace.emplace_back();
+    controllers[i]->trace(traced);
+    traced.obstacles.assign(in.obstacles.begin(), in.obstacles.end());
+  }
+}
+
+void Simulation::State::sense_and_control(double t) {
+  if (any_scans) {
+    for (std::size_t i = 0; i < count; ++i) body_positions[i] = poses[i].position_m;
+    body_grid.build(body_positions, lidar_reach_m);
+  }
+  point_grid.build(points, spec.sensing_range_m);
+  samples.assign(count, RobotSample{});
+  // An exception must not leave a worker thread: the first robot's (by index) is rethrown here.
+  std::fill(failures.begin(), failures.end(), nullptr);
+  pool.run(count, [&](std::size_t i, std::size_t worker) {
+    try {
+      sense_and_control_robot(i, worker, t);
+    } catch (...) {
+      failures[i] = std::current_exception();
+    }
+  });
+  for (const std::exception_ptr& failure : failures) {
+    if (failure) std::rethrow_exception(failure);
+  }
+  for (std::size_t i = 0; i < count; ++i) record_blocked(blocked[i], samples[i]);
+}
+
+void Simulation::State::advance(int k) {
+  for (std::size_t i = 0; i < count; ++i) {
+    // The robot saturates its speed at v_max, whatever the controller asks (a box-limited
+    // command can exceed it diagonally); round-off above it is not worth a rescale.
+    Vec2 applied = outputs[i].command_mps;
+    if (const double speed = applied.norm();
+        speed > spec.team.max_speed_mps * (1.0 + kSpeedRoundOff)) {
+      applied *= spec.team.max_speed_mps / speed;
+    }
+    velocities[i] = sim::advance(spec.dynamics, spec.unicycle, spec.dt_s, applied, poses[i]);
+  }
+  if (spec.contact == ContactModel::Block) {
+    moved_to = poses;
+    block_contacts(spec, (k + 1) * spec.dt_s, halted, poses, blocked);
+    for (std::size_t i = 0; i < count; ++i) {
+      velocities[i] += (poses[i].position_m - moved_to[i].position_m) / spec.dt_s;
+    }
+  }
+}
+
+void Simulation::State::record_step(double t) {
+  all_slow = true;
+  for (std::size_t i = 0; i < count; ++i) {
+    samples[i].velocity_mps = velocities[i];
+    all_slow = all_slow && velocities[i].norm() < spec.deadlock_speed_mps;
+  }
+  record.time_s.push_back(t);
+  record.samples.push_back(std::move(samples));
+  samples.clear();
+}
+
+void Simulation::State::judge(int k) {
+  const double t = k * spec.dt_s;
+  for (std::size_t i = 0; i < count; ++i) {
+    points[i] = controlled_point(spec.dynamics, spec.unicycle, poses[i]);
+  }
+  const bool at_goal =
+      reaches_goal(spec, [&](int i) { return points[static_cast<std::size_t>(i)]; });
+  const double t_next = (k + 1) * spec.dt_s;
+  if (const double measure = progress_measure(points, halted);
+      at_goal || measure < best_progress_m - spec.progress_m) {
+    best_progress_m = measure;
+    progress_since_s = t_next;
+  } else if (t_next - progress_since_s >= spec.no_progress_s - 1e-9) {
+    record.stop = StopReason::NoProgress;
+  }
+  if (all_slow && !at_goal) {
+    if (slow_since_s < 0.0) slow_since_s = t;
+    if (t_next - slow_since_s >= spec.deadlock_duration_s - 1e-9) {
+      record.stop = StopReason::Deadlock;
+    }
+  } else {
+    slow_since_s = -1.0;
+  }
+  if (spec.stop_at_goal && at_goal) record.stop = StopReason::GoalReached;
+  if (record.stop == StopReason::StepLimit && k + 1 < spec.steps) return;
+  finished = true;
+  std::vector<RobotSample> final_state(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    final_state[i].pose = poses[i];
+    final_state[i].point_m = points[i];
+    final_state[i].halted = halted[i] != 0;
+    record_blocked(blocked[i], final_state[i]);
+  }
+  record.time_s.push_back(t_next);
+  record.samples.push_back(std::move(final_state));
   for (const SenseScratch& work : scratch) {
     record.max_outline_error_m = std::max(record.max_outline_error_m, work.max_outline_error_m);
     record.max_velocity_error_mps =
@@ -600,7 +678,54 @@ RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& ma
   record.messages_delivered = net.delivered();
   record.messages_lost = net.lost();
   record.beacons_sent = net.beacons_sent();
+}
+
+Simulation::Simulation(const SimulationSpec& spec, const ControllerFactory& make)
+    : state_(std::make_unique<State>(spec, make)) {}
+
+Simulation::~Simulation() = default;
+Simulation::Simulation(Simulation&&) noexcept = default;
+Simulation& Simulation::operator=(Simulation&&) noexcept = default;
+
+bool Simulation::step() {
+  State& s = *state_;
+  if (s.finished) return false;
+  const int k = s.steps_done;
+  const double t = k * s.spec.dt_s;
+  s.broadcast(t);
+  s.net.exchange(k, s.messages, s.points, s.halted);
+  s.observe(t);
+  s.sense_and_control(t);
+  s.advance(k);
+  s.record_step(t);
+  s.judge(k);
+  ++s.steps_done;
+  return !s.finished;
+}
+
+int Simulation::steps_done() const {
+  return state_->steps_done;
+}
+
+const RunRecord& Simulation::record() const {
+  return state_->record;
+}
+
+RunRecord Simulation::take_record() {
+  RunRecord record = std::move(state_->record);
+  state_->record = RunRecord{};
+  state_->finished = true;
   return record;
+}
+
+RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& make,
+                         const ProgressCallback& progress) {
+  Simulation simulation(spec, make);
+  for (bool more = true; more;) {
+    more = simulation.step();
+    if (progress) progress(simulation.steps_done(), spec.steps);
+  }
+  return simulation.take_record();
 }
 
 }  // namespace safeform::sim

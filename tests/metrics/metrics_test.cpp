@@ -3,6 +3,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <limits>
+#include <random>
+#include <vector>
+
 namespace safeform::metrics {
 namespace {
 
@@ -87,6 +92,56 @@ TEST(Metrics, CountsContactsPerInstantAndPair) {
   EXPECT_NEAR(m.min_static_obstacle_distance_m, -0.5 - 0.05, 1e-12);
   EXPECT_FALSE(m.reached_goal);
   EXPECT_FALSE(m.time_to_goal_s);
+}
+
+// The robot pairs are read off a grid; a loop over every pair is the oracle. Random crowds, some
+// packed (contacts, some blocked at a teammate's surface), some sparse (the closest pair far
+// apart), moving from instant to instant.
+TEST(Metrics, RobotPairFiguresEqualALoopOverEveryPair) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int trial = 0; trial < 40; ++trial) {
+    const int n = 2 + trial % 13 * 3;
+    const double spread_m = trial % 3 == 0 ? 20.0 : 0.05 * n;
+    sim::SimulationSpec spec = two_robot_spec();
+    spec.starts.assign(static_cast<std::size_t>(n), Pose2{});
+    spec.team.formation_offsets_m.clear();
+    spec.team.formation_edges.clear();
+    for (int i = 0; i < n; ++i) spec.team.formation_offsets_m.emplace_back(0.1 * i, 0.0);
+    sim::RunRecord r;
+    int expected_contacts = 0;
+    double expected_min = std::numeric_limits<double>::infinity();
+    std::vector<sim::RobotSample> robots(static_cast<std::size_t>(n));
+    for (auto& robot : robots) {
+      robot.pose.position_m = Vec2(-5.0 - spread_m * unit(rng), spread_m * unit(rng));
+    }
+    for (int k = 0; k < 6; ++k) {
+      for (auto& robot : robots) {
+        robot.pose.position_m += Vec2(0.3 * unit(rng) - 0.15, 0.3 * unit(rng) - 0.15);
+        robot.point_m = robot.pose.position_m;
+        robot.blocked_by_robot = unit(rng) < 0.3;
+        robot.blocked_depth_m = robot.blocked_by_robot ? 0.02 * unit(rng) : 0.0;
+      }
+      if (k % 2 == 1) {  // a pair left exactly touching, as ContactModel::Block leaves it
+        robots[1].pose.position_m = robots[0].pose.position_m + Vec2(0.1, 0.0);
+      }
+      for (std::size_t i = 0; i < robots.size(); ++i) {
+        for (std::size_t j = i + 1; j < robots.size(); ++j) {
+          double d = (robots[i].pose.position_m - robots[j].pose.position_m).norm() - 0.1;
+          if (robots[i].blocked_by_robot && robots[j].blocked_by_robot && d < 1e-6) {
+            d = std::min(d, -std::max(robots[i].blocked_depth_m, robots[j].blocked_depth_m));
+          }
+          expected_min = std::min(expected_min, d);
+          expected_contacts += d < 0.0 ? 1 : 0;
+        }
+      }
+      r.time_s.push_back(0.1 * k);
+      r.samples.push_back(robots);
+    }
+    const RunMetrics m = compute_metrics(spec, r, "test");
+    EXPECT_EQ(m.robot_contacts, expected_contacts) << "trial " << trial;
+    EXPECT_EQ(m.min_robot_robot_distance_m, expected_min) << "trial " << trial;
+  }
 }
 
 TEST(Metrics, JsonHasExactlyTheDocumentedKeys) {

@@ -107,6 +107,42 @@ TEST(Simulation, ThreadsGiveTheSameRunAsOneThread) {
   EXPECT_THROW(spec.validate(), Error);
 }
 
+// Stepping a Simulation by hand is run_simulation: the same samples, stop and counts; step()
+// after the end does nothing; the record holds every step and the final state.
+TEST(Simulation, SteppingByHandIsRunSimulation) {
+  SimulationSpec spec = square_team();
+  spec.obstacles.clear();
+  spec.stop_at_goal = true;
+  spec.steps = 2000;
+  const RunRecord whole = run_simulation(spec, by_name("composed"));
+  Simulation simulation(spec, by_name("composed"));
+  int steps = 0;
+  while (simulation.step()) {
+    ++steps;
+    ASSERT_EQ(simulation.steps_done(), steps);
+    ASSERT_EQ(simulation.record().samples.size(), static_cast<std::size_t>(steps));
+  }
+  EXPECT_EQ(simulation.steps_done(), steps + 1);
+  EXPECT_FALSE(simulation.step());
+  EXPECT_EQ(simulation.steps_done(), steps + 1);
+  const RunRecord stepped = simulation.take_record();
+  EXPECT_EQ(stepped.stop, StopReason::GoalReached);
+  ASSERT_EQ(stepped.samples.size(), static_cast<std::size_t>(steps) + 2);
+  ASSERT_EQ(stepped.samples.size(), whole.samples.size());
+  EXPECT_EQ(stepped.time_s, whole.time_s);
+  for (std::size_t k = 0; k < whole.samples.size(); ++k) {
+    for (std::size_t i = 0; i < whole.samples[k].size(); ++i) {
+      ASSERT_EQ(stepped.samples[k][i].pose.position_m, whole.samples[k][i].pose.position_m) << k;
+      ASSERT_EQ(stepped.samples[k][i].mode, whole.samples[k][i].mode) << k;
+    }
+  }
+  EXPECT_EQ(stepped.messages_sent, whole.messages_sent);
+  EXPECT_EQ(stepped.messages_delivered, whole.messages_delivered);
+  EXPECT_FALSE(simulation.step());
+  spec.steps = 0;
+  EXPECT_THROW(Simulation(spec, by_name("composed")), Error);
+}
+
 TEST(Simulation, StopsAtGoalWhenAsked) {
   SimulationSpec spec = square_team();
   spec.obstacles.clear();

@@ -162,6 +162,45 @@ using ControllerFactory =
 /// Called after each step with (steps done, step limit).
 using ProgressCallback = std::function<void(int, int)>;
 
+/// A run in progress, one step at a time (run_simulation steps one to its end). Each step goes
+/// through the loop's stages in order, each on its own:
+///   1. broadcast: every running robot sends its message (and the bytes are counted);
+///   2. exchange: the network delivers messages and beacons;
+///   3. observe: the obstacles' shapes and motion at this instant;
+///   4. sense and control: each robot scans and estimates (or is given the true obstacles),
+///      finds its nearby teammates and steps its controller, on SimulationSpec::threads threads
+///      (each robot reads only this step's state and messages and writes only its own outputs,
+///      so the run is the same for any thread count);
+///   5. advance: commands saturated at v_max, the dynamics, ContactModel::Block;
+///   6. record: the step's samples;
+///   7. judge: goal, progress and deadlock on the state just reached.
+class Simulation {
+ public:
+  /// Builds every robot's controller with `make` and the network, trackers and sensors.
+  /// @throws safeform::Error if the spec is invalid.
+  Simulation(const SimulationSpec& spec, const ControllerFactory& make);
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+  Simulation(Simulation&&) noexcept;
+  Simulation& operator=(Simulation&&) noexcept;
+
+  /// Runs one step; false once the run has ended (a stop reason or the step limit), after which
+  /// step() does nothing. An exception from a controller is rethrown here (the lowest robot
+  /// index's, whatever the thread count).
+  bool step();
+  /// Steps done so far.
+  [[nodiscard]] int steps_done() const;
+  /// The run recorded so far; complete (with the final state) once step() has returned false.
+  [[nodiscard]] const RunRecord& record() const;
+  /// Moves the record out; the Simulation is then spent.
+  [[nodiscard]] RunRecord take_record();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
 /// Runs the loop. With Perception::Oracle each robot receives the true polygons within sensing
 /// range, with their true velocities and accelerations; with Perception::Lidar it receives what
 /// its own tracker estimated from its own scans (other robots' discs block the beams; returns of

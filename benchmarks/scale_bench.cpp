@@ -1,0 +1,145 @@
+// All-inclusive cost per agent-step at N = 20, 250 and 1000: one Simulation::step() of the
+// whole team divided by N. A step is everything a robot's cycle costs in the simulator: the
+// messages, the neighbour grids and queries, the oracle's obstacles within range, the controller
+// step, the dynamics and the contact check, and the recording (ORCA's doStep likewise builds its
+// neighbour tree, queries it, solves and moves its agents). Oracle perception, one thread.
+//
+// Two scenes, the first 300 steps (30 s) of each:
+//  - swap: the antipodal swap of scripts/swaps (neighbours 0.25 m apart on the circle, radius
+//    0.045 m, d_min 0.1 m, v_max 0.2 m/s, dt 0.1 s, sensing range 1.5 m, no obstacles,
+//    goal_mode every_slot); benchmarks/orca_bench.cpp runs ORCA on the same one;
+//  - grid: the grid formation of scripts/scale (0.3 m apart, linked to grid neighbours) bound
+//    for a goal beyond a column of static blocks.
+//
+//   build/release/bin/scale_bench --benchmark_repetitions=3
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "safeform/control/registry.hpp"
+#include "safeform/sim/simulation.hpp"
+
+namespace safeform::bench {
+namespace {
+
+constexpr int kSteps = 300;
+
+sim::SimulationSpec base_spec(const std::string& name) {
+  sim::SimulationSpec spec;
+  spec.name = name;
+  spec.steps = kSteps;
+  spec.dt_s = 0.1;
+  spec.seed = 1;
+  spec.team.robot_radius_m = 0.045;
+  spec.team.max_speed_mps = 0.2;
+  spec.sensing_range_m = 1.5;
+  return spec;
+}
+
+sim::SimulationSpec swap_scene(int robots) {
+  sim::SimulationSpec spec = base_spec("swap");
+  const double radius = std::max(0.8, robots * 0.25 / (2.0 * std::numbers::pi));
+  for (int i = 0; i < robots; ++i) {
+    const double angle = 0.1 + 2.0 * std::numbers::pi * i / robots;
+    const Vec2 start(radius * std::cos(angle), radius * std::sin(angle));
+    spec.starts.push_back(Pose2{.position_m = start, .heading_rad = 0.0});
+    spec.team.formation_offsets_m.push_back(-start);
+  }
+  spec.team.goal_m = Vec2::Zero();
+  spec.team.communication_range_m = 1.0;
+  spec.goal_mode = sim::GoalMode::EverySlot;
+  return spec;
+}
+
+sim::SimulationSpec grid_scene(int robots) {
+  sim::SimulationSpec spec = base_spec("grid");
+  const int columns = static_cast<int>(std::ceil(std::sqrt(robots)));
+  constexpr double kSpacingM = 0.3;
+  Vec2 centre = Vec2::Zero();
+  for (int i = 0; i < robots; ++i) centre += kSpacingM * Vec2(i % columns, i / columns);
+  centre /= robots;
+  for (int i = 0; i < robots; ++i) {
+    const Vec2 offset = kSpacingM * Vec2(i % columns, i / columns) - centre;
+    spec.team.formation_offsets_m.push_back(offset);
+    spec.starts.push_back(Pose2{.position_m = offset, .heading_rad = 0.0});
+    if ((i + 1) % columns != 0 && i + 1 < robots) spec.team.formation_edges.emplace_back(i, i + 1);
+    if (i + columns < robots) spec.team.formation_edges.emplace_back(i, i + columns);
+  }
+  const double half = (columns - 1) * kSpacingM / 2 + 0.5;
+  for (Pose2& start : spec.starts) start.position_m.x() -= half + 0.5;  // left of the blocks
+  spec.team.goal_m = Vec2(half + 1.0, 0.0);
+  spec.team.communication_range_m = 1.0;
+  for (int k = 0; - half + 0.75 * k < half; ++k) {
+    const double y = -half + 0.75 * k;
+    spec.obstacles.emplace_back(
+        geometry::Polygon({{0.0, y}, {0.2, y}, {0.2, y + 0.15}, {0.0, y + 0.15}}), sim::Fixed{});
+  }
+  return spec;
+}
+
+// Each iteration is one step of the whole team; a run that ends (its 300 steps, or a stop) is
+// started again, untimed.
+void bm_step(benchmark::State& state, const std::string& controller,
+             sim::SimulationSpec (*scene)(int)) {
+  const int robots = static_cast<int>(state.range(0));
+  const sim::SimulationSpec spec = scene(robots);
+  control::ControllerConfig config;  // the scripts' d_min: 0.1 m between centres
+  config.composed.robot_distance_m = 0.1;
+  config.distributed_cbf.pair_distance_m = 0.1;
+  const auto make = [&](int robot, const control::TeamSpec& team) {
+    return control::make_controller(controller, robot, team, config);
+  };
+  auto simulation = std::make_unique<sim::Simulation>(spec, make);
+  long fallbacks = 0;
+  long robot_steps = 0;
+  for (auto _ : state) {
+    const bool more = simulation->step();
+    const auto k = static_cast<std::size_t>(simulation->steps_done() - 1);
+    for (const sim::RobotSample& r : simulation->record().samples[k]) {
+      fallbacks += r.status == control::StepStatus::SafeFallback ? 1 : 0;
+    }
+    robot_steps += robots;
+    if (!more) {
+      state.PauseTiming();
+      simulation = std::make_unique<sim::Simulation>(spec, make);
+      state.ResumeTiming();
+    }
+  }
+  state.counters["per_agent_step"] = benchmark::Counter(
+      static_cast<double>(robot_steps), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["fallback_share"] =
+      robot_steps > 0 ? static_cast<double>(fallbacks) / static_cast<double>(robot_steps) : 0.0;
+}
+
+BENCHMARK_CAPTURE(bm_step, swap_distributed_cbf, std::string("distributed_cbf"), swap_scene)
+    ->Arg(20)
+    ->Arg(250)
+    ->Arg(1000)
+    ->Iterations(kSteps)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(bm_step, swap_composed, std::string("composed"), swap_scene)
+    ->Arg(20)
+    ->Arg(250)
+    ->Arg(1000)
+    ->Iterations(kSteps)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(bm_step, grid_distributed_cbf, std::string("distributed_cbf"), grid_scene)
+    ->Arg(20)
+    ->Arg(250)
+    ->Arg(1000)
+    ->Iterations(kSteps)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(bm_step, grid_composed, std::string("composed"), grid_scene)
+    ->Arg(20)
+    ->Arg(250)
+    ->Arg(1000)
+    ->Iterations(kSteps)
+    ->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace safeform::bench
+
+BENCHMARK_MAIN();
