@@ -10,6 +10,14 @@
 #include "safeform/geometry/lattice_index.hpp"
 
 namespace safeform::geometry {
+namespace {
+
+// The cell table is kept while the occupied box has at most this many cells per point, plus
+// this many.
+constexpr double kDenseCellsPerPoint = 4.0;
+constexpr double kDenseExtraCells = 64.0;
+
+}  // namespace
 
 void NeighborGrid::build(std::span<const Vec2> points_m, double cell_m) {
   if (!(cell_m > 0.0)) {
@@ -26,6 +34,28 @@ void NeighborGrid::build(std::span<const Vec2> points_m, double cell_m) {
   std::sort(entries_.begin(), entries_.end(), [](const Entry& a, const Entry& b) {
     return std::tie(a.column, a.row, a.index) < std::tie(b.column, b.row, b.index);
   });
+  cell_start_.clear();
+  if (entries_.empty()) return;
+  first_column_ = entries_.front().column;
+  const std::int64_t columns = entries_.back().column - first_column_ + 1;
+  std::int64_t last_row = entries_.front().row;
+  first_row_ = last_row;
+  for (const Entry& e : entries_) {
+    first_row_ = std::min(first_row_, e.row);
+    last_row = std::max(last_row, e.row);
+  }
+  rows_ = last_row - first_row_ + 1;
+  // Column and row spans are at most 2·10¹⁸ (lattice_index clamps): compared as doubles first.
+  const double cells = static_cast<double>(columns) * static_cast<double>(rows_);
+  if (cells > kDenseCellsPerPoint * static_cast<double>(entries_.size()) + kDenseExtraCells) return;
+  // Entries sorted by (column, row) are in the column-major order of the cells.
+  cell_start_.assign(static_cast<std::size_t>(columns * rows_) + 1, 0);
+  for (const Entry& e : entries_) {
+    ++cell_start_[static_cast<std::size_t>((e.column - first_column_) * rows_ + e.row -
+                                           first_row_) +
+                  1];
+  }
+  for (std::size_t k = 1; k < cell_start_.size(); ++k) cell_start_[k] += cell_start_[k - 1];
 }
 
 void NeighborGrid::within(const Vec2& center_m, double radius_m,
@@ -44,7 +74,17 @@ void NeighborGrid::within(const Vec2& center_m, double radius_m,
   const auto keep = [&](const Entry& e) {
     if ((points_[e.index] - center_m).norm() <= radius_m) out.push_back(e.index);
   };
-  if (last_column - first_column + 1 > static_cast<std::int64_t>(entries_.size())) {
+  if (!cell_start_.empty()) {
+    const std::int64_t first_row = std::max(first_row_, row - reach);
+    const std::int64_t last_row = std::min(first_row_ + rows_ - 1, row + reach);
+    for (std::int64_t c = first_column; c <= last_column && first_row <= last_row; ++c) {
+      const std::int64_t base = (c - first_column_) * rows_ - first_row_;
+      const std::size_t end = cell_start_[static_cast<std::size_t>(base + last_row) + 1];
+      for (std::size_t k = cell_start_[static_cast<std::size_t>(base + first_row)]; k < end; ++k) {
+        keep(entries_[k]);
+      }
+    }
+  } else if (last_column - first_column + 1 > static_cast<std::int64_t>(entries_.size())) {
     for (const Entry& e : entries_) keep(e);  // fewer entries than columns to search
   } else {
     for (std::int64_t c = first_column; c <= last_column; ++c) {

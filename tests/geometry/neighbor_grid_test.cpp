@@ -1,5 +1,6 @@
 // The neighbour grid against brute force: the same indices, in the same order, for random point
-// sets and queries (points on the radius included), unbounded cells and radii, and repeated points.
+// sets and queries (points on the radius included, centres outside the points' box), dense and
+// sparse sets (the cell table and the search), unbounded cells and radii, and repeated points.
 #include "safeform/geometry/neighbor_grid.hpp"
 
 #include <gtest/gtest.h>
@@ -39,9 +40,9 @@ TEST(NeighborGrid, FindsWhatBruteForceFindsInTheSameOrder) {
     grid.build(points, cell);
     std::vector<std::size_t> found;
     for (int q = 0; q < 50; ++q) {
-      const Vec2 center = q % 3 == 0
-                              ? points[static_cast<std::size_t>(q) % points.size()]
-                              : Vec2(rng.uniform(-spread, spread), rng.uniform(-spread, spread));
+      const Vec2 center = q % 3 == 0 ? points[static_cast<std::size_t>(q) % points.size()]
+                                     : Vec2(rng.uniform(-1.5 * spread, 1.5 * spread),
+                                            rng.uniform(-1.5 * spread, 1.5 * spread));
       double radius = q % 7 == 0 ? inf : rng.uniform(0.0, 2.5 * (std::isinf(cell) ? 1.0 : cell));
       if (q % 11 == 0) {  // exactly on a point's distance: that point is within
         radius = (points[static_cast<std::size_t>(q) % points.size()] - center).norm();

@@ -37,6 +37,13 @@ class NeighborGrid {
   std::span<const Vec2> points_;
   double cells_per_m_ = 1.0;
   std::vector<Entry> entries_;  // sorted by (column, row, index)
+  // Where the occupied cells' bounding box is small (at most a few cells per point): the box's
+  // first column and row, its height in rows, and for each cell (column-major) where its entries
+  // start (cell_start_[k + 1] is where they end); empty otherwise, and a query searches entries_.
+  std::int64_t first_column_ = 0;
+  std::int64_t first_row_ = 0;
+  std::int64_t rows_ = 0;
+  std::vector<std::size_t> cell_start_;
 };
 
 }  // namespace safeform::geometry
