@@ -11,10 +11,14 @@
 //  - grid: the grid formation of scripts/scale (0.3 m apart, linked to grid neighbours) bound
 //    for a goal beyond a column of static blocks.
 //
-//   build/release/bin/scale_bench --benchmark_repetitions=3
+// Counters: per_agent_step (CPU time per robot-step, the run's mean), worst_step_per_agent_us (the
+// slowest step's wall time per robot), fallback_share (robot-steps in a fallback).
+//
+//   taskset -c 1 build/release/bin/scale_bench --benchmark_repetitions=3
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -95,8 +99,13 @@ void bm_step(benchmark::State& state, const std::string& controller,
   auto simulation = std::make_unique<sim::Simulation>(spec, make);
   long fallbacks = 0;
   long robot_steps = 0;
+  double worst_step_s = 0.0;
   for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
     const bool more = simulation->step();
+    worst_step_s =
+        std::max(worst_step_s,
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     const auto k = static_cast<std::size_t>(simulation->steps_done() - 1);
     for (const sim::RobotSample& r : simulation->record().samples[k]) {
       fallbacks += r.status == control::StepStatus::SafeFallback ? 1 : 0;
@@ -110,6 +119,7 @@ void bm_step(benchmark::State& state, const std::string& controller,
   }
   state.counters["per_agent_step"] = benchmark::Counter(
       static_cast<double>(robot_steps), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["worst_step_per_agent_us"] = 1e6 * worst_step_s / robots;
   state.counters["fallback_share"] =
       robot_steps > 0 ? static_cast<double>(fallbacks) / static_cast<double>(robot_steps) : 0.0;
 }

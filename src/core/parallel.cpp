@@ -1,6 +1,7 @@
 #include "safeform/core/parallel.hpp"
 
 #include <algorithm>
+#include <utility>
 
 namespace safeform {
 
@@ -33,7 +34,15 @@ void WorkerPool::work(std::size_t worker) {
       if (next_ >= count_) return;
       i = next_++;
     }
-    (*body_)(i, worker);
+    try {
+      (*body_)(i, worker);
+    } catch (...) {
+      const std::lock_guard lock(mutex_);
+      if (!failure_ || i < failed_index_) {
+        failure_ = std::current_exception();
+        failed_index_ = i;
+      }
+    }
   }
 }
 
@@ -56,23 +65,25 @@ void WorkerPool::serve(std::size_t worker) {
 }
 
 void WorkerPool::run(std::size_t count, const Body& body) {
-  if (threads_.empty() || count <= 1) {
-    for (std::size_t i = 0; i < count; ++i) body(i, 0);
-    return;
-  }
   {
     const std::lock_guard lock(mutex_);
     body_ = &body;
     count_ = count;
     next_ = 0;
-    busy_ = threads_.size();
-    ++round_;
+    failure_ = nullptr;
+    busy_ = count > 1 ? threads_.size() : 0;  // one job runs on the caller alone
+    if (busy_ > 0) ++round_;
   }
   wake_.notify_all();
   work(0);
-  std::unique_lock lock(mutex_);
-  done_.wait(lock, [&] { return busy_ == 0; });
-  body_ = nullptr;
+  std::exception_ptr failure;
+  {
+    std::unique_lock lock(mutex_);
+    done_.wait(lock, [&] { return busy_ == 0; });
+    body_ = nullptr;
+    failure = std::exchange(failure_, nullptr);
+  }
+  if (failure) std::rethrow_exception(failure);
 }
 
 void parallel_for(std::size_t count, int threads, const WorkerPool::Body& body) {

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <exception>
 #include <limits>
 #include <memory>
 #include <span>
@@ -117,6 +116,10 @@ constexpr double kSpeedRoundOff = 1e-9;
 /// the escaping and yielding flags (1 each) and the escape clearance (8).
 constexpr std::size_t kMessageHeaderBytes = 4 + 8 + 16 + 16 + 2 + 8;
 
+/// A point farther than a distance plus this from a shape's bounding box is farther than that
+/// distance from the shape, whatever the round-off of either distance [m].
+constexpr double kBoxCullSlackM = 1e-9;
+
 // Ground-truth errors of one lidar estimate against what the beams can hit (the obstacles and the
 // other robots' discs): how far its outline reaches outside all of them, and, for a moving
 // estimate, its velocity error against the nearest of them.
@@ -183,6 +186,7 @@ void block_contacts(const SimulationSpec& spec, double t_next, std::span<const s
   blocked.assign(poses.size(), Blocked{});
   const auto push_out = [&](const geometry::Polygon& shape, bool moving) {
     for (std::size_t i = 0; i < poses.size(); ++i) {
+      if (shape.bounds().distance_m(poses[i].position_m) > radius + kBoxCullSlackM) continue;
       const geometry::SignedDistance d = geometry::signed_distance(shape, poses[i].position_m);
       const double depth = radius - d.distance_m;
       if (!(depth > 0.0)) continue;
@@ -256,7 +260,8 @@ bool reaches_goal(const SimulationSpec& spec, const Point& point) {
 // straggler's progress counts in full however large the team.
 class ProgressMeasure {
  public:
-  explicit ProgressMeasure(const SimulationSpec& spec)
+  // The robots' distance fields are built on `pool`.
+  ProgressMeasure(const SimulationSpec& spec, WorkerPool& pool)
       : team_(spec.team), summed_(spec.goal_mode == GoalMode::EverySlot) {
     std::vector<Vec2> points;
     for (const Pose2& start : spec.starts) points.push_back(start.position_m);
@@ -280,9 +285,10 @@ class ProgressMeasure {
     for (const MovingObstacle& o : spec.obstacles) {
       if (o.is_static()) (void)grid_.mark_outline(o.shape_at_start(), 0);
     }
-    for (int i = 0; i < team_.size(); ++i) {
-      fields_.push_back(planning::distance_field(grid_, team_.slot_goal(i)));
-    }
+    fields_.resize(static_cast<std::size_t>(team_.size()));
+    pool.run(fields_.size(), [&](std::size_t i, std::size_t) {
+      fields_[i] = planning::distance_field(grid_, team_.slot_goal(static_cast<int>(i)));
+    });
   }
 
   // The measure at one instant [m]; +∞ when every robot has halted.
@@ -389,8 +395,7 @@ struct Simulation::State {
   std::vector<std::uint8_t> scans;
   geometry::NeighborGrid body_grid;
   geometry::NeighborGrid point_grid;
-  std::vector<std::exception_ptr> failures;  // per robot, of the sense-and-control stage
-  std::vector<RobotSample> samples;          // this step's
+  std::vector<RobotSample> samples;  // this step's
 
   RunRecord record;
   double slow_since_s = -1.0;  // start of the current all-robots-slow stretch
@@ -434,8 +439,7 @@ Simulation::State::State(const SimulationSpec& spec_in, const ControllerFactory&
                     spec.team.robot_radius_m),
       body_positions(count),
       scans(count, 0),
-      failures(count),
-      progress_measure(spec),
+      progress_measure(spec, pool),
       lidar_mode(spec.perception == Perception::Lidar),
       any_scans(false) {
   if (spec.dynamics == Dynamics::Unicycle) {
@@ -534,6 +538,9 @@ void Simulation::State::sense_and_control_robot(std::size_t i, std::size_t worke
     }
   } else {
     for (std::size_t o = 0; o < shapes.size(); ++o) {
+      if (shapes[o].bounds().distance_m(points[i]) > spec.sensing_range_m + kBoxCullSlackM) {
+        continue;
+      }
       if (geometry::signed_distance(shapes[o], points[i]).distance_m <= spec.sensing_range_m) {
         perceived[i].push_back(
             {shapes[o], obstacle_velocities[o], obstacle_accelerations[o], 0.0, 1.0});
@@ -589,18 +596,9 @@ void Simulation::State::sense_and_control(double t) {
   }
   point_grid.build(points, spec.sensing_range_m);
   samples.assign(count, RobotSample{});
-  // An exception must not leave a worker thread: the first robot's (by index) is rethrown here.
-  std::fill(failures.begin(), failures.end(), nullptr);
-  pool.run(count, [&](std::size_t i, std::size_t worker) {
-    try {
-      sense_and_control_robot(i, worker, t);
-    } catch (...) {
-      failures[i] = std::current_exception();
-    }
-  });
-  for (const std::exception_ptr& failure : failures) {
-    if (failure) std::rethrow_exception(failure);
-  }
+  // A controller's exception is rethrown here, the lowest robot index's (WorkerPool::run).
+  pool.run(count,
+           [&](std::size_t i, std::size_t worker) { sense_and_control_robot(i, worker, t); });
   for (std::size_t i = 0; i < count; ++i) record_blocked(blocked[i], samples[i]);
 }
 

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace safeform {
@@ -25,6 +27,30 @@ TEST(WorkerPool, RunsEveryIndexOnceARoundOverManyRounds) {
       for (std::size_t i = 0; i < count; ++i) ASSERT_EQ(runs[i].load(), 1) << round << " " << i;
       ASSERT_TRUE(worker_in_range.load());
     }
+  }
+}
+
+// Jobs that throw do not stop the others, and run() rethrows the lowest index's exception, the
+// same one for any thread count; the pool is usable afterwards.
+TEST(WorkerPool, RethrowsTheLowestIndexsExceptionAfterEveryJob) {
+  for (const int threads : {1, 2, 4}) {
+    WorkerPool pool(64, threads);
+    for (int round = 0; round < 20; ++round) {
+      std::vector<std::atomic<int>> runs(64);
+      try {
+        pool.run(runs.size(), [&](std::size_t i, std::size_t) {
+          runs[i].fetch_add(1);
+          if (i == 41 || i == 17 || i == 63) throw std::runtime_error(std::to_string(i));
+        });
+        ADD_FAILURE() << "no exception";
+      } catch (const std::runtime_error& e) {
+        EXPECT_STREQ(e.what(), "17") << threads;
+      }
+      for (const std::atomic<int>& r : runs) ASSERT_EQ(r.load(), 1);
+    }
+    std::atomic<int> after{0};
+    pool.run(10, [&](std::size_t, std::size_t) { after.fetch_add(1); });
+    EXPECT_EQ(after.load(), 10);
   }
 }
 

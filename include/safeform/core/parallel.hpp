@@ -5,6 +5,7 @@
 
 #include <condition_variable>
 #include <cstddef>
+#include <exception>
 #include <functional>
 #include <mutex>
 #include <thread>
@@ -36,8 +37,9 @@ class WorkerPool {
   [[nodiscard]] std::size_t workers() const { return threads_.size() + 1; }
 
   /// Calls body(i, worker) for every i in [0, count), each worker taking the next unclaimed
-  /// index, and returns when all are done. Exceptions must not leave `body`: catch them there and
-  /// record them. Not reentrant: call it from one thread at a time, never from inside a body.
+  /// index, and returns when all are done. If some calls threw, every other call still runs and
+  /// then the exception of the lowest such i is rethrown (the same one for any thread count).
+  /// Not reentrant: call it from one thread at a time, never from inside a body.
   void run(std::size_t count, const Body& body);
 
  private:
@@ -53,12 +55,13 @@ class WorkerPool {
   std::size_t next_ = 0;          // its next unclaimed index (under mutex_)
   std::size_t round_ = 0;         // rounds started
   std::size_t busy_ = 0;          // pool threads still in the current round
+  std::exception_ptr failure_;    // the round's exception of the lowest index, if any
+  std::size_t failed_index_ = 0;  // and that index
   bool stopping_ = false;
 };
 
 /// Calls body(i, worker) for every i in [0, count) on parallel_workers(count, threads) threads
-/// (a WorkerPool for this one call). Returns when all are done. Exceptions must not leave
-/// `body`: catch them there and record them.
+/// (a WorkerPool for this one call). Returns when all are done, or rethrows as WorkerPool::run.
 void parallel_for(std::size_t count, int threads, const WorkerPool::Body& body);
 
 /// parallel_for without the worker index.

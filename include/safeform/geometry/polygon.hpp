@@ -19,6 +19,12 @@ struct Aabb {
   /// The smallest box holding every point; @pre points is non-empty.
   [[nodiscard]] static Aabb around(const std::vector<Vec2>& points);
 
+  /// Distance from `p` to the box, 0 inside [m]: never more than the distance from `p` to
+  /// anything inside it, so a cheap test before an exact distance.
+  [[nodiscard]] double distance_m(const Vec2& p) const {
+    return (p - p.cwiseMax(min_m).cwiseMin(max_m)).norm();
+  }
+
   /// Parameter interval [t_enter, t_exit] of the ray origin + t·direction inside the box, clipped
   /// to [0, max_t]; returns false when the ray misses the box in that range.
   /// `inverse_direction` holds 1/direction per axis (±inf for a zero component).
