@@ -124,30 +124,17 @@ void bm_step(benchmark::State& state, const std::string& controller,
       robot_steps > 0 ? static_cast<double>(fallbacks) / static_cast<double>(robot_steps) : 0.0;
 }
 
+// N = 20, 250 and 1000, one run of kSteps steps each.
+void team_sizes(benchmark::internal::Benchmark* b) {
+  b->Arg(20)->Arg(250)->Arg(1000)->Iterations(kSteps)->Unit(benchmark::kMicrosecond);
+}
+
 BENCHMARK_CAPTURE(bm_step, swap_distributed_cbf, std::string("distributed_cbf"), swap_scene)
-    ->Arg(20)
-    ->Arg(250)
-    ->Arg(1000)
-    ->Iterations(kSteps)
-    ->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(bm_step, swap_composed, std::string("composed"), swap_scene)
-    ->Arg(20)
-    ->Arg(250)
-    ->Arg(1000)
-    ->Iterations(kSteps)
-    ->Unit(benchmark::kMicrosecond);
+    ->Apply(team_sizes);
+BENCHMARK_CAPTURE(bm_step, swap_composed, std::string("composed"), swap_scene)->Apply(team_sizes);
 BENCHMARK_CAPTURE(bm_step, grid_distributed_cbf, std::string("distributed_cbf"), grid_scene)
-    ->Arg(20)
-    ->Arg(250)
-    ->Arg(1000)
-    ->Iterations(kSteps)
-    ->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(bm_step, grid_composed, std::string("composed"), grid_scene)
-    ->Arg(20)
-    ->Arg(250)
-    ->Arg(1000)
-    ->Iterations(kSteps)
-    ->Unit(benchmark::kMicrosecond);
+    ->Apply(team_sizes);
+BENCHMARK_CAPTURE(bm_step, grid_composed, std::string("composed"), grid_scene)->Apply(team_sizes);
 
 }  // namespace
 }  // namespace safeform::bench
