@@ -120,25 +120,41 @@ constexpr std::size_t kMessageHeaderBytes = 4 + 8 + 16 + 16 + 2 + 8;
 /// distance from the shape, whatever the round-off of either distance [m].
 constexpr double kBoxCullSlackM = 1e-9;
 
+// An obstacle estimate's fields, the polygon by reference.
+struct EstimateView {
+  const geometry::Polygon& polygon;
+  Vec2 velocity_mps;
+  Vec2 acceleration_mps2;
+  double margin_m;
+  double confidence;
+};
+
 // Ground-truth errors of one lidar estimate against what the beams can hit (the obstacles and the
 // other robots' discs): how far its outline reaches outside all of them, and, for a moving
-// estimate, its velocity error against the nearest of them.
+// estimate, its velocity error against the nearest of them. Raises the two maxima in place.
 void score_estimate(const perception::EstimatedObstacle& e,
                     const std::vector<geometry::Polygon>& shapes,
                     const std::vector<Vec2>& velocities, const std::vector<geometry::Disc>& robots,
                     const std::vector<Vec2>& robot_velocities, double& max_outline_error_m,
                     double& max_velocity_error_mps) {
-  const auto nearest = [&](const Vec2& p) {
+  // The distance from p to the nearest of them and that one's velocity; the first of equals. It
+  // stops early, with an upper bound of the distance, once that bound is at most `enough`.
+  const auto nearest = [&](const Vec2& p, double enough) {
     double best = std::numeric_limits<double>::infinity();
     Vec2 velocity = Vec2::Zero();
-    for (std::size_t o = 0; o < shapes.size(); ++o) {
+    for (std::size_t o = 0; o < shapes.size() && best > enough; ++o) {
+      // A shape is nowhere nearer than its bounding box (when p is outside the box).
+      if (const double box = shapes[o].bounds().distance_m(p);
+          box > 0.0 && box - kBoxCullSlackM >= best) {
+        continue;
+      }
       const double d = geometry::signed_distance(shapes[o], p).distance_m;
       if (d < best) {
         best = d;
         velocity = velocities[o];
       }
     }
-    for (std::size_t r = 0; r < robots.size(); ++r) {
+    for (std::size_t r = 0; r < robots.size() && best > enough; ++r) {
       const double d = (p - robots[r].center_m).norm() - robots[r].radius_m;
       if (d < best) {
         best = d;
@@ -149,12 +165,31 @@ void score_estimate(const perception::EstimatedObstacle& e,
   };
   Vec2 centre = Vec2::Zero();
   for (const Vec2& v : e.polygon.vertices()) {
-    max_outline_error_m = std::max(max_outline_error_m, nearest(v).first);
+    // A vertex within max_outline_error_m of something cannot raise it: no need for its nearest.
+    max_outline_error_m = std::max(max_outline_error_m, nearest(v, max_outline_error_m).first);
     centre += v / static_cast<double>(e.polygon.size());
   }
   if (e.velocity_mps == Vec2::Zero()) return;
+  const double unbounded = -std::numeric_limits<double>::infinity();
   max_velocity_error_mps =
-      std::max(max_velocity_error_mps, (e.velocity_mps - nearest(centre).second).norm());
+      std::max(max_velocity_error_mps, (e.velocity_mps - nearest(centre, unbounded).second).norm());
+}
+
+// Sets estimate k of `out` to what `source` refers to, reusing the polygon buffers of the one
+// there from the last step (k ≤ out.size()).
+void put_estimate(std::vector<control::ObstacleEstimate>& out, std::size_t k,
+                  const EstimateView& source) {
+  if (k == out.size()) {
+    out.push_back({source.polygon, source.velocity_mps, source.acceleration_mps2, source.margin_m,
+                   source.confidence});
+    return;
+  }
+  control::ObstacleEstimate& e = out[k];
+  e.polygon = source.polygon;
+  e.velocity_mps = source.velocity_mps;
+  e.acceleration_mps2 = source.acceleration_mps2;
+  e.margin_m = source.margin_m;
+  e.confidence = source.confidence;
 }
 
 /// One worker thread's buffers for the sense-and-control stage, and the estimate errors it saw.
@@ -505,7 +540,7 @@ void Simulation::State::sense_and_control_robot(std::size_t i, std::size_t worke
     samples[i].halted = true;
     return;
   }
-  perceived[i].clear();
+  std::size_t perceived_count = 0;
   const auto perception_start = std::chrono::steady_clock::now();
   scan_points[i].clear();
   if (scans[i] != 0) {
@@ -533,8 +568,8 @@ void Simulation::State::sense_and_control_robot(std::size_t i, std::size_t worke
     }
     trackers[i].update(work.scan, work.teammates, t);
     for (const perception::EstimatedObstacle& e : trackers[i].estimates()) {
-      perceived[i].push_back(
-          {e.polygon, e.velocity_mps, e.acceleration_mps2, e.margin_m, e.confidence});
+      put_estimate(perceived[i], perceived_count++,
+                   {e.polygon, e.velocity_mps, e.acceleration_mps2, e.margin_m, e.confidence});
     }
   } else {
     for (std::size_t o = 0; o < shapes.size(); ++o) {
@@ -542,11 +577,13 @@ void Simulation::State::sense_and_control_robot(std::size_t i, std::size_t worke
         continue;
       }
       if (geometry::signed_distance(shapes[o], points[i]).distance_m <= spec.sensing_range_m) {
-        perceived[i].push_back(
-            {shapes[o], obstacle_velocities[o], obstacle_accelerations[o], 0.0, 1.0});
+        put_estimate(perceived[i], perceived_count++,
+                     {shapes[o], obstacle_velocities[o], obstacle_accelerations[o], 0.0, 1.0});
       }
     }
   }
+  perceived[i].erase(perceived[i].begin() + static_cast<std::ptrdiff_t>(perceived_count),
+                     perceived[i].end());
   const double perception_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - perception_start).count();
   if (lidar_mode) {  // scored against the truth outside the timed part
