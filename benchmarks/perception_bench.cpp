@@ -2,11 +2,14 @@
 // the same scan cast beam by beam against every shape (the reference), scan → clusters → pieces,
 // and a whole tracker update with every other robot an obstacle (the worst case). Then the tracker
 // over the scans robot 0 took in each shipped Table I run (the obstacle counts of those scenes).
+// Last, a robot's whole on-board cycle (tracker update and controller step) replayed on the exact
+// scans and inputs of every robot of the N = 20 run.
 //
 //   taskset -c 1 build/release/bin/perception_bench --benchmark_repetitions=5
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -177,6 +180,122 @@ BENCHMARK_CAPTURE(bm_tracker_over_run, o6_n4, std::string("table1_o6_n4.yaml"))
 BENCHMARK_CAPTURE(bm_tracker_over_run, o2_n8, std::string("table1_o2_n8.yaml"))
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(bm_tracker_over_run, o2_n20, std::string("table1_o2_n20.yaml"))
+    ->Unit(benchmark::kMillisecond);
+
+/// One robot-step of a recorded run, as the robot had it: its scan, the teammates its tracker
+/// removed, and its controller's input (owned copies), and the command it gave.
+struct RecordedCycle {
+  int robot = 0;
+  double time_s = 0.0;
+  perception::Scan scan;
+  std::vector<geometry::Disc> teammates;
+  control::RobotState self;
+  std::vector<control::NeighborMessage> inbox;
+  std::vector<control::Beacon> beacons;
+  std::vector<Vec2> sensed_robots_m;
+  std::vector<Vec2> scan_points_m;
+  Vec2 command_mps = Vec2::Zero();
+};
+
+/// Every robot's every step of a shipped scenario's run with lidar, recorded exactly
+/// (sim::Simulation::set_observer), with the scenario to rebuild its robots.
+struct RecordedCycles {
+  scenario::Scenario scenario;
+  std::vector<RecordedCycle> cycles;  // in step order, then robot order
+};
+
+RecordedCycles record_cycles(const std::string& scenario_file) {
+  RecordedCycles run{
+      scenario::load_scenario(std::string(SAFEFORM_SCENARIO_DIR) + "/" + scenario_file), {}};
+  sim::SimulationSpec spec = run.scenario.simulation;
+  spec.perception = sim::Perception::Lidar;
+  spec.threads = 1;  // the observer appends from the one thread
+  sim::Simulation simulation(spec, scenario::controller_factory(run.scenario));
+  simulation.set_observer([&](const sim::RobotStepView& view) {
+    RecordedCycle& c = run.cycles.emplace_back();
+    c.robot = view.robot;
+    c.time_s = view.time_s;
+    c.scan = *view.scan;
+    c.teammates.assign(view.teammates.begin(), view.teammates.end());
+    c.self = view.input->self;
+    c.inbox.assign(view.input->inbox.begin(), view.input->inbox.end());
+    c.beacons.assign(view.input->beacons.begin(), view.input->beacons.end());
+    c.sensed_robots_m.assign(view.input->sensed_robots_m.begin(),
+                             view.input->sensed_robots_m.end());
+    c.scan_points_m.assign(view.input->scan_points_m.begin(), view.input->scan_points_m.end());
+  });
+  std::size_t recorded = 0;
+  while (simulation.step()) {
+    const std::vector<sim::RobotSample>& step =
+        simulation.record().samples[static_cast<std::size_t>(simulation.steps_done() - 1)];
+    for (; recorded < run.cycles.size(); ++recorded) {
+      RecordedCycle& c = run.cycles[recorded];
+      c.command_mps = step[static_cast<std::size_t>(c.robot)].command_mps;
+    }
+  }
+  const std::vector<sim::RobotSample>& last =
+      simulation.record().samples[static_cast<std::size_t>(simulation.steps_done() - 1)];
+  for (; recorded < run.cycles.size(); ++recorded) {
+    run.cycles[recorded].command_mps =
+        last[static_cast<std::size_t>(run.cycles[recorded].robot)].command_mps;
+  }
+  return run;
+}
+
+// What a robot would run on board each step, on recorded scans: its tracker's update and its
+// controller's step (not the simulated scan), for every robot of the run, timed per robot-step.
+// Each iteration replays the whole run with fresh trackers and controllers; the commands must
+// be the recorded ones (the replay is the run), or the benchmark fails.
+void bm_robot_cycle_over_run(benchmark::State& state, const std::string& scenario_file) {
+  const RecordedCycles run = record_cycles(scenario_file);
+  const sim::SimulationSpec& spec = run.scenario.simulation;
+  const sim::ControllerFactory make = scenario::controller_factory(run.scenario);
+  PerCallTimer timer;
+  perception::Scan live = run.cycles.front().scan;
+  std::vector<control::ObstacleEstimate> perceived;
+  control::AgentOutput out;
+  long mismatches = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    std::vector<perception::ObstacleTracker> trackers;
+    std::vector<std::unique_ptr<control::Controller>> controllers;
+    for (int i = 0; i < spec.team.size(); ++i) {
+      trackers.emplace_back(spec.tracker, spec.lidar.range_noise_m);
+      controllers.push_back(make(i, spec.team));
+    }
+    state.ResumeTiming();
+    for (const RecordedCycle& c : run.cycles) {
+      live = c.scan;  // as in the loop: the scan buffer was just written (untimed copy's cache)
+      const auto i = static_cast<std::size_t>(c.robot);
+      timer.time([&] {
+        trackers[i].update(live, c.teammates, c.time_s);
+        perceived.clear();
+        for (const perception::EstimatedObstacle& e : trackers[i].estimates()) {
+          perceived.push_back(
+              {e.polygon, e.velocity_mps, e.acceleration_mps2, e.margin_m, e.confidence});
+        }
+        control::AgentInput in;
+        in.robot = c.robot;
+        in.time_s = c.time_s;
+        in.self = c.self;
+        in.obstacles = perceived;
+        in.inbox = c.inbox;
+        in.beacons = c.beacons;
+        in.sensed_robots_m = c.sensed_robots_m;
+        in.scan_points_m = c.scan_points_m;
+        (void)controllers[i]->step(in, out);
+      });
+      mismatches += out.command_mps == c.command_mps ? 0 : 1;
+    }
+  }
+  if (mismatches > 0) {
+    state.SkipWithError("the replay's commands differ from the recorded run's");
+    return;
+  }
+  timer.publish(state);
+  state.counters["robot_steps"] = static_cast<double>(run.cycles.size());
+}
+BENCHMARK_CAPTURE(bm_robot_cycle_over_run, o2_n20, std::string("table1_o2_n20.yaml"))
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -431,6 +431,7 @@ struct Simulation::State {
   geometry::NeighborGrid body_grid;
   geometry::NeighborGrid point_grid;
   std::vector<RobotSample> samples;  // this step's
+  StepObserver observer;
 
   RunRecord record;
   double slow_since_s = -1.0;  // start of the current all-robots-slow stretch
@@ -619,6 +620,14 @@ void Simulation::State::sense_and_control_robot(std::size_t i, std::size_t worke
                 perception_time_s,
                 outputs[i].safety_slack_m,
                 false};
+  if (observer) {
+    observer({.robot = static_cast<int>(i),
+              .time_s = t,
+              .scan = scans[i] != 0 ? &work.scan : nullptr,
+              .teammates = lidar_mode ? std::span<const geometry::Disc>(work.teammates)
+                                      : std::span<const geometry::Disc>(),
+              .input = &in});
+  }
   if (static_cast<int>(i) == spec.trace_robot) {  // only this robot's job writes the trace
     control::StepTrace& traced = record.trace.emplace_back();
     controllers[i]->trace(traced);
@@ -736,6 +745,10 @@ bool Simulation::step() {
   s.judge(k);
   ++s.steps_done;
   return !s.finished;
+}
+
+void Simulation::set_observer(StepObserver observer) {
+  state_->observer = std::move(observer);
 }
 
 int Simulation::steps_done() const {

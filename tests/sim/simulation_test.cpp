@@ -143,6 +143,78 @@ TEST(Simulation, SteppingByHandIsRunSimulation) {
   EXPECT_THROW(Simulation(spec, by_name("composed")), Error);
 }
 
+// The observer sees every running robot's every step with what it sensed and was given, and
+// that is enough to replay a robot's cycle: a fresh tracker and controller fed robot 1's scans,
+// teammates and inputs give the commands of the run (lidar, lossy links, a robot halted).
+TEST(Simulation, ObserverSeesEnoughToReplayARobotsCycle) {
+  SimulationSpec spec = square_team();
+  spec.steps = 120;
+  spec.perception = Perception::Lidar;
+  spec.network.drop_probability = 0.2;
+  spec.faults = {{.robot = 3, .halt_at_s = 5.0}};
+  struct Seen {
+    double time_s;
+    perception::Scan scan;
+    std::vector<geometry::Disc> teammates;
+    control::RobotState self;
+    std::vector<control::NeighborMessage> inbox;
+    std::vector<control::Beacon> beacons;
+    std::vector<Vec2> sensed;
+  };
+  std::vector<Seen> robot1;
+  std::vector<int> views_per_robot(4, 0);
+  Simulation simulation(spec, by_name("composed"));
+  simulation.set_observer([&](const RobotStepView& view) {
+    ++views_per_robot[static_cast<std::size_t>(view.robot)];
+    ASSERT_NE(view.scan, nullptr);
+    ASSERT_NE(view.input, nullptr);
+    EXPECT_EQ(view.input->robot, view.robot);
+    EXPECT_EQ(view.input->time_s, view.time_s);
+    if (view.robot != 1) return;
+    robot1.push_back({view.time_s,
+                      *view.scan,
+                      {view.teammates.begin(), view.teammates.end()},
+                      view.input->self,
+                      {view.input->inbox.begin(), view.input->inbox.end()},
+                      {view.input->beacons.begin(), view.input->beacons.end()},
+                      {view.input->sensed_robots_m.begin(), view.input->sensed_robots_m.end()}});
+  });
+  while (simulation.step()) {
+  }
+  const RunRecord record = simulation.take_record();
+  EXPECT_EQ(views_per_robot, (std::vector<int>{120, 120, 120, 50}));
+  perception::ObstacleTracker tracker(spec.tracker, spec.lidar.range_noise_m);
+  const std::unique_ptr<control::Controller> controller = by_name("composed")(1, spec.team);
+  control::AgentOutput out;
+  std::vector<control::ObstacleEstimate> perceived;
+  std::vector<Vec2> points;
+  ASSERT_EQ(robot1.size(), 120U);
+  for (std::size_t k = 0; k < robot1.size(); ++k) {
+    const Seen& seen = robot1[k];
+    tracker.update(seen.scan, seen.teammates, seen.time_s);
+    perceived.clear();
+    for (const perception::EstimatedObstacle& e : tracker.estimates()) {
+      perceived.push_back(
+          {e.polygon, e.velocity_mps, e.acceleration_mps2, e.margin_m, e.confidence});
+    }
+    points.clear();
+    for (std::size_t b = 0; b < seen.scan.ranges_m.size(); ++b) {
+      if (seen.scan.hit(b)) points.push_back(seen.scan.point_m(b));
+    }
+    control::AgentInput in;
+    in.robot = 1;
+    in.time_s = seen.time_s;
+    in.self = seen.self;
+    in.obstacles = perceived;
+    in.inbox = seen.inbox;
+    in.beacons = seen.beacons;
+    in.sensed_robots_m = seen.sensed;
+    in.scan_points_m = points;
+    (void)controller->step(in, out);
+    ASSERT_EQ(out.command_mps, record.samples[k][1].command_mps) << k;
+  }
+}
+
 TEST(Simulation, StopsAtGoalWhenAsked) {
   SimulationSpec spec = square_team();
   spec.obstacles.clear();

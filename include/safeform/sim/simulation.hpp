@@ -7,6 +7,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -162,6 +163,26 @@ using ControllerFactory =
 /// Called after each step with (steps done, step limit).
 using ProgressCallback = std::function<void(int, int)>;
 
+/// What one robot sensed and was given on one step: enough to replay its own cycle (its tracker
+/// and its controller) without the simulator, for benchmarks and recorded runs.
+struct RobotStepView {
+  int robot = 0;        ///< robot index
+  double time_s = 0.0;  ///< the step's instant [s]
+  /// Its lidar scan this step, or null when it does not scan (oracle perception and a controller
+  /// that reads no raw points).
+  const perception::Scan* scan = nullptr;
+  /// With lidar: the teammates its tracker removed from the scan, at the positions their
+  /// messages and beacons gave.
+  std::span<const geometry::Disc> teammates;
+  /// What its controller was given this step (the obstacles are its tracker's estimates, or the
+  /// truth with the oracle).
+  const control::AgentInput* input = nullptr;
+};
+
+/// Called for every running robot on every step, after its controller's step, on the thread that
+/// ran it: with SimulationSpec::threads > 1, calls for different robots come concurrently.
+using StepObserver = std::function<void(const RobotStepView&)>;
+
 /// A run in progress, one step at a time (run_simulation steps one to its end). Each step goes
 /// through the loop's stages in order, each on its own:
 ///   1. broadcast: every running robot sends its message (and the bytes are counted);
@@ -189,6 +210,8 @@ class Simulation {
   /// step() does nothing. An exception from a controller is rethrown here (the lowest robot
   /// index's, whatever the thread count).
   bool step();
+  /// Sets the observer of every robot's step from the next step on (an empty one: none).
+  void set_observer(StepObserver observer);
   /// Steps done so far.
   [[nodiscard]] int steps_done() const;
   /// The run recorded so far; complete (with the final state) once step() has returned false.
