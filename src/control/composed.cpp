@@ -76,6 +76,8 @@ void ComposedParams::validate() const {
   require_parameter(neighbor_timeout_s > 0.0, "composed", "neighbor_timeout_s", "> 0");
   require_parameter(reserved_rows >= 0 && reserved_rows <= kMaxReservedRows, "composed",
                     "reserved_rows", fmt::format("in [0, {}]", kMaxReservedRows));
+  require_parameter(max_robot_rows >= 0 && max_robot_rows <= kMaxReservedRows, "composed",
+                    "max_robot_rows", fmt::format("in [0, {}]", kMaxReservedRows));
   require_parameter(map_cell_m > 0.0, "composed", "map_cell_m", "> 0");
   require_parameter(map_padding_m > 0.0, "composed", "map_padding_m", "> 0");
   require_parameter(map_clear_range_m >= 0.0, "composed", "map_clear_range_m", ">= 0");
@@ -610,6 +612,28 @@ bool ComposedController::solve_fallback(AgentOutput& out) {
   return true;
 }
 
+void ComposedController::select_robot_rows(const AgentInput& in, double dt) {
+  robot_rows_.clear();
+  for (std::size_t k = 0; k < in.sensed_robots_m.size(); ++k) {
+    const Vec2& other = in.sensed_robots_m[k];
+    if (other.allFinite() && (position_ - other).norm() <= team_.communication_range_m) {
+      robot_rows_.push_back(k);
+    }
+  }
+  const auto cap = static_cast<std::size_t>(params_.max_robot_rows);
+  // Without a control period yet (the first step) every robot keeps its row.
+  if (cap == 0 || robot_rows_.size() <= cap || !(dt > 0.0)) return;
+  const auto distance = [&](std::size_t k) { return (position_ - in.sensed_robots_m[k]).norm(); };
+  // Closer than this, two robots at v_max could reach d_min within two control periods.
+  const double guard_m = params_.robot_distance_m + 2.0 * 2.0 * team_.max_speed_mps * dt;
+  std::stable_sort(robot_rows_.begin(), robot_rows_.end(),
+                   [&](std::size_t a, std::size_t b) { return distance(a) < distance(b); });
+  std::size_t keep = cap;
+  while (keep < robot_rows_.size() && distance(robot_rows_[keep]) <= guard_m) ++keep;
+  robot_rows_.resize(keep);
+  std::sort(robot_rows_.begin(), robot_rows_.end());  // rows in the sensed order, as uncapped
+}
+
 Vec2 ComposedController::detour_heading(const AgentInput& in) {
   // A waypoint round the blockage on the freer side: of kDetourHeadings directions, prefer one the
   // safety rows allow at the nominal speed, then the one whose probe point (kDetourProbeM ahead)
@@ -742,9 +766,9 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   const bool beacons_matter = std::any_of(
       in.beacons.begin(), in.beacons.end(),
       [&](const control::Beacon& b) { return b.escaping || (escaping() && b.yielding); });
-  for (std::size_t k = 0; k < in.sensed_robots_m.size(); ++k) {
+  select_robot_rows(in, dt);
+  for (const std::size_t k : robot_rows_) {
     const Vec2& other = in.sensed_robots_m[k];
-    if (!other.allFinite() || (position_ - other).norm() > range) continue;
     double share = 0.5;
     double gain = params_.robot_gain;
     double yield_rate = 0.0;

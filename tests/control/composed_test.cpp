@@ -75,6 +75,43 @@ double gate(double h, const ComposedParams& p) {
   return 3 * s * s - 2 * s * s * s;
 }
 
+// ComposedParams::max_robot_rows: rows for the nearest sensed robots only, in sensed order, and
+// for every robot within the guard band (d_min + 4 v_max dt: two control periods at v_max each)
+// whatever the cap; none dropped on the first step (no control period yet) or with no cap.
+TEST(Composed, CapsRobotRowsAtTheNearestAndKeepsTheGuardBand) {
+  const auto robot_rows = [](const ComposedController& c) {
+    std::vector<int> sensed;
+    for (const RowInfo& info : c.row_info()) {
+      if (info.level == RowLevel::Safety && info.robot) sensed.push_back(info.index);
+    }
+    return sensed;
+  };
+  // Ten robots within R_c = 1 m, farthest first; the last three inside the guard band
+  // 0.15 + 4 · 0.2 · 0.1 = 0.23 m, one more beyond R_c.
+  Step s;
+  for (const double d : {0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3, 0.21, 0.2, 0.19, 1.2}) {
+    const double angle = 10.0 * d;
+    s.sensed.emplace_back(d * std::cos(angle), d * std::sin(angle));
+  }
+  for (const int cap : {0, 2, 5}) {
+    ComposedParams params;
+    params.max_robot_rows = cap;
+    ComposedController c(0, pair_team(), params);
+    s.inbox = {message_from_1(0.0)};
+    (void)s.run(c, 0.0);
+    EXPECT_EQ(robot_rows(c), (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9})) << cap;
+    s.inbox = {message_from_1(0.1)};
+    (void)s.run(c, 0.1);
+    const std::vector<int> expected = cap == 0   ? std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9}
+                                      : cap == 2 ? std::vector<int>{7, 8, 9}
+                                                 : std::vector<int>{5, 6, 7, 8, 9};
+    EXPECT_EQ(robot_rows(c), expected) << cap;
+  }
+  ComposedParams bad;
+  bad.max_robot_rows = -1;
+  EXPECT_THROW(ComposedController(0, pair_team(), bad), Error);
+}
+
 TEST(Composed, RowsMatchHandComputedBarriers) {
   const ComposedParams params;
   ComposedController c(0, pair_team(), params);

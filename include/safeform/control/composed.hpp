@@ -84,6 +84,10 @@ struct ComposedParams {
   double replan_period_s = 1.0;   ///< a changed map is replanned at most this often [s], > 0
   std::string tree_file;          ///< behavior-tree XML; empty = built-in trees/formation.xml
   int reserved_rows = 64;         ///< QP rows sized up front (grows on demand), 0..kMaxReservedRows
+  /// Collision rows for at most this many sensed robots, the nearest (0: no cap), as ORCA's
+  /// maxNeighbors; a robot that could reach d_min within two control periods at v_max each
+  /// always gets its row, whatever the cap.
+  int max_robot_rows = 0;
 
   /// Calls v(name, field) for every field, in declaration order (scenario files, the CLI).
   template <class Visitor>
@@ -122,6 +126,7 @@ struct ComposedParams {
     v("replan_period_s", replan_period_s);
     v("tree_file", tree_file);
     v("reserved_rows", reserved_rows);
+    v("max_robot_rows", max_robot_rows);
   }
 
   /// @throws safeform::Error naming the first field out of range.
@@ -253,6 +258,9 @@ class ComposedController final : public Controller {
   /// The beacon heard from the teammate sensed at `sensed_m` (nearest within kBeaconMatchM of its
   /// extrapolated position), or null.
   [[nodiscard]] static const control::Beacon* beacon_of(const AgentInput& in, const Vec2& sensed_m);
+  // Sets robot_rows_ to the sensed robots that get a collision row (ComposedParams::
+  // max_robot_rows), in increasing index order; dt is the control period just past [s], 0 at first.
+  void select_robot_rows(const AgentInput& in, double dt);
   /// The level's log-sum-exp AND of its primitives brought to metres.
   [[nodiscard]] barrier::BarrierValue compose(const std::vector<Primitive>& level);
 
@@ -290,6 +298,7 @@ class ComposedController final : public Controller {
   Eigen::VectorXd solution_;
   std::vector<RowInfo> row_info_;
   int row_count_ = 0;
+  std::vector<std::size_t> robot_rows_;  // sensed robots with a collision row this step
   Vec2 position_ = Vec2::Zero();
   Vec2 nominal_ = Vec2::Zero();
   Vec2 clf_target_ = Vec2::Zero();
