@@ -23,6 +23,9 @@ constexpr double kBlockedTouchM = 1e-6;
 /// pair within kBlockedTouchM of contact [m].
 constexpr double kPairBoundPaddingM = 1e-3;
 
+/// Round-off allowance between a distance to a shape's bounding box and one to the shape [m].
+constexpr double kBoxCullSlackM = 1e-9;
+
 // The clearance d [m] of a robot in `sample` to something, as a contact measure: where the
 // simulator blocked the robot at that thing's surface (`blocked`), the depth the step would have
 // taken it to.
@@ -93,6 +96,14 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
     for (const sim::MovingObstacle& obstacle : spec.obstacles) {
       const geometry::Polygon shape = obstacle.shape_at(t);
       for (const sim::RobotSample& r : robots) {
+        // A robot whose clearance to the shape's box exceeds the least clearance seen so far (and
+        // the blocked-touch tolerance) changes neither the minimum nor the contact counts.
+        const double seen_m = obstacle.is_static() ? m.min_static_obstacle_distance_m
+                                                   : m.min_robot_obstacle_distance_m;
+        if (shape.bounds().distance_m(r.pose.position_m) - radius - kBoxCullSlackM >
+            std::max(seen_m, kBlockedTouchM)) {
+          continue;
+        }
         const bool blocked = obstacle.is_static() ? r.blocked_by_static : r.pushed_by_mover;
         const double d = contact_distance(
             geometry::signed_distance(shape, r.pose.position_m).distance_m - radius, blocked, r);

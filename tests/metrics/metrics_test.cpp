@@ -8,6 +8,8 @@
 #include <random>
 #include <vector>
 
+#include "safeform/geometry/signed_distance.hpp"
+
 namespace safeform::metrics {
 namespace {
 
@@ -141,6 +143,70 @@ TEST(Metrics, RobotPairFiguresEqualALoopOverEveryPair) {
     const RunMetrics m = compute_metrics(spec, r, "test");
     EXPECT_EQ(m.robot_contacts, expected_contacts) << "trial " << trial;
     EXPECT_EQ(m.min_robot_robot_distance_m, expected_min) << "trial " << trial;
+  }
+}
+
+// The robot–obstacle figures skip shapes whose box is out of reach; every robot against every
+// shape is the oracle (a static block and an oscillating one, robots around and inside them,
+// some blocked at a surface, some halted).
+TEST(Metrics, ObstacleFiguresEqualALoopOverEveryRobotAndShape) {
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int trial = 0; trial < 30; ++trial) {
+    sim::SimulationSpec spec = two_robot_spec();  // a static block on x in [2, 3], y in [-0.5, 0.5]
+    spec.obstacles.emplace_back(geometry::Polygon({{0, 1}, {0.5, 1}, {0.5, 1.4}, {0, 1.4}}),
+                                sim::Oscillation{Vec2::UnitX(), 0.8, 4.0, 0.0});
+    const int n = 2 + trial;
+    spec.starts.assign(static_cast<std::size_t>(n), Pose2{});
+    spec.team.formation_offsets_m.assign(static_cast<std::size_t>(n), Vec2::Zero());
+    spec.team.formation_edges.clear();
+    const double spread_m = trial % 2 == 0 ? 4.0 : 40.0;
+    sim::RunRecord r;
+    double expected_min = std::numeric_limits<double>::infinity();
+    double expected_static_min = expected_min;
+    long expected_static = 0;
+    long expected_moving = 0;
+    long expected_halted = 0;
+    for (int k = 0; k < 5; ++k) {
+      const double t = 0.7 * k;
+      std::vector<sim::RobotSample> robots(static_cast<std::size_t>(n));
+      for (auto& robot : robots) {
+        robot.pose.position_m = Vec2(spread_m * (unit(rng) - 0.3), spread_m * (unit(rng) - 0.5));
+        if (unit(rng) < 0.3) robot.pose.position_m = Vec2(2.0 + unit(rng), unit(rng) - 0.5);
+        robot.point_m = robot.pose.position_m;
+        robot.blocked_by_static = unit(rng) < 0.3;
+        robot.pushed_by_mover = unit(rng) < 0.3;
+        robot.blocked_depth_m = 0.02 * unit(rng);
+        robot.halted = unit(rng) < 0.1;
+      }
+      for (const sim::MovingObstacle& o : spec.obstacles) {
+        const geometry::Polygon shape = o.shape_at(t);
+        for (const sim::RobotSample& robot : robots) {
+          double d = geometry::signed_distance(shape, robot.pose.position_m).distance_m - 0.05;
+          const bool blocked = o.is_static() ? robot.blocked_by_static : robot.pushed_by_mover;
+          if (blocked && d < 1e-6) d = std::min(d, -robot.blocked_depth_m);
+          if (!o.is_static() && robot.halted) {
+            expected_halted += d < 0.0 ? 1 : 0;
+            continue;
+          }
+          expected_min = std::min(expected_min, d);
+          if (o.is_static()) {
+            expected_static_min = std::min(expected_static_min, d);
+            expected_static += d < 0.0 ? 1 : 0;
+          } else {
+            expected_moving += d < 0.0 ? 1 : 0;
+          }
+        }
+      }
+      r.time_s.push_back(t);
+      r.samples.push_back(robots);
+    }
+    const RunMetrics m = compute_metrics(spec, r, "test");
+    EXPECT_EQ(m.min_robot_obstacle_distance_m, expected_min) << trial;
+    EXPECT_EQ(m.min_static_obstacle_distance_m, expected_static_min) << trial;
+    EXPECT_EQ(m.static_obstacle_contacts, expected_static) << trial;
+    EXPECT_EQ(m.moving_obstacle_contacts, expected_moving) << trial;
+    EXPECT_EQ(m.halted_robot_contacts, expected_halted) << trial;
   }
 }
 
