@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <mutex>
 #include <optional>
+#include <system_error>
 
 #include "run.hpp"
 #include "safeform/core/error.hpp"
@@ -144,7 +145,7 @@ int run_table1(const Table1Options& options) {
   for (const TableScenario& s : kScenarios) {
     const std::filesystem::path path =
         std::filesystem::path(options.scenario_dir) / fmt::format("{}.yaml", s.file);
-    if (!std::filesystem::exists(path)) {
+    if (std::error_code missing; !std::filesystem::exists(path, missing)) {
       throw Error(fmt::format("{}: Table I scenario file not found (--scenarios names the folder)",
                               path.string()));
     }

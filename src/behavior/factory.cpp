@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <set>
+#include <system_error>
 #include <utility>
 
 #include "builtin_nodes.hpp"
@@ -352,8 +353,15 @@ void Factory::Impl::load(std::string_view xml, const std::string& source,
       const char* path = c->Attribute("path");
       if (path == nullptr) fail(source, c->GetLineNum(), "<include> needs a path");
       const std::filesystem::path file = base_directory / path;
-      if (std::find(loading.begin(), loading.end(), std::filesystem::weakly_canonical(file)) !=
-          loading.end()) {
+      std::error_code resolve_error;  // e.g. a name too long for the file system
+      const std::filesystem::path canonical =
+          std::filesystem::weakly_canonical(file, resolve_error);
+      if (resolve_error) {
+        fail(source, c->GetLineNum(),
+             fmt::format("<include path=\"{}\">: cannot resolve the path: {}", path,
+                         resolve_error.message()));
+      }
+      if (std::find(loading.begin(), loading.end(), canonical) != loading.end()) {
         fail(source, c->GetLineNum(), fmt::format("<include path=\"{}\"> includes itself", path));
       }
       std::string text;
@@ -362,7 +370,7 @@ void Factory::Impl::load(std::string_view xml, const std::string& source,
       } catch (const Error& e) {
         fail(source, c->GetLineNum(), fmt::format("<include path=\"{}\">: {}", path, e.what()));
       }
-      loading.push_back(std::filesystem::weakly_canonical(file));
+      loading.push_back(canonical);
       load(text, file.string(), file.parent_path());
       loading.pop_back();
       continue;
@@ -413,9 +421,16 @@ void Factory::register_trees_from_text(std::string_view xml, const std::string& 
 }
 
 void Factory::register_trees_from_file(const std::filesystem::path& file) {
-  impl_->loading.push_back(std::filesystem::weakly_canonical(file));
+  const std::string text = read_text_file(file);
+  std::error_code resolve_error;
+  std::filesystem::path canonical = std::filesystem::weakly_canonical(file, resolve_error);
+  if (resolve_error) {
+    throw Error(
+        fmt::format("{}: cannot resolve the path: {}", file.string(), resolve_error.message()));
+  }
+  impl_->loading.push_back(std::move(canonical));
   try {
-    impl_->load(read_text_file(file), file.string(), file.parent_path());
+    impl_->load(text, file.string(), file.parent_path());
   } catch (...) {
     impl_->loading.pop_back();
     throw;

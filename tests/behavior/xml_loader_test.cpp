@@ -209,6 +209,15 @@ TEST(XmlLoader, MainTreeProblemsAndMissingIncludesNameTheLine) {
       "<root BTCPP_format=\"4\">\n<include path=\"no_such_file.xml\"/>\n"
       "<BehaviorTree ID=\"A\"><AlwaysSuccess/></BehaviorTree>\n</root>",
       "test.xml:2: <include path=\"no_such_file.xml\">: ./no_such_file.xml: cannot read the file");
+  // A path the file system cannot resolve (a name longer than it allows; found by tree_fuzz,
+  // which it aborted) is an error naming the line.
+  expect_error("<root BTCPP_format=\"4\">\n<include path=\"trees/" + std::string(5000, 'x') +
+                   "\"/>\n<BehaviorTree ID=\"A\"><AlwaysSuccess/></BehaviorTree>\n</root>",
+               "xxx\">: cannot resolve the path: File name too long");
+  expect_error("<root BTCPP_format=\"4\">\n<include path=\"" + std::string(300, 'y') +
+                   "/a.xml\"/>\n"
+                   "<BehaviorTree ID=\"A\"><AlwaysSuccess/></BehaviorTree>\n</root>",
+               "test.xml:2: <include path=\"yyy");
 }
 
 // A chain of `trees` trees, each a SubTree of the next, one per line after the first.
