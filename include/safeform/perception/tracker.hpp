@@ -132,11 +132,11 @@ class ObstacleTracker {
   };
   struct TrackState {
     Track track;
-    ViewEnds ends;              // in the last scan it was seen in
-    bool mismatched = false;    // the last scan did not fit the model where predicted
-    Vector6d state;             // position of the model frame, velocity, acceleration
-    Matrix6d covariance;        // of state
-    std::vector<Surfel> model;  // surface model, in the model frame
+    ViewEnds ends;                           // in the last scan it was seen in
+    bool mismatched = false;                 // the last scan did not fit the model where predicted
+    Vector6d state = Vector6d::Zero();       // position of the model frame, velocity, acceleration
+    Matrix6d covariance = Matrix6d::Zero();  // of state
+    std::vector<Surfel> model;               // surface model, in the model frame
     std::vector<Remembered> memory;
   };
 
