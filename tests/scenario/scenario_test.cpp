@@ -230,6 +230,22 @@ TEST(Scenario, EveryShippedScenarioLoadsAndRunsToCompletion) {
   EXPECT_GE(count, 6);
 }
 
+// The scale scenes (scenarios/scale/, not in the loop above: a whole run of N = 1000 with lidar
+// takes minutes) load, and a short stretch of each runs without a contact, on two threads.
+TEST(Scenario, ShippedScaleScenesLoadAndRun) {
+  for (const auto& [file, steps] : {std::pair{"scale_n100.yaml", 30}, {"scale_n1000.yaml", 3}}) {
+    Scenario s = load_scenario(std::filesystem::path(SAFEFORM_SCENARIO_DIR) / "scale" / file);
+    EXPECT_EQ(s.simulation.perception, sim::Perception::Lidar) << file;
+    EXPECT_GE(s.simulation.obstacles.size(), 4U) << file;
+    s.simulation.steps = steps;
+    s.simulation.threads = 2;
+    const sim::RunRecord record = sim::run_simulation(s.simulation, controller_factory(s));
+    const metrics::RunMetrics m = metrics::compute_metrics(s.simulation, record, "composed");
+    EXPECT_EQ(m.steps, steps) << file;
+    EXPECT_EQ(m.collisions, 0) << file;
+  }
+}
+
 // The composed controller's invariants on every shipped scenario, with lidar perception (issue 5:
 // what the robots see) and with the true polygons (the ablation).
 void expect_composed_invariants(sim::Perception perception) {
