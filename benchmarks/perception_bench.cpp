@@ -185,6 +185,7 @@ BENCHMARK_CAPTURE(bm_tracker_over_run, o2_n20, std::string("table1_o2_n20.yaml")
 /// One robot-step of a recorded run, as the robot had it: its scan, the teammates its tracker
 /// removed, and its controller's input (owned copies), and the command it gave.
 struct RecordedCycle {
+  std::size_t step = 0;  // index into the run's samples
   int robot = 0;
   double time_s = 0.0;
   perception::Scan scan;
@@ -213,6 +214,7 @@ RecordedCycles record_cycles(const std::string& scenario_file) {
   sim::Simulation simulation(spec, scenario::controller_factory(run.scenario));
   simulation.set_observer([&](const sim::RobotStepView& view) {
     RecordedCycle& c = run.cycles.emplace_back();
+    c.step = static_cast<std::size_t>(simulation.steps_done());  // the step under way
     c.robot = view.robot;
     c.time_s = view.time_s;
     c.scan = *view.scan;
@@ -224,20 +226,11 @@ RecordedCycles record_cycles(const std::string& scenario_file) {
                              view.input->sensed_robots_m.end());
     c.scan_points_m.assign(view.input->scan_points_m.begin(), view.input->scan_points_m.end());
   });
-  std::size_t recorded = 0;
   while (simulation.step()) {
-    const std::vector<sim::RobotSample>& step =
-        simulation.record().samples[static_cast<std::size_t>(simulation.steps_done() - 1)];
-    for (; recorded < run.cycles.size(); ++recorded) {
-      RecordedCycle& c = run.cycles[recorded];
-      c.command_mps = step[static_cast<std::size_t>(c.robot)].command_mps;
-    }
   }
-  const std::vector<sim::RobotSample>& last =
-      simulation.record().samples[static_cast<std::size_t>(simulation.steps_done() - 1)];
-  for (; recorded < run.cycles.size(); ++recorded) {
-    run.cycles[recorded].command_mps =
-        last[static_cast<std::size_t>(run.cycles[recorded].robot)].command_mps;
+  const sim::RunRecord& record = simulation.record();
+  for (RecordedCycle& c : run.cycles) {
+    c.command_mps = record.samples[c.step][static_cast<std::size_t>(c.robot)].command_mps;
   }
   return run;
 }

@@ -23,9 +23,6 @@ constexpr double kBlockedTouchM = 1e-6;
 /// pair within kBlockedTouchM of contact [m].
 constexpr double kPairBoundPaddingM = 1e-3;
 
-/// Round-off allowance between a distance to a shape's bounding box and one to the shape [m].
-constexpr double kBoxCullSlackM = 1e-9;
-
 // The clearance d [m] of a robot in `sample` to something, as a contact measure: where the
 // simulator blocked the robot at that thing's surface (`blocked`), the depth the step would have
 // taken it to.
@@ -100,7 +97,7 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
         // the blocked-touch tolerance) changes neither the minimum nor the contact counts.
         const double seen_m = obstacle.is_static() ? m.min_static_obstacle_distance_m
                                                    : m.min_robot_obstacle_distance_m;
-        if (shape.bounds().distance_m(r.pose.position_m) - radius - kBoxCullSlackM >
+        if (shape.bounds().distance_m(r.pose.position_m) - radius - geometry::Aabb::kRoundOffM >
             std::max(seen_m, kBlockedTouchM)) {
           continue;
         }

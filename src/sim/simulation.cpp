@@ -116,10 +116,6 @@ constexpr double kSpeedRoundOff = 1e-9;
 /// the escaping and yielding flags (1 each) and the escape clearance (8).
 constexpr std::size_t kMessageHeaderBytes = 4 + 8 + 16 + 16 + 2 + 8;
 
-/// A point farther than a distance plus this from a shape's bounding box is farther than that
-/// distance from the shape, whatever the round-off of either distance [m].
-constexpr double kBoxCullSlackM = 1e-9;
-
 // An obstacle estimate's fields, the polygon by reference.
 struct EstimateView {
   const geometry::Polygon& polygon;
@@ -145,7 +141,7 @@ void score_estimate(const perception::EstimatedObstacle& e,
     for (std::size_t o = 0; o < shapes.size() && best > enough; ++o) {
       // A shape is nowhere nearer than its bounding box (when p is outside the box).
       if (const double box = shapes[o].bounds().distance_m(p);
-          box > 0.0 && box - kBoxCullSlackM >= best) {
+          box > 0.0 && box - geometry::Aabb::kRoundOffM >= best) {
         continue;
       }
       const double d = geometry::signed_distance(shapes[o], p).distance_m;
@@ -221,7 +217,9 @@ void block_contacts(const SimulationSpec& spec, double t_next, std::span<const s
   blocked.assign(poses.size(), Blocked{});
   const auto push_out = [&](const geometry::Polygon& shape, bool moving) {
     for (std::size_t i = 0; i < poses.size(); ++i) {
-      if (shape.bounds().distance_m(poses[i].position_m) > radius + kBoxCullSlackM) continue;
+      if (shape.bounds().distance_m(poses[i].position_m) > radius + geometry::Aabb::kRoundOffM) {
+        continue;
+      }
       const geometry::SignedDistance d = geometry::signed_distance(shape, poses[i].position_m);
       const double depth = radius - d.distance_m;
       if (!(depth > 0.0)) continue;
@@ -574,7 +572,8 @@ void Simulation::State::sense_and_control_robot(std::size_t i, std::size_t worke
     }
   } else {
     for (std::size_t o = 0; o < shapes.size(); ++o) {
-      if (shapes[o].bounds().distance_m(points[i]) > spec.sensing_range_m + kBoxCullSlackM) {
+      if (shapes[o].bounds().distance_m(points[i]) >
+          spec.sensing_range_m + geometry::Aabb::kRoundOffM) {
         continue;
       }
       if (geometry::signed_distance(shapes[o], points[i]).distance_m <= spec.sensing_range_m) {

@@ -19,6 +19,10 @@ struct Aabb {
   /// The smallest box holding every point; @pre points is non-empty.
   [[nodiscard]] static Aabb around(const std::vector<Vec2>& points);
 
+  /// Round-off allowance between distance_m and an exact distance to what the box holds [m]: a
+  /// point farther than d + this from the box is farther than d from anything in it.
+  static constexpr double kRoundOffM = 1e-9;
+
   /// Distance from `p` to the box, 0 inside [m]: never more than the distance from `p` to
   /// anything inside it, so a cheap test before an exact distance.
   [[nodiscard]] double distance_m(const Vec2& p) const {
