@@ -81,7 +81,9 @@ void bm_clusters_and_pieces(benchmark::State& state) {
     std::size_t pieces = 0;
     for (const perception::Cluster& cluster :
          perception::cluster_scan(scan, scene.robots, params)) {
-      pieces += perception::cluster_pieces(cluster, scan.sensor_pose.position_m, params).size();
+      pieces += perception::cluster_pieces(cluster, scan.sensor_pose.position_m,
+                                           perception::LidarParams{}.range_noise_m, params)
+                    .size();
     }
     benchmark::DoNotOptimize(pieces);
   }

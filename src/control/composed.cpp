@@ -52,6 +52,8 @@ void ComposedParams::validate() const {
   require_parameter(static_obstacle_gain > 0.0, "composed", "static_obstacle_gain", "> 0");
   require_parameter(dynamic_obstacle_gain > 0.0, "composed", "dynamic_obstacle_gain", "> 0");
   require_parameter(dynamic_lookahead_s >= 0.0, "composed", "dynamic_lookahead_s", ">= 0");
+  require_parameter(fallback_slow_obstacle_mps >= 0.0, "composed", "fallback_slow_obstacle_mps",
+                    ">= 0");
   require_parameter(connectivity_margin_m >= 0.0, "composed", "connectivity_margin_m", ">= 0");
   require_parameter(connectivity_gain > 0.0, "composed", "connectivity_gain", "> 0");
   require_parameter(tolerance_nominal_m > 0.0, "composed", "tolerance_nominal_m", "> 0");
@@ -515,7 +517,9 @@ FallbackPriority ComposedController::fallback_priority(const RowInfo& info, doub
   }
   if (info.robot) return FallbackPriority::Teammate;
   if (info.swept) return FallbackPriority::Sweep;
-  return info.moving ? FallbackPriority::Moving : FallbackPriority::Static;
+  return info.moving && info.speed_mps > params_.fallback_slow_obstacle_mps
+             ? FallbackPriority::Moving
+             : FallbackPriority::Static;
 }
 
 bool ComposedController::solve_fallback(AgentOutput& out) {
@@ -717,6 +721,7 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
                 1.0,
                 {RowLevel::Safety, static_cast<int>(o), false, false, value.h, 1.0, swept, moving}};
     p.info.contact_margin = params_.obstacle_margin_m;
+    p.info.speed_mps = in.obstacles[o].velocity_mps.norm();
     context_.obstacle_clearance_m = std::min(context_.obstacle_clearance_m, value.h);
     safety_.push_back(p);
   };

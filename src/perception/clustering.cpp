@@ -42,16 +42,20 @@ void split(std::span<const Vec2> points, std::size_t first, std::size_t last, do
   split(points, worst, last, tolerance, cuts);
 }
 
-/// Convex hull of the points and their copies pushed `depth` away from their viewpoints; a square
-/// when that is degenerate (one point, or points along a beam).
+/// Convex hull of the points, each drawn toward its viewpoint by its noise bound, and of their
+/// copies pushed `depth` beyond that bound; a square behind them when that is degenerate (one
+/// point, or points along a beam).
 geometry::Polygon piece(std::span<const Vec2> points, std::span<const Vec2> viewpoints,
-                        double depth) {
+                        std::span<const double> noise_bounds, double depth) {
+  std::vector<Vec2> near(points.size());
   std::vector<Vec2> pushed(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) {
     const Vec2& p = points[i];
     const Vec2 away = p - viewpoints[i];
     const double n = away.norm();
-    pushed[i] = p + (n > 1e-12 ? Vec2(away / n) : Vec2::UnitX()) * depth;
+    const Vec2 direction = n > 1e-12 ? Vec2(away / n) : Vec2::UnitX();
+    near[i] = p - noise_bounds[i] * direction;
+    pushed[i] = p + (noise_bounds[i] + depth) * direction;
   }
   const double min_area_m2 = 0.5e-4 * depth * depth;
   // Seen from one viewpoint, in scan order (a cluster), the face and its pushed copy are each
@@ -60,7 +64,7 @@ geometry::Polygon piece(std::span<const Vec2> points, std::span<const Vec2> view
                                          [&](const Vec2& v) { return v == viewpoints.front(); });
   std::optional<std::vector<Vec2>> ordered_hull;
   if (one_viewpoint && !points.empty()) {
-    ordered_hull = geometry::convex_hull_of_rays(points, pushed, viewpoints.front());
+    ordered_hull = geometry::convex_hull_of_rays(near, pushed, viewpoints.front());
   }
   std::optional<geometry::Polygon> hull;
   if (ordered_hull) {
@@ -68,16 +72,24 @@ geometry::Polygon piece(std::span<const Vec2> points, std::span<const Vec2> view
   } else {
     std::vector<Vec2> cloud;
     cloud.reserve(2 * points.size());
-    cloud.insert(cloud.end(), points.begin(), points.end());
+    cloud.insert(cloud.end(), near.begin(), near.end());
     cloud.insert(cloud.end(), pushed.begin(), pushed.end());
     hull = geometry::Polygon::hull_of(cloud, min_area_m2);
   }
   if (hull) return std::move(*hull);
+  // The obstacle lies beyond what was seen: a square behind the points' centre, its near side
+  // centred there, facing the mean viewpoint.
   Vec2 centre = Vec2::Zero();
-  for (const Vec2& p : points) centre += p / static_cast<double>(points.size());
-  const double h = 0.5 * depth;
-  return geometry::Polygon(
-      {centre + Vec2(-h, -h), centre + Vec2(h, -h), centre + Vec2(h, h), centre + Vec2(-h, h)});
+  Vec2 viewpoint = Vec2::Zero();
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    centre += near[i] / static_cast<double>(points.size());
+    viewpoint += viewpoints[i] / static_cast<double>(points.size());
+  }
+  const Vec2 away = centre - viewpoint;
+  const Vec2 a = away.norm() > 1e-12 ? Vec2(away.normalized()) : Vec2::UnitX();
+  const Vec2 b = 0.5 * depth * Vec2(-a.y(), a.x());
+  const Vec2 back = centre + depth * a;
+  return geometry::Polygon({centre - b, back - b, back + b, centre + b});
 }
 
 }  // namespace
@@ -182,27 +194,30 @@ std::vector<BoundaryRun> boundary_runs(std::span<const Vec2> points_m, double to
 
 std::vector<geometry::Polygon> boundary_pieces(std::span<const Vec2> points,
                                                std::span<const Vec2> viewpoints,
+                                               std::span<const double> noise_bounds,
                                                const ClusterParams& params) {
-  if (viewpoints.size() != points.size()) {
-    throw Error("boundary_pieces: one viewpoint per point is required");
+  if (viewpoints.size() != points.size() || noise_bounds.size() != points.size()) {
+    throw Error("boundary_pieces: one viewpoint and one noise bound per point are required");
   }
   std::vector<geometry::Polygon> pieces;
   for (const BoundaryRun& run : boundary_runs(points, params.split_tolerance_m)) {
     pieces.push_back(piece(points.subspan(run.first, run.count),
-                           viewpoints.subspan(run.first, run.count), params.thickness_m));
+                           viewpoints.subspan(run.first, run.count),
+                           noise_bounds.subspan(run.first, run.count), params.thickness_m));
   }
   return pieces;
 }
 
 std::vector<geometry::Polygon> cluster_pieces(const Cluster& cluster, const Vec2& sensor_m,
-                                              const ClusterParams& params) {
+                                              double range_noise_m, const ClusterParams& params) {
   const std::vector<Vec2> viewpoints(cluster.points_m.size(), sensor_m);
-  return boundary_pieces(cluster.points_m, viewpoints, params);
+  const std::vector<double> noise_bounds(cluster.points_m.size(),
+                                         params.noise_sigmas * range_noise_m);
+  return boundary_pieces(cluster.points_m, viewpoints, noise_bounds, params);
 }
 
-double uncertainty_margin_m(const Cluster& cluster, const Scan& scan, double range_noise_m,
-                            const ClusterParams& params) {
-  return params.noise_sigmas * range_noise_m + 0.5 * cluster.max_range_m * scan.angle_step_rad;
+double sampling_margin_m(const Cluster& cluster, const Scan& scan) {
+  return 0.5 * cluster.max_range_m * scan.angle_step_rad;
 }
 
 double cluster_confidence(const Cluster& cluster) {

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <limits>
 #include <numbers>
+#include <numeric>
 #include <optional>
 
 #include "safeform/core/error.hpp"
@@ -60,14 +61,16 @@ std::int64_t cell_of(const Vec2& point_m, double cells_per_m) {
                   geometry::lattice_index(point_m.y(), cells_per_m));
 }
 
-/// Adds each of `fresh` to `items`: one item per cell (Item::cell, a cell key). A fresh item whose
-/// cell already holds one is merged into it with merge(held, fresh); the items' order is unchanged
-/// and new cells are appended in order. `table` is scratch: an open-addressing table from cell
-/// keys to item indices. `placed`, when given, receives the index each fresh item ended in.
-template <class Item, class Merge>
+/// Adds each of `fresh` to `items`: one item per cell (Item::cell, a cell key). Each fresh item
+/// is filed under the cell refile(item, held) names, where held(cell) is the item a cell holds
+/// so far (nullptr for none); an item filed under a cell that already holds one is merged into it
+/// with merge(held, fresh). The items' order is unchanged and new cells are appended in order.
+/// `table` is scratch: an open-addressing table from cell keys to item indices. `placed`, when
+/// given, receives the index each fresh item ended in.
+template <class Item, class Merge, class Refile>
 void merge_by_cell(std::vector<Item>& items, std::span<const Item> fresh,
                    std::vector<std::pair<std::int64_t, std::size_t>>& table, const Merge& merge,
-                   std::vector<std::size_t>* placed = nullptr) {
+                   const Refile& refile, std::vector<std::size_t>* placed = nullptr) {
   if (placed != nullptr) placed->clear();
   constexpr std::int64_t kEmpty = std::numeric_limits<std::int64_t>::min();  // no cell_key
   int bits = 4;
@@ -85,13 +88,19 @@ void merge_by_cell(std::vector<Item>& items, std::span<const Item> fresh,
     auto& entry = slot(items[i].cell);
     if (entry.first == kEmpty) entry = {items[i].cell, i};
   }
+  const auto held = [&](std::int64_t cell) -> const Item* {
+    const auto& entry = slot(cell);
+    return entry.first == cell ? &items[entry.second] : nullptr;
+  };
   for (const Item& item : fresh) {
-    auto& entry = slot(item.cell);
-    if (entry.first == item.cell) {
+    const std::int64_t cell = refile(item, held);
+    auto& entry = slot(cell);
+    if (entry.first == cell) {
       merge(items[entry.second], item);
     } else {
-      entry = {item.cell, items.size()};
+      entry = {cell, items.size()};
       items.push_back(item);
+      items.back().cell = cell;
     }
     if (placed != nullptr) placed->push_back(entry.second);
   }
@@ -101,7 +110,9 @@ void merge_by_cell(std::vector<Item>& items, std::span<const Item> fresh,
 template <class Item>
 void keep_newest_in_cell(std::vector<Item>& items, std::span<const Item> fresh,
                          std::vector<std::pair<std::int64_t, std::size_t>>& table) {
-  merge_by_cell(items, fresh, table, [](Item& held, const Item& item) { held = item; });
+  merge_by_cell(
+      items, fresh, table, [](Item& held, const Item& item) { held = item; },
+      [](const Item& item, const auto& /*held*/) { return item.cell; });
 }
 
 /// Mean of the returns: where a track is looked for in the next scan.
@@ -151,12 +162,13 @@ ObstacleTracker::ObstacleTracker(const TrackerParams& params, double range_noise
   }
 }
 
-void ObstacleTracker::compute_surfels(const std::vector<Vec2>& points, double time_s) {
+void ObstacleTracker::local_normals(const std::vector<Vec2>& points) {
   // The normal of each inner return is the minor axis of the returns within normal_radius_m of it
   // along the boundary. The windows' moments come from prefix sums, taken relative to the first
   // return to keep them small.
-  if (points.size() < 3) return;
   const std::size_t n = points.size();
+  normals_.assign(n, Vec2::Zero());
+  if (n < 3) return;
   prefix_.assign(n + 1, PrefixMoments{});
   const Vec2& reference = points.front();
   for (std::size_t i = 0; i < n; ++i) {
@@ -184,7 +196,14 @@ void ObstacleTracker::compute_surfels(const std::vector<Vec2>& points, double ti
     const double cos_double = spread > 0.0 ? (xx - yy) / spread : 1.0;
     const Eigen::Array2d halves =
         Eigen::Array2d(0.5 * (1.0 + cos_double), 0.5 * (1.0 - cos_double)).max(0.0).sqrt();
-    surfels_.push_back({points[j], Vec2(-std::copysign(halves[1], xy), halves[0]), time_s});
+    normals_[j] = Vec2(-std::copysign(halves[1], xy), halves[0]);
+  }
+}
+
+void ObstacleTracker::compute_surfels(const std::vector<Vec2>& points, double time_s) {
+  local_normals(points);
+  for (std::size_t j = 0; j < points.size(); ++j) {
+    if (!normals_[j].isZero()) surfels_.push_back({points[j], normals_[j], time_s});
   }
 }
 
@@ -394,20 +413,85 @@ void ObstacleTracker::add_averaged_pieces(std::span<const Vec2> points,
                                           std::span<const Vec2> viewpoints,
                                           std::span<const int> counts, double sampling_m,
                                           double confidence, int track) {
+  // The mean of n returns has σ/√n: each point is drawn toward where it was seen by its own bound.
   const double noise_bound = params_.clusters.noise_sigmas * range_noise_m_;
-  for (const BoundaryRun& run : boundary_runs(points, params_.clusters.split_tolerance_m)) {
-    // The mean of n returns has σ/√n; the run is as uncertain as its least-seen point.
-    const int fewest =
-        *std::min_element(counts.begin() + static_cast<std::ptrdiff_t>(run.first),
-                          counts.begin() + static_cast<std::ptrdiff_t>(run.first + run.count));
-    const double margin = noise_bound / std::sqrt(static_cast<double>(fewest)) + sampling_m;
-    for (geometry::Polygon& piece :
-         boundary_pieces(points.subspan(run.first, run.count),
-                         viewpoints.subspan(run.first, run.count), params_.clusters)) {
-      estimates_.push_back(
-          {std::move(piece), Vec2::Zero(), Vec2::Zero(), margin, confidence, track});
+  noise_scratch_.clear();
+  for (const int n : counts) {
+    noise_scratch_.push_back(noise_bound / std::sqrt(static_cast<double>(n)));
+  }
+  for (geometry::Polygon& piece :
+       boundary_pieces(points, viewpoints, noise_scratch_, params_.clusters)) {
+    estimates_.push_back(
+        {std::move(piece), Vec2::Zero(), Vec2::Zero(), sampling_m, confidence, track});
+  }
+}
+
+void ObstacleTracker::merge_twins(std::vector<Remembered>& memory, std::vector<std::size_t>& placed,
+                                  double normal_reach_m, int reach_cells) {
+  const double cells_per_m = 1.0 / params_.memory_cell_m;
+  const double tangent_reach_m = 0.5 * params_.memory_cell_m;
+  by_cell_scratch_.clear();
+  for (std::size_t i = 0; i < memory.size(); ++i) by_cell_scratch_.emplace_back(memory[i].cell, i);
+  std::sort(by_cell_scratch_.begin(), by_cell_scratch_.end());
+  const auto find = [&](std::int64_t key) -> std::optional<std::size_t> {
+    const auto at = std::lower_bound(by_cell_scratch_.begin(), by_cell_scratch_.end(),
+                                     std::pair<std::int64_t, std::size_t>{key, 0});
+    if (at == by_cell_scratch_.end() || at->first != key) return std::nullopt;
+    return at->second;
+  };
+  // survivor_scratch_[i]: the item that item i was merged into (i itself while it stands).
+  survivor_scratch_.resize(memory.size());
+  std::iota(survivor_scratch_.begin(), survivor_scratch_.end(), std::size_t{0});
+  const auto standing = [&](std::size_t i) {
+    while (survivor_scratch_[i] != i) i = survivor_scratch_[i];
+    return i;
+  };
+  for (const std::size_t seen : placed) {
+    const std::size_t a = standing(seen);
+    const Remembered& fresh = memory[a];
+    const std::int64_t i0 = geometry::lattice_index(fresh.point_m.x(), cells_per_m);
+    const std::int64_t j0 = geometry::lattice_index(fresh.point_m.y(), cells_per_m);
+    for (int di = -reach_cells; di <= reach_cells; ++di) {
+      for (int dj = -reach_cells; dj <= reach_cells; ++dj) {
+        const std::optional<std::size_t> other = find(cell_key(i0 + di, j0 + dj));
+        if (!other || standing(*other) != *other || *other == standing(a)) continue;
+        const std::size_t keep_index = standing(a);
+        const Remembered& twin = memory[*other];
+        const Remembered& kept = memory[keep_index];
+        const Vec2 offset = twin.point_m - kept.point_m;
+        if (std::abs(kept.normal.dot(offset)) > normal_reach_m ||
+            std::abs(cross(kept.normal, offset)) > tangent_reach_m) {
+          continue;
+        }
+        // The lighter joins the heavier, each weighted by its count; the merged point was seen
+        // now, from where this scan saw it.
+        const bool twin_keeps = twin.count > kept.count;
+        const std::size_t into = twin_keeps ? *other : keep_index;
+        const std::size_t from = twin_keeps ? keep_index : *other;
+        Remembered& target = memory[into];
+        const Remembered& source = memory[from];
+        const int total = target.count + source.count;
+        target.point_m = (target.count * target.point_m + source.count * source.point_m) / total;
+        target.count = std::min(total, params_.memory_average_cap);
+        target.seen_s = std::max(target.seen_s, source.seen_s);
+        target.viewpoint_m = memory[keep_index].viewpoint_m;
+        target.normal = memory[keep_index].normal;
+        survivor_scratch_[from] = into;
+      }
     }
   }
+  for (std::size_t& k : placed) k = standing(k);
+  // Drop the merged items, keeping the order of the rest.
+  index_scratch_.assign(memory.size(), 0);
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < memory.size(); ++i) {
+    if (survivor_scratch_[i] != i) continue;
+    index_scratch_[i] = kept;
+    if (kept != i) memory[kept] = memory[i];
+    ++kept;
+  }
+  memory.resize(kept);
+  for (std::size_t& k : placed) k = index_scratch_[k];
 }
 
 void ObstacleTracker::restart(TrackState& state, const Vec2& centroid_m,
@@ -774,6 +858,9 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
   const double cell = params_.memory_cell_m;
   const double cells_per_m = 1.0 / cell;
   const double noise_bound = params_.clusters.noise_sigmas * range_noise_m_;
+  // How far across the surface a return may lie from the mean of its stretch [m].
+  const double normal_reach_m = noise_bound + 0.5 * cell;
+  const auto reach_cells = static_cast<int>(std::ceil(normal_reach_m * cells_per_m));
   // For each cluster of a remembering track: its returns replaced by their cells' means, with how
   // many returns each mean holds.
   std::vector<std::vector<Vec2>> averaged(clusters.size());
@@ -787,26 +874,64 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     }
     if (time_s - state.track.slow_since_s < params_.static_confirm_s) continue;  // not yet static
     memory_scratch_.clear();
-    for (const Vec2& p : clusters[c].points_m) {
-      memory_scratch_.push_back({p, sensor, time_s, cell_of(p, cells_per_m)});
+    local_normals(clusters[c].points_m);
+    for (std::size_t j = 0; j < clusters[c].points_m.size(); ++j) {
+      const Vec2& p = clusters[c].points_m[j];
+      // Where the returns round it give no normal (a cluster's ends), it faces the sensor.
+      const Vec2 normal = normals_[j].isZero() ? Vec2((sensor - p).normalized()) : normals_[j];
+      memory_scratch_.push_back({p, sensor, time_s, cell_of(p, cells_per_m), normal});
     }
-    // A return consistent with its cell's mean (within the cell's diagonal plus the noise bound
-    // of their difference) is averaged in; an inconsistent one starts the cell again.
+    // A return consistent with a cell's mean (within the cell's diagonal plus the noise bound of
+    // their difference) is averaged in; an inconsistent one starts the cell again.
+    const auto consistent = [&](const Remembered& held, const Vec2& point_m) {
+      const double bound = std::numbers::sqrt2 * cell +
+                           noise_bound * std::sqrt(1.0 + 1.0 / static_cast<double>(held.count));
+      return (point_m - held.point_m).norm() <= bound;
+    };
+    // The range noise moves a return along its beam, so the cell a return falls in, near a cell
+    // border across the surface, depends on its noise, and a mean of the returns that fell in one
+    // cell would be biased toward its side of the border. A return is therefore filed by where it
+    // lies along the surface, not across it: moved along its local normal onto the nearest mean
+    // of its stretch of surface (the mean nearest along the surface among those within the noise
+    // bound plus half a cell across it and a cell along it), if there is one. A cell's mean then
+    // averages the returns of its stretch whatever their noise.
+    const auto refile = [&](const Remembered& fresh, const auto& held_in) {
+      const std::int64_t i0 = geometry::lattice_index(fresh.point_m.x(), cells_per_m);
+      const std::int64_t j0 = geometry::lattice_index(fresh.point_m.y(), cells_per_m);
+      double nearest_tangent_m = cell;
+      std::optional<double> across_m;  // the nearest mean's offset along the normal
+      for (int di = -reach_cells; di <= reach_cells; ++di) {
+        for (int dj = -reach_cells; dj <= reach_cells; ++dj) {
+          const Remembered* held = held_in(cell_key(i0 + di, j0 + dj));
+          if (held == nullptr) continue;
+          const Vec2 offset = held->point_m - fresh.point_m;
+          const double normal_m = fresh.normal.dot(offset);
+          const double tangent_m = std::abs(cross(fresh.normal, offset));
+          if (std::abs(normal_m) <= normal_reach_m && tangent_m <= nearest_tangent_m) {
+            nearest_tangent_m = tangent_m;
+            across_m = normal_m;
+          }
+        }
+      }
+      return across_m ? cell_of(fresh.point_m + *across_m * fresh.normal, cells_per_m) : fresh.cell;
+    };
     merge_by_cell(
         state.memory, std::span<const Remembered>(memory_scratch_), cell_scratch_,
         [&](Remembered& held, const Remembered& fresh) {
-          const double bound = std::numbers::sqrt2 * cell +
-                               noise_bound * std::sqrt(1.0 + 1.0 / static_cast<double>(held.count));
-          if ((fresh.point_m - held.point_m).norm() > bound) {
+          if (!consistent(held, fresh.point_m)) {
+            const std::int64_t key = held.cell;
             held = fresh;
+            held.cell = key;
             return;
           }
           held.count = std::min(held.count + 1, params_.memory_average_cap);
           held.point_m += (fresh.point_m - held.point_m) / held.count;
           held.viewpoint_m = fresh.viewpoint_m;
+          held.normal = fresh.normal;
           held.seen_s = fresh.seen_s;
         },
-        &placed);
+        refile, &placed);
+    merge_twins(state.memory, placed, normal_reach_m, reach_cells);
     for (const std::size_t k : placed) {
       const Remembered& r = state.memory[k];
       if (averaged[c].empty() || averaged[c].back() != r.point_m) {
@@ -852,8 +977,9 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
                           cluster_confidence(clusters[c]), t.id);
       continue;
     }
-    const double margin = uncertainty_margin_m(clusters[c], scan, range_noise_m_, params_.clusters);
-    for (geometry::Polygon& piece : cluster_pieces(clusters[c], sensor, params_.clusters)) {
+    const double margin = sampling_margin_m(clusters[c], scan);
+    for (geometry::Polygon& piece :
+         cluster_pieces(clusters[c], sensor, range_noise_m_, params_.clusters)) {
       estimates_.push_back({std::move(piece), t.moving ? t.velocity_mps : Vec2::Zero(),
                             t.moving ? t.acceleration_mps2 : Vec2::Zero(), margin,
                             cluster_confidence(clusters[c]), t.id});

@@ -434,8 +434,9 @@ struct Simulation::State {
   RunRecord record;
   double slow_since_s = -1.0;  // start of the current all-robots-slow stretch
   ProgressMeasure progress_measure;
-  double best_progress_m;         // the measure at the last progress
-  double progress_since_s = 0.0;  // and when it was made
+  double best_progress_m;          // the measure at the last progress
+  double progress_since_s = 0.0;   // and when it was made
+  bool goal_reached_once = false;  // a run that reached its goal no longer stops for no progress
   int steps_done = 0;
   bool lidar_mode;        // perception is Perception::Lidar
   bool any_scans;         // some robot scans
@@ -690,7 +691,8 @@ void Simulation::State::judge(int k) {
       at_goal || measure < best_progress_m - spec.progress_m) {
     best_progress_m = measure;
     progress_since_s = t_next;
-  } else if (t_next - progress_since_s >= spec.no_progress_s - 1e-9) {
+    goal_reached_once = goal_reached_once || at_goal;
+  } else if (!goal_reached_once && t_next - progress_since_s >= spec.no_progress_s - 1e-9) {
     record.stop = StopReason::NoProgress;
   }
   if (all_slow && !at_goal) {

@@ -374,6 +374,34 @@ TEST(Composed, DisturbedIntoTheMarginItBacksOutOrFallsBackOutward) {
   EXPECT_LE(s.out.command_mps.norm(), 0.2 + 1e-9);
 }
 
+// A block drifting north at 0.03 m/s (a wall that lidar sees drifting, say) 0.11 m south of the
+// robot, inside its margin (h = −0.015 m: the row asks u_y ≥ 0.06 m/s), and a mover 0.3 m north
+// closing at 0.4 m/s (its row asks u_y ≤ −0.05 m/s): no command keeps both. The slow block keeps
+// the static priority, so the fallback gives up the mover's margin and moves the robot out of
+// the block's (u_y near 0.06); ranked as a mover, the block would share the violation (u_y near
+// the midpoint, 0.005).
+TEST(Composed, AFallbackGivesUpASlowObstacleLastWithTheStaticOnes) {
+  const geometry::Polygon south({{-1.0, -1.0}, {1.0, -1.0}, {1.0, -0.11}, {-1.0, -0.11}});
+  const geometry::Polygon north({{-1.0, 0.3}, {1.0, 0.3}, {1.0, 1.0}, {-1.0, 1.0}});
+  const auto command_y = [&](double slow_mps) {
+    ComposedParams params;
+    params.dynamic_lookahead_s = 0.0;  // the barriers now only (eq. 9): rows that are easy to read
+    params.fallback_slow_obstacle_mps = slow_mps;
+    ComposedController c(0, pair_team(), params);
+    Step s = free_step();
+    s.sensed.clear();
+    s.obstacles = {{south, Vec2(0.0, 0.03), Vec2::Zero(), 0.0, 1.0},
+                   {north, Vec2(0.0, -0.4), Vec2::Zero(), 0.0, 1.0}};
+    EXPECT_EQ(s.run(c, 0.0), StepStatus::SafeFallback);
+    EXPECT_LE(s.out.command_mps.norm(), 0.2 + 1e-9);
+    return s.out.command_mps.y();
+  };
+  const double slow_kept = command_y(ComposedParams{}.fallback_slow_obstacle_mps);
+  const double slow_as_mover = command_y(0.0);
+  EXPECT_GT(slow_kept, 0.05);
+  EXPECT_LT(slow_as_mover, 0.02);
+}
+
 // Every row the fallback treats as hard holds at its command.
 void expect_hard_rows_hold(const ComposedController& c, const Vec2& u) {
   // rows() and rhs() are views: keep them alive while they are read.

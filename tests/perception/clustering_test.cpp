@@ -5,8 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 #include "safeform/core/error.hpp"
 #include "safeform/geometry/convex_hull.hpp"
@@ -49,7 +51,7 @@ TEST(Clustering, SeparateObstaclesGiveSeparateClusters) {
     EXPECT_DOUBLE_EQ(cluster_confidence(cluster), 1.0);
     // Every return is on (within 1e-9 of) its own box and covered by the cluster's pieces.
     const std::vector<geometry::Polygon> pieces =
-        cluster_pieces(cluster, scan.sensor_pose.position_m, params);
+        cluster_pieces(cluster, scan.sensor_pose.position_m, 0.0, params);
     for (const Vec2& p : cluster.points_m) EXPECT_LE(min_signed_distance(pieces, p), 1e-9);
   }
 }
@@ -99,7 +101,8 @@ TEST(Clustering, AUSeenFromItsMouthIsNotFilledIn) {
   std::vector<geometry::Polygon> pieces;
   std::vector<Vec2> all_points;
   for (const Cluster& c : clusters) {
-    for (geometry::Polygon& p : cluster_pieces(c, sensor, params)) pieces.push_back(std::move(p));
+    for (geometry::Polygon& p : cluster_pieces(c, sensor, 0.0, params))
+      pieces.push_back(std::move(p));
     all_points.insert(all_points.end(), c.points_m.begin(), c.points_m.end());
   }
   // The robot is clear of every piece by nearly the true gap (0.25 m to the back, 0.45 to sides).
@@ -121,11 +124,11 @@ TEST(Clustering, MarginAndConfidenceUnderNoiseAndDropouts) {
   EXPECT_GT(c.missing_beams, 0);
   EXPECT_LT(cluster_confidence(c), 1.0);
   EXPECT_GT(cluster_confidence(c), 0.6);
-  const double margin = uncertainty_margin_m(c, scan, 0.01, params);
-  EXPECT_NEAR(margin, 3 * 0.01 + 0.5 * c.max_range_m * scan.angle_step_rad, 1e-15);
+  const double margin = sampling_margin_m(c, scan);
+  EXPECT_NEAR(margin, 0.5 * c.max_range_m * scan.angle_step_rad, 1e-15);
   // With the margin, every true boundary point the beams saw is covered.
   const std::vector<geometry::Polygon> pieces =
-      cluster_pieces(c, scan.sensor_pose.position_m, params);
+      cluster_pieces(c, scan.sensor_pose.position_m, 0.01, params);
   for (std::size_t k : c.beams) {
     const Vec2 truth = scan.sensor_pose.position_m + geometry::cast_ray(scan.sensor_pose.position_m,
                                                                         scan.direction(k), 3.0,
@@ -145,7 +148,8 @@ TEST(Clustering, VisibleBoundaryHausdorffErrorIsWithinTheNoiseBound) {
   const ClusterParams params;
   const std::vector<Cluster> clusters = cluster_scan(noisy, {}, params);
   ASSERT_EQ(clusters.size(), 1U);
-  const std::vector<geometry::Polygon> pieces = cluster_pieces(clusters[0], Vec2::Zero(), params);
+  const std::vector<geometry::Polygon> pieces =
+      cluster_pieces(clusters[0], Vec2::Zero(), 0.01, params);
   double truth_to_estimate = 0.0;
   double estimate_to_truth = 0.0;
   for (std::size_t k : clusters[0].beams) {
@@ -159,6 +163,22 @@ TEST(Clustering, VisibleBoundaryHausdorffErrorIsWithinTheNoiseBound) {
   }
   const double bound = 4 * 0.01 + params.split_tolerance_m;
   EXPECT_LE(std::max(truth_to_estimate, estimate_to_truth), bound);
+}
+
+TEST(Clustering, ASinglePointGivesASquareBehindIt) {
+  // Seen from the origin, a lone return at (1, 1): the obstacle lies beyond it, so the piece's
+  // nearest point to the viewpoint is the return itself, drawn in by its noise bound.
+  const std::array<Vec2, 1> point{Vec2(1.0, 1.0)};
+  const std::array<Vec2, 1> viewpoint{Vec2::Zero()};
+  const std::array<double, 1> bound{0.02};
+  const ClusterParams params;
+  const std::vector<geometry::Polygon> pieces = boundary_pieces(point, viewpoint, bound, params);
+  ASSERT_EQ(pieces.size(), 1U);
+  EXPECT_NEAR(geometry::signed_distance(pieces[0], Vec2::Zero()).distance_m,
+              std::numbers::sqrt2 - 0.02, 1e-12);
+  EXPECT_NEAR(pieces[0].area_m2(), params.thickness_m * params.thickness_m, 1e-12);
+  // The return is on the piece's near side, not 2.5 cm inside a square round it.
+  EXPECT_LE(std::abs(geometry::signed_distance(pieces[0], point[0]).distance_m), 0.02 + 1e-12);
 }
 
 TEST(Clustering, RejectsInvalidParameters) {

@@ -11,9 +11,11 @@
 #include <cstdio>
 #include <limits>
 #include <numbers>
+#include <optional>
 
 #include "safeform/core/error.hpp"
 #include "safeform/core/random.hpp"
+#include "safeform/geometry/raycast.hpp"
 #include "safeform/geometry/signed_distance.hpp"
 
 namespace safeform::perception {
@@ -374,6 +376,48 @@ TEST(Tracker, AFaceSeenAgainAndAgainStaysWithinItsMargin) {
   // n ≥ 1: never more than a remembered run's 3σ + one cell (a face in view gets at most 3σ + half
   // the beam spacing at the wall's far end, 0.72 m, + half a cell: less).
   EXPECT_LE(largest_margin(), 3.0 * sigma + params.memory_cell_m + 1e-12);
+}
+
+// A face that lies on a memory cell border (x = 0.42 m, 14 cells of 3 cm): the noise files each
+// return on one side of the border or the other, and a mean of only the returns on one side would
+// sit 0.8σ off the face for good. A return joins the mean of its stretch of surface across the
+// border, so the face is averaged as a whole: after 40 scans the estimate's front, along each
+// beam to the face, stands in front of it by its drawn-in noise bound 3σ/√25 (plus at most 5 mm
+// of the means' own noise), never behind it by more than its margin, and on average as far as
+// in front of a face in the middle of a cell (x = 0.435 m), within 3 mm.
+TEST(Tracker, AFaceOnACellBorderIsAveragedWithoutBias) {
+  const auto mean_front_m = [](double face_x_m) {
+    Rig rig;
+    const geometry::Polygon wall(
+        {{face_x_m, -0.6}, {face_x_m + 0.1, -0.6}, {face_x_m + 0.1, 0.6}, {face_x_m, 0.6}});
+    const Pose2 sensor{Vec2::Zero(), 0.0};
+    const double sigma = rig.lidar_params.range_noise_m;
+    for (int k = 0; k < 40; ++k) rig.observe(sensor, wall, 0.1 * k);
+    std::vector<geometry::Polygon> pieces;
+    double margin_m = 0.0;
+    for (const EstimatedObstacle& e : rig.tracker.estimates()) {
+      pieces.push_back(e.polygon);
+      margin_m = std::max(margin_m, e.margin_m);
+    }
+    double sum_m = 0.0;
+    int beams = 0;
+    for (double y = -0.3; y <= 0.3; y += 0.01, ++beams) {
+      const Vec2 direction = Vec2(face_x_m, y).normalized();
+      const double true_range_m = Vec2(face_x_m, y).norm();
+      const std::optional<geometry::RayHit> hit =
+          geometry::cast_ray(Vec2::Zero(), direction, 2.0, pieces, {});
+      if (!hit) {
+        ADD_FAILURE() << "no estimate at y = " << y;
+        continue;
+      }
+      const double front_m = true_range_m - hit->distance_m;
+      EXPECT_LE(front_m, 3.0 * sigma / 5.0 + 0.005) << face_x_m << " " << y;
+      EXPECT_GE(front_m, -margin_m) << face_x_m << " " << y;
+      sum_m += front_m;
+    }
+    return sum_m / beams;
+  };
+  EXPECT_NEAR(mean_front_m(0.42), mean_front_m(0.435), 0.003);
 }
 
 TEST(Tracker, MemoryBuildsUpGeometryAndDecays) {

@@ -145,6 +145,38 @@ TEST(Simulation, AGoalEnclosedByWallsStopsWithNoProgress) {
   EXPECT_LT(m.steps, spec.steps);
 }
 
+// A robot that has reached its goal and is then pushed off it by a block crossing the goal
+// slowly (0.3 m at 0.02 m/s: it stands off the goal for longer than no_progress_s) has not failed:
+// the run goes on to its step limit, and reports the goal reached.
+TEST(Simulation, ARunThatReachedItsGoalDoesNotStopForNoProgressWhenPushedOff) {
+  SimulationSpec spec = lone_robot();
+  spec.stop_at_goal = false;
+  spec.no_progress_s = 10.0;
+  spec.steps = 900;
+  spec.obstacles.emplace_back(box(1.35, -1.35, 1.65, -1.05),
+                              WaypointLoop{{Vec2(0.0, 0.0), Vec2(0.0, 2.4)}, 0.02});
+  const RunRecord record = run_simulation(spec, composed_with_tree("formation.xml"));
+  const metrics::RunMetrics m = metrics::compute_metrics(spec, record, "composed");
+  ASSERT_TRUE(m.time_to_goal_s.has_value());
+  double longest_off_s = 0.0;
+  double off_since_s = -1.0;
+  for (std::size_t k = 0; k < record.time_s.size(); ++k) {
+    const double t = record.time_s[k];
+    const bool off =
+        (record.samples[k][0].pose.position_m - spec.team.goal_m).norm() > spec.goal_tolerance_m;
+    if (t < *m.time_to_goal_s || !off) {
+      off_since_s = -1.0;
+      continue;
+    }
+    if (off_since_s < 0.0) off_since_s = t;
+    longest_off_s = std::max(longest_off_s, t - off_since_s);
+  }
+  EXPECT_GT(longest_off_s, spec.no_progress_s);  // it was pushed off for that long
+  EXPECT_EQ(m.stop_reason, "step_limit");
+  EXPECT_EQ(m.steps, spec.steps);
+  EXPECT_EQ(m.collisions, 0);
+}
+
 TEST(Simulation, EverySlotCountsTheGoalOnlyWhenEachRobotIsAtItsSlot) {
   // An antipodal swap of two robots: the centre is at the goal from the start.
   SimulationSpec spec = lone_robot();

@@ -50,6 +50,10 @@ struct ComposedParams {
   /// Moving obstacles are kept clear of the region they sweep over this horizon
   /// (barrier::swept_obstacle_barrier); 0 gives the paper's eq. 9 exactly [s], ≥ 0.
   double dynamic_lookahead_s = 1.5;
+  /// A fallback gives up the barrier of an obstacle estimated slower than this last, with the
+  /// static obstacles': the robot can always keep clear of it, and a static wall that lidar sees
+  /// drifting (occluded in part) is not fled into for a faster threat [m/s], ≥ 0.
+  double fallback_slow_obstacle_mps = 0.06;
   double connectivity_margin_m = 0.1;      ///< links are kept within R_c − this [m], ≥ 0
   double connectivity_gain = 2.0;          ///< γ of the connectivity rows [1/s], > 0
   double connectivity_slack_weight = 1e5;  ///< κ₂, > formation_slack_weight
@@ -98,6 +102,7 @@ struct ComposedParams {
     v("static_obstacle_gain", static_obstacle_gain);
     v("dynamic_obstacle_gain", dynamic_obstacle_gain);
     v("dynamic_lookahead_s", dynamic_lookahead_s);
+    v("fallback_slow_obstacle_mps", fallback_slow_obstacle_mps);
     v("connectivity_margin_m", connectivity_margin_m);
     v("connectivity_gain", connectivity_gain);
     v("connectivity_slack_weight", connectivity_slack_weight);
@@ -143,12 +148,13 @@ enum class RowLevel : std::uint8_t { Safety, Connectivity, Formation, Goal, Spee
 struct RowInfo {
   RowLevel level = RowLevel::Safety;  ///< need level
   int index = -1;  ///< obstacle / sensed robot / neighbour index, −1 for composed or speed rows
-  bool upper = false;   ///< formation rows: the upper (stretch) barrier
-  bool robot = false;   ///< safety rows: a teammate (index into sensed robots), not an obstacle
-  double h = 0.0;       ///< the primitive's (or composition's) value
-  double gate = 1.0;    ///< Π Φ applied to the row
-  bool swept = false;   ///< safety rows: the swept (anticipating) barrier of a moving obstacle
-  bool moving = false;  ///< safety rows: of a moving obstacle (its barrier now or its sweep)
+  bool upper = false;      ///< formation rows: the upper (stretch) barrier
+  bool robot = false;      ///< safety rows: a teammate (index into sensed robots), not an obstacle
+  double h = 0.0;          ///< the primitive's (or composition's) value
+  double gate = 1.0;       ///< Π Φ applied to the row
+  bool swept = false;      ///< safety rows: the swept (anticipating) barrier of a moving obstacle
+  bool moving = false;     ///< safety rows: of a moving obstacle (its barrier now or its sweep)
+  double speed_mps = 0.0;  ///< safety rows of an obstacle: its estimated speed [m/s]
   double rate_gain_per_s = 0.0;  ///< share·γ of the row: a slack s [m/s] concedes s / this of h
   /// Safety rows: how far h is above the same barrier at contact (d_safe for an obstacle,
   /// d_min² − (2r)² for a teammate), in h's units. A fallback relaxes the row by at most this,
@@ -162,8 +168,8 @@ struct RowInfo {
 /// What an infeasible step's fallback relaxes, most protected first (docs/composed.md).
 enum class FallbackPriority : std::uint8_t {
   Hard,      ///< the speed bound, or a row whose barrier is above its whole safety margin
-  Static,    ///< a static obstacle's row within its margin
-  Moving,    ///< a moving obstacle's barrier now, within its margin
+  Static,    ///< a static (or slow: fallback_slow_obstacle_mps) obstacle's row within its margin
+  Moving,    ///< a faster moving obstacle's barrier now, within its margin
   Sweep,     ///< a moving obstacle's swept barrier, within its margin
   Teammate,  ///< a teammate pair row within its margin
 };

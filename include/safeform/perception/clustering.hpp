@@ -78,24 +78,27 @@ struct BoundaryRun {
 
 /// Convex pieces that follow a cluster's visible boundary: the ordered points are split
 /// recursively where they leave the chord by more than split_tolerance_m, and each piece is the
-/// convex hull of its points and of those points pushed thickness_m away from `sensor_m`.
-/// A single point gives a small square of side thickness_m.
+/// convex hull of its points, each drawn toward `sensor_m` by the noise bound noise_sigmas·σ (a
+/// return may be that much long), and of those points pushed thickness_m beyond it. A single point
+/// gives a square of side thickness_m behind it, its near side centred on the point.
 [[nodiscard]] std::vector<geometry::Polygon> cluster_pieces(const Cluster& cluster,
                                                             const Vec2& sensor_m,
+                                                            double range_noise_m,
                                                             const ClusterParams& params);
 
-/// Convex pieces along an ordered run of boundary points, each point pushed thickness_m away from
-/// its own viewpoint (where it was seen from) to give the piece depth; cluster_pieces is this with
-/// one viewpoint. `viewpoints` has one entry per point.
+/// Convex pieces along an ordered run of boundary points, each point seen from its own viewpoint:
+/// it is drawn toward its viewpoint by its own noise bound and pushed thickness_m beyond that
+/// bound to give the piece depth; cluster_pieces is this with one viewpoint and one bound.
+/// `viewpoints_m` and `noise_bounds_m` have one entry per point; each bound ≥ 0 [m].
 [[nodiscard]] std::vector<geometry::Polygon> boundary_pieces(std::span<const Vec2> points_m,
                                                              std::span<const Vec2> viewpoints_m,
+                                                             std::span<const double> noise_bounds_m,
                                                              const ClusterParams& params);
 
-/// The uncertainty margin to add to clearances for a cluster: the noise bound noise_sigmas·σ plus
-/// half the beam spacing at its farthest return (a feature thinner than the spacing can hide
-/// between beams) [m].
-[[nodiscard]] double uncertainty_margin_m(const Cluster& cluster, const Scan& scan,
-                                          double range_noise_m, const ClusterParams& params);
+/// The margin to add to clearances for a cluster's pieces: half the beam spacing at its farthest
+/// return (a feature thinner than the spacing can hide between beams, and the outline between two
+/// returns can cut a corner by that much). The range noise is in the pieces themselves [m].
+[[nodiscard]] double sampling_margin_m(const Cluster& cluster, const Scan& scan);
 
 /// Fraction of the beams spanned by the cluster that returned, in (0, 1].
 [[nodiscard]] double cluster_confidence(const Cluster& cluster);

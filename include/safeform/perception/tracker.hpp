@@ -111,10 +111,11 @@ class ObstacleTracker {
  private:
   struct Remembered {
     Vec2 point_m;
-    Vec2 viewpoint_m;   // where it was seen from: the obstacle lies beyond it
-    double seen_s;      // when it was last seen
-    std::int64_t cell;  // key of its memory cell
-    int count = 1;      // consistent returns averaged into point_m (capped: memory_average_cap)
+    Vec2 viewpoint_m;            // where it was seen from: the obstacle lies beyond it
+    double seen_s = 0.0;         // when it was last seen
+    std::int64_t cell = 0;       // key of its memory cell
+    Vec2 normal = Vec2::Zero();  // local surface normal at the latest return (unit)
+    int count = 1;  // consistent returns averaged into point_m (capped: memory_average_cap)
   };
   struct Surfel {  // a return with its local surface normal
     Vec2 point_m;
@@ -141,12 +142,15 @@ class ObstacleTracker {
   };
 
   /// Adds static estimates of averaged points (seen from `viewpoints`, each the mean of `counts`
-  /// returns), one piece set per boundary run, each with margin 3σ/√(the run's fewest count) +
-  /// `sampling_m` (docs/composed.md#what-the-robot-knows-of-a-wall).
+  /// returns): each point drawn toward its viewpoint by its own noise bound 3σ/√n, and the pieces'
+  /// margin `sampling_m` (docs/composed.md#what-the-robot-knows-of-a-wall).
   void add_averaged_pieces(std::span<const Vec2> points, std::span<const Vec2> viewpoints,
                            std::span<const int> counts, double sampling_m, double confidence,
                            int track);
-  /// Sets surfels_ to the returns of one cluster with their local normals (the end returns are
+  /// Sets normals_ to the local surface normal of each of the ordered returns (unit; zero at the
+  /// ends and where fewer than three returns lie within normal_radius_m).
+  void local_normals(const std::vector<Vec2>& points);
+  /// Appends to surfels_ the returns of one cluster with their local normals (the end returns are
   /// left out).
   void compute_surfels(const std::vector<Vec2>& points, double time_s);
   /// Where the state's model frame is predicted to be at time_s.
@@ -186,6 +190,12 @@ class ObstacleTracker {
   void restart(TrackState& state, const Vec2& centroid_m, const std::vector<Surfel>& seen,
                double time_s, bool keep_motion);
   void remember_surface(TrackState& state, const std::vector<Surfel>& seen, double time_s);
+  /// Merges into each remembered point that this scan refreshed (`placed`, indices into
+  /// `memory`, updated) its twins: points of the same stretch of surface (within normal_reach_m
+  /// along its normal and half a cell along the surface, in cells up to reach_cells away), filed
+  /// in a neighbouring cell. The lighter joins the heavier, weighted by their counts.
+  void merge_twins(std::vector<Remembered>& memory, std::vector<std::size_t>& placed,
+                   double normal_reach_m, int reach_cells);
 
   TrackerParams params_;
   double range_noise_m_;
@@ -201,10 +211,16 @@ class ObstacleTracker {
   // Scratch of the surfel computation: its result and its prefix sums.
   std::vector<Surfel> surfels_;
   std::vector<PrefixMoments> prefix_;
+  std::vector<Vec2> normals_;  // local_normals' result
   // Scratch of the model and memory updates.
   std::vector<std::pair<std::int64_t, std::size_t>> cell_scratch_;
   std::vector<Surfel> surfel_scratch_;
   std::vector<Remembered> memory_scratch_;
+  std::vector<double> noise_scratch_;  // each averaged point's noise bound [m]
+  // Scratch of merge_twins: the items by cell key, what each was merged into, new indices.
+  std::vector<std::pair<std::int64_t, std::size_t>> by_cell_scratch_;
+  std::vector<std::size_t> survivor_scratch_;
+  std::vector<std::size_t> index_scratch_;
   struct Match {  // a return's nearest surfel within the registration gate, if any
     const Surfel* surfel = nullptr;
     Vec2 at = Vec2::Zero();  // the correction it was found at
