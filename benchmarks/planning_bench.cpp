@@ -61,9 +61,10 @@ void bm_step_upkeep(benchmark::State& state) {
   planning::OccupancyGrid grid = trap_map();
   const geometry::Polygon u = u_trap();
   std::uint32_t stamp = 2;
+  const auto in_view = [](const Vec2&) { return true; };
   for (auto _ : state) {
     benchmark::DoNotOptimize(grid.mark_outline(u, ++stamp));
-    benchmark::DoNotOptimize(grid.clear_unseen({-1.0, 0.0}, 1.0, stamp));
+    benchmark::DoNotOptimize(grid.clear_unseen({-1.0, 0.0}, 1.0, stamp, in_view));
     benchmark::DoNotOptimize(grid.segment_free({-1.0, 0.0}, {1.8, 0.0}, 0.105));
   }
 }

@@ -295,7 +295,31 @@ void ComposedController::update_map(const AgentInput& in) {
   for (const ObstacleEstimate& o : in.obstacles) {
     if (o.velocity_mps.isZero()) (void)map_.mark_outline(o.polygon, map_stamp_);
   }
-  (void)map_.clear_unseen(position_, params_.map_clear_range_m, map_stamp_);
+  // A cell is cleared only where the robot saw it free: the line of sight to it is clear of every
+  // obstacle it perceives and every teammate it senses (a teammate in the way, or an obstacle
+  // estimated moving over it, leaves the map as it was). The sight lists are built only if a cell
+  // asks.
+  bool sight_ready = false;
+  const auto in_view = [&](const Vec2& cell_m) {
+    if (!sight_ready) {
+      collect_sight(in);
+      sight_ready = true;
+    }
+    const Vec2 ray = cell_m - position_;
+    const double reach_m = ray.norm() - map_.cell_m();  // up to the cell's near side
+    return reach_m <= 0.0 ||
+           !geometry::cast_ray(position_, ray, reach_m, sight_polygons_, sight_discs_);
+  };
+  (void)map_.clear_unseen(position_, params_.map_clear_range_m, map_stamp_, in_view);
+}
+
+void ComposedController::collect_sight(const AgentInput& in) {
+  sight_polygons_.clear();
+  for (const ObstacleEstimate& obstacle : in.obstacles) sight_polygons_.push_back(obstacle.polygon);
+  sight_discs_.clear();
+  for (const Vec2& other : in.sensed_robots_m) {
+    sight_discs_.push_back({other, team_.robot_radius_m});
+  }
 }
 
 void ComposedController::update_guidance(double time_s) {
@@ -466,25 +490,37 @@ void ComposedController::build_rows() {
   }
 }
 
-qp::QpStatus ComposedController::solve_at_full_speed() {
-  // The octagon allows only v_max cos(π/8) along its faces' normals. Where the answer is held by
-  // a face, the octagon is turned to put a vertex along the answer and the QP solved again: the
-  // first answer is still feasible, so the second solves, and v_max is reachable that way (a
-  // robot fleeing a mover at 0.95 v_max is not caught for want of 8 %).
-  const std::vector<double>& x = solver_.result().x;
-  const Vec2 u(x[0], x[1]);
-  const int first = row_count_ - kSpeedRows;
+namespace {
+
+// The octagon allows only v_max cos(π/8) along its faces' normals. Where the answer `u` is held by
+// a face of the octagon in rows [first, first + kSpeedRows), the octagon is turned there to put a
+// vertex along the answer, and true returned: solved again, the first answer is still feasible, so
+// the second solves, and v_max is reachable that way (a robot fleeing a mover at 0.95 v_max is not
+// caught for want of 8 %).
+bool turn_speed_octagon_toward(const Vec2& u, double max_speed_mps, Eigen::Ref<qp::RowMatrix> rows,
+                               Eigen::Ref<Eigen::VectorXd> rhs, int first) {
   bool on_face = false;
   for (int k = 0; k < kSpeedRows; ++k) {
-    on_face = on_face || rows_.row(first + k).head<2>().dot(u) - rhs_[first + k] < 1e-9;
+    on_face = on_face || rows.row(first + k).head<2>().dot(u) - rhs[first + k] < 1e-9;
   }
-  if (!on_face || u.norm() < 1e-9) return qp::QpStatus::Solved;
+  if (!on_face || u.norm() < 1e-9) return false;
   const double rotation = speed_rotation_toward(std::atan2(u.y(), u.x()));
   for (int k = 0; k < kSpeedRows; ++k) {
-    const SpeedFace face = speed_face(k, team_.max_speed_mps, rotation);
-    rows_(first + k, 0) = face.normal.x();
-    rows_(first + k, 1) = face.normal.y();
-    rhs_[first + k] = face.bound;
+    const SpeedFace face = speed_face(k, max_speed_mps, rotation);
+    rows(first + k, 0) = face.normal.x();
+    rows(first + k, 1) = face.normal.y();
+    rhs[first + k] = face.bound;
+  }
+  return true;
+}
+
+}  // namespace
+
+qp::QpStatus ComposedController::solve_at_full_speed() {
+  const std::vector<double>& x = solver_.result().x;
+  if (!turn_speed_octagon_toward(Vec2(x[0], x[1]), team_.max_speed_mps, rows_, rhs_,
+                                 row_count_ - kSpeedRows)) {
+    return qp::QpStatus::Solved;
   }
   return solver_.solve(
       {hessian_, linear_, rows_.topRows(row_count_), rhs_.head(row_count_), lower_, upper_});
@@ -517,7 +553,7 @@ FallbackPriority ComposedController::fallback_priority(const RowInfo& info, doub
   }
   if (info.robot) return FallbackPriority::Teammate;
   if (info.swept) return FallbackPriority::Sweep;
-  return info.moving && info.speed_mps > params_.fallback_slow_obstacle_mps
+  return info.moving && info.approach_mps > params_.fallback_slow_obstacle_mps
              ? FallbackPriority::Moving
              : FallbackPriority::Static;
 }
@@ -596,8 +632,16 @@ bool ComposedController::solve_fallback(AgentOutput& out) {
     }
     fallback_rhs_[row++] = rhs_[r] / norm;
   }
-  const qp::QpStatus status =
+  qp::QpStatus status =
       fallback_solver_.solve({hessian, linear, a, fallback_rhs_.head(m), lower, upper});
+  // The speed rows are the last hard ones (build_rows adds them last); turned as in the main QP.
+  const int speed_first = static_cast<int>(fallback_hard_.size()) - kSpeedRows;
+  if (status == qp::QpStatus::Solved &&
+      turn_speed_octagon_toward(
+          Vec2(fallback_solver_.result().x[0], fallback_solver_.result().x[1]), v, fallback_rows_,
+          fallback_rhs_, speed_first)) {
+    status = fallback_solver_.solve({hessian, linear, a, fallback_rhs_.head(m), lower, upper});
+  }
   if (status != qp::QpStatus::Solved) {
     out.command_mps.setZero();
     return false;
@@ -643,12 +687,7 @@ Vec2 ComposedController::detour_heading(const AgentInput& in) {
   // safety rows allow at the nominal speed, then the one whose probe point (kDetourProbeM ahead)
   // sees most of the straight line to the slot goal free of obstacles and teammates, then the
   // most goal-ward. Ties go to the lower index (deterministic).
-  sight_polygons_.clear();
-  for (const ObstacleEstimate& obstacle : in.obstacles) sight_polygons_.push_back(obstacle.polygon);
-  sight_discs_.clear();
-  for (const Vec2& other : in.sensed_robots_m) {
-    sight_discs_.push_back({other, team_.robot_radius_m});
-  }
+  collect_sight(in);
   const double cap = std::min(params_.nominal_speed_mps, team_.max_speed_mps);
   const Vec2 goal = team_.slot_goal(robot_);
   const Vec2 goal_direction =
@@ -715,13 +754,14 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   const auto add_obstacle = [&](std::size_t o, barrier::BarrierValue value, double gain,
                                 bool moving, bool swept) {
     value.dh_dt = std::min(value.dh_dt, 0.0);
+    const double approach_mps = -value.dh_dt / std::max(value.gradient.norm(), 1e-12);
     Primitive p{value,
                 1.0,
                 gain,
                 1.0,
                 {RowLevel::Safety, static_cast<int>(o), false, false, value.h, 1.0, swept, moving}};
     p.info.contact_margin = params_.obstacle_margin_m;
-    p.info.speed_mps = in.obstacles[o].velocity_mps.norm();
+    p.info.approach_mps = approach_mps;
     context_.obstacle_clearance_m = std::min(context_.obstacle_clearance_m, value.h);
     safety_.push_back(p);
   };

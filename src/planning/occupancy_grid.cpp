@@ -111,7 +111,8 @@ int OccupancyGrid::mark_outline(const geometry::Polygon& polygon, std::uint32_t 
   return added;
 }
 
-int OccupancyGrid::clear_unseen(const Vec2& centre_m, double radius_m, std::uint32_t stamp) {
+int OccupancyGrid::clear_unseen(const Vec2& centre_m, double radius_m, std::uint32_t stamp,
+                                const std::function<bool(const Vec2&)>& in_view) {
   if (empty() || !centre_m.allFinite() || !(radius_m >= 0.0)) return 0;
   const auto clamped = [&](double offset_m, int cells) {
     return static_cast<int>(std::clamp(std::floor(offset_m / cell_m_), 0.0, cells - 1.0));
@@ -139,7 +140,7 @@ int OccupancyGrid::clear_unseen(const Vec2& centre_m, double radius_m, std::uint
           seen_beside = occupied_[k] != 0 && stamp_[k] == stamp;
         }
       }
-      if (seen_beside) continue;
+      if (seen_beside || !in_view(centre_of({column, row}))) continue;
       set_occupied(index, false);
       ++cleared;
     }

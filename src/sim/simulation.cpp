@@ -281,9 +281,11 @@ bool reaches_goal(const SimulationSpec& spec, const Point& point) {
     }
     return true;
   }
-  Vec2 centre = Vec2::Zero();
-  for (int i = 0; i < n; ++i) centre += point(i);
-  return (centre / static_cast<double>(n) - spec.team.goal_m).norm() <= spec.goal_tolerance_m;
+  // The formation's centre at its goal is the mean of the slot goals: goal_m itself where the
+  // offsets are centred, and where the robots' mean goes in formation where they are not.
+  Vec2 offset = Vec2::Zero();
+  for (int i = 0; i < n; ++i) offset += point(i) - spec.team.slot_goal(i);
+  return (offset / static_cast<double>(n)).norm() <= spec.goal_tolerance_m;
 }
 
 // The no-progress measure: over running robots, the path length from each robot to its slot
@@ -365,12 +367,6 @@ void record_blocked(const Blocked& b, RobotSample& sample) {
 }
 
 }  // namespace
-
-Vec2 formation_centre(const std::vector<RobotSample>& robots) {
-  Vec2 sum = Vec2::Zero();
-  for (const RobotSample& r : robots) sum += r.point_m;
-  return sum / static_cast<double>(robots.size());
-}
 
 bool goal_reached(const SimulationSpec& spec, const std::vector<RobotSample>& robots) {
   return reaches_goal(spec, [&](int i) { return robots[static_cast<std::size_t>(i)].point_m; });

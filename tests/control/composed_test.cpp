@@ -380,29 +380,64 @@ TEST(Composed, DisturbedIntoTheMarginItBacksOutOrFallsBackOutward) {
 // the static priority, so the fallback gives up the mover's margin and moves the robot out of
 // the block's (u_y near 0.06); ranked as a mover, the block would share the violation (u_y near
 // the midpoint, 0.005).
-TEST(Composed, AFallbackGivesUpASlowObstacleLastWithTheStaticOnes) {
+// The robot between two blocks, both estimated moving: the southern one (obstacle 0) slowly toward
+// it, or fast away from it, the northern one fast toward it. A zero command keeps the southern
+// one's barrier (its credit for receding is dropped), so the fallback gives it up last, with the
+// static ones, and flees north only as far as that allows; ranked as a mover it would be fled into.
+struct BetweenTwoBlocks {
+  Vec2 command_mps;
+  FallbackPriority south_priority = FallbackPriority::Hard;  ///< of its barrier now (eq. 9)
+};
+
+BetweenTwoBlocks fallback_between_two_blocks(const Vec2& south_velocity_mps, double slow_mps) {
   const geometry::Polygon south({{-1.0, -1.0}, {1.0, -1.0}, {1.0, -0.11}, {-1.0, -0.11}});
   const geometry::Polygon north({{-1.0, 0.3}, {1.0, 0.3}, {1.0, 1.0}, {-1.0, 1.0}});
-  const auto command_y = [&](double slow_mps) {
-    ComposedParams params;
-    params.dynamic_lookahead_s = 0.0;  // the barriers now only (eq. 9): rows that are easy to read
-    params.fallback_slow_obstacle_mps = slow_mps;
-    ComposedController c(0, pair_team(), params);
-    Step s = free_step();
-    s.sensed.clear();
-    s.obstacles = {{south, Vec2(0.0, 0.03), Vec2::Zero(), 0.0, 1.0},
-                   {north, Vec2(0.0, -0.4), Vec2::Zero(), 0.0, 1.0}};
-    EXPECT_EQ(s.run(c, 0.0), StepStatus::SafeFallback);
-    EXPECT_LE(s.out.command_mps.norm(), 0.2 + 1e-9);
-    return s.out.command_mps.y();
-  };
-  const double slow_kept = command_y(ComposedParams{}.fallback_slow_obstacle_mps);
-  const double slow_as_mover = command_y(0.0);
-  EXPECT_GT(slow_kept, 0.05);
-  EXPECT_LT(slow_as_mover, 0.02);
+  ComposedParams params;
+  params.dynamic_lookahead_s = 0.0;  // the barriers now only (eq. 9): rows that are easy to read
+  params.fallback_slow_obstacle_mps = slow_mps;
+  ComposedController c(0, pair_team(), params);
+  Step s = free_step();
+  s.sensed.clear();
+  s.obstacles = {{south, south_velocity_mps, Vec2::Zero(), 0.0, 1.0},
+                 {north, Vec2(0.0, -0.4), Vec2::Zero(), 0.0, 1.0}};
+  EXPECT_EQ(s.run(c, 0.0), StepStatus::SafeFallback);
+  EXPECT_LE(s.out.command_mps.norm(), 0.2 + 1e-9);
+  BetweenTwoBlocks result{s.out.command_mps};
+  const Eigen::Ref<const Eigen::VectorXd> rhs = c.rhs();  // a view: kept alive while read
+  for (std::size_t r = 0; r < c.row_info().size(); ++r) {
+    const RowInfo& info = c.row_info()[r];
+    if (info.level == RowLevel::Safety && info.index == 0 && !info.swept && !info.robot) {
+      result.south_priority = c.fallback_priority(info, rhs[static_cast<Eigen::Index>(r)]);
+    }
+  }
+  return result;
 }
 
-// Every row the fallback treats as hard holds at its command.
+TEST(Composed, AFallbackGivesUpASlowObstacleLastWithTheStaticOnes) {
+  const BetweenTwoBlocks kept =
+      fallback_between_two_blocks(Vec2(0.0, 0.03), ComposedParams{}.fallback_slow_obstacle_mps);
+  const BetweenTwoBlocks as_mover = fallback_between_two_blocks(Vec2(0.0, 0.03), 0.0);
+  EXPECT_EQ(kept.south_priority, FallbackPriority::Static);
+  EXPECT_EQ(as_mover.south_priority, FallbackPriority::Moving);
+  EXPECT_GT(kept.command_mps.y(), 0.05);
+  EXPECT_LT(as_mover.command_mps.y(), 0.02);
+}
+
+TEST(Composed, AFallbackGivesUpARecedingObstacleLastWithTheStaticOnes) {
+  const double slow_mps = ComposedParams{}.fallback_slow_obstacle_mps;
+  // Receding at 0.2 m/s, above the slow threshold, or sliding past at 0.2 m/s: the southern
+  // block's barrier is a static one's, and keeps the static priority.
+  for (const Vec2& velocity : {Vec2(0.0, -0.2), Vec2(0.2, 0.0)}) {
+    const BetweenTwoBlocks receding = fallback_between_two_blocks(velocity, slow_mps);
+    EXPECT_EQ(receding.south_priority, FallbackPriority::Static);
+    EXPECT_GT(receding.command_mps.y(), 0.02);  // not fled into
+  }
+  // Approaching at 0.2 m/s it ranks as a mover.
+  EXPECT_EQ(fallback_between_two_blocks(Vec2(0.0, 0.2), slow_mps).south_priority,
+            FallbackPriority::Moving);
+}
+
+// Every row the fallback treats as hard holds at its command, the speed limit as ‖u‖ ≤ v_max.
 void expect_hard_rows_hold(const ComposedController& c, const Vec2& u) {
   // rows() and rhs() are views: keep them alive while they are read.
   const Eigen::Ref<const qp::RowMatrix> rows = c.rows();
@@ -412,9 +447,32 @@ void expect_hard_rows_hold(const ComposedController& c, const Vec2& u) {
     const double b = rhs[static_cast<Eigen::Index>(r)];
     if (info.level != RowLevel::Safety && info.level != RowLevel::Speed) continue;
     if (c.fallback_priority(info, b) != FallbackPriority::Hard) continue;
+    if (info.level == RowLevel::Speed) {
+      // The fallback turns the octagon toward its answer, as the main QP does: within v_max.
+      EXPECT_LE(u.norm(), pair_team().max_speed_mps + 1e-9);
+      continue;
+    }
     const auto row = rows.row(static_cast<Eigen::Index>(r));
     EXPECT_GE(row[0] * u.x() + row[1] * u.y(), b - 1e-9) << "row " << r;
   }
+}
+
+// A block 0.1 m west of the robot closing at 0.99 v_max asks for more than the fixed octagon's
+// 0.924 v_max along +x (a face's normal): infeasible, and the fallback flees at the speed it asks
+// for, the octagon turned toward its answer as the main QP turns it (oracle crowds_60 of the
+// 2026-12-21 campaign: a fallback fleeing at 0.924 v_max was caught).
+TEST(Composed, AFallbackFleesAtFullSpeedAlongAFaceOfTheOctagon) {
+  const geometry::Polygon west({{-1.0, -1.0}, {-0.1, -1.0}, {-0.1, 1.0}, {-1.0, 1.0}});
+  ComposedParams params;
+  params.dynamic_lookahead_s = 0.0;
+  ComposedController c(0, pair_team(), params);
+  Step s;
+  const double v_max = pair_team().max_speed_mps;
+  s.obstacles = {{west, Vec2(0.99 * v_max, 0.0), Vec2::Zero(), 0.0, 1.0}};
+  ASSERT_EQ(s.run(c, 0.0), StepStatus::SafeFallback);
+  EXPECT_GT(s.out.command_mps.x(), 0.98 * v_max);
+  EXPECT_LE(s.out.command_mps.norm(), v_max + 1e-9);
+  expect_hard_rows_hold(c, s.out.command_mps);
 }
 
 TEST(Composed, EveryNearbyWallOfAConcaveObstacleGetsItsOwnRow) {

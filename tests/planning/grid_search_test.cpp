@@ -145,11 +145,25 @@ TEST(OccupancyGrid, ClearsWhatIsNoLongerSeenNearbyAndKeepsTheRest) {
   (void)grid.mark_outline(box(1.5, -0.2, 1.7, 0.2), 1);    // far, no longer seen
   (void)grid.mark_outline(box(-0.5, -0.2, -0.3, 0.2), 2);  // near, seen now
   const long version = grid.version();
-  EXPECT_GT(grid.clear_unseen({0.0, 0.0}, 1.0, 2), 0);
+  EXPECT_GT(grid.clear_unseen({0.0, 0.0}, 1.0, 2, [](const Vec2&) { return true; }), 0);
   EXPECT_GT(grid.version(), version);
   EXPECT_FALSE(grid.blocked_at({0.3, 0.0}));
   EXPECT_TRUE(grid.blocked_at({1.5, 0.0}));
   EXPECT_TRUE(grid.blocked_at({-0.3, 0.0}));
+}
+
+// Only a cell the sensor saw is cleared: one behind a teammate, or out of view, stays.
+TEST(OccupancyGrid, KeepsWhatWasNotInView) {
+  OccupancyGrid grid({-2.0, -2.0}, {2.0, 2.0}, 0.05, 0.05, 0.05);
+  (void)grid.mark_outline(box(0.3, -0.2, 0.5, 0.2), 1);    // east, in view
+  (void)grid.mark_outline(box(-0.5, -0.2, -0.3, 0.2), 1);  // west, hidden
+  const auto seen_east_only = [](const Vec2& cell_m) { return cell_m.x() > 0.0; };
+  EXPECT_GT(grid.clear_unseen({0.0, 0.0}, 1.0, 2, seen_east_only), 0);
+  EXPECT_FALSE(grid.blocked_at({0.3, 0.0}));
+  EXPECT_TRUE(grid.blocked_at({-0.3, 0.0}));
+  const long version = grid.version();
+  EXPECT_EQ(grid.clear_unseen({0.0, 0.0}, 1.0, 3, [](const Vec2&) { return false; }), 0);
+  EXPECT_EQ(grid.version(), version);
 }
 
 TEST(OccupancyGrid, RefusesBadSizesWithAClearError) {

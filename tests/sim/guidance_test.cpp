@@ -109,6 +109,32 @@ TEST(Guidance, AnExtraPriorObstacleIsClearedOnceItIsInViewAndNotSeen) {
   EXPECT_EQ(robot.clf_target_m(), team.goal_m);
 }
 
+// A wall the robot cannot see this step stays on its map: behind a teammate (lidar runs inside a
+// U trap erased the U's back wall where teammates hid it, and planned through it), or behind an
+// obstacle it perceives, here one estimated moving, which is not marked itself.
+TEST(Guidance, AWallHiddenBehindATeammateOrAnotherObstacleStaysOnTheMap) {
+  control::TeamSpec team = lone_team();
+  team.prior_map = {box(0.3, -0.5, 0.4, 0.5)};
+  control::ComposedController robot(0, team);
+  control::AgentOutput out;
+  control::AgentInput in = input_at({-0.3, 0.0}, 0.0, {});
+  const std::vector<Vec2> teammate{Vec2(0.0, 0.0)};
+  in.sensed_robots_m = teammate;
+  (void)robot.step(in, out);  // the map is made and the prior marked: nothing is cleared yet
+  in.time_s = 0.1;
+  (void)robot.step(in, out);
+  EXPECT_TRUE(robot.map().blocked_at({0.3, 0.0}));    // behind the teammate
+  EXPECT_FALSE(robot.map().blocked_at({0.3, 0.4}));  // seen past it, and nothing there
+
+  control::ComposedController other(0, team);
+  const std::vector<control::ObstacleEstimate> mover{
+      {box(-0.05, -0.1, 0.05, 0.1), Vec2(0.0, 0.1), Vec2::Zero(), 0.0, 1.0}};
+  (void)other.step(input_at({-0.3, 0.0}, 0.0, mover), out);
+  (void)other.step(input_at({-0.3, 0.0}, 0.1, mover), out);
+  EXPECT_TRUE(other.map().blocked_at({0.3, 0.0}));  // behind the mover
+  EXPECT_FALSE(other.map().blocked_at({0.3, 0.45}));
+}
+
 TEST(Guidance, ReplansWhenTheMapChanges) {
   control::ComposedController robot(0, lone_team());
   control::AgentOutput out;

@@ -228,6 +228,31 @@ TEST(Simulation, StopsAtGoalWhenAsked) {
   EXPECT_NEAR(*m.time_to_goal_s, record.time_s.back(), 1e-12);
 }
 
+// Offsets need not be centred on the formation's reference point: the goal is reached where the
+// robots' mean reaches the mean of their slot goals (crowds_2 of the oracle campaign, 75 robots
+// of a 9-wide grid, stood in formation 0.10 m from goal_m and ended in a deadlock).
+TEST(Simulation, AFormationWhoseOffsetsAreNotCentredReachesItsGoal) {
+  SimulationSpec spec = square_team();
+  spec.obstacles.clear();
+  const Vec2 shift(0.3, 0.2);
+  for (Vec2& offset : spec.team.formation_offsets_m) offset += shift;
+  std::vector<RobotSample> robots(4);
+  for (int i = 0; i < 4; ++i) robots[static_cast<std::size_t>(i)].point_m = spec.team.slot_goal(i);
+  EXPECT_TRUE(goal_reached(spec, robots));
+  for (RobotSample& r : robots) r.point_m -= shift;  // the robots' mean at goal_m
+  EXPECT_FALSE(goal_reached(spec, robots));
+  for (RobotSample& r : robots) r.point_m += Vec2(shift.x() - 0.049, shift.y());
+  EXPECT_TRUE(goal_reached(spec, robots));  // 0.049 m short of the slots' mean
+  for (RobotSample& r : robots) r.point_m -= Vec2(0.002, 0.0);
+  EXPECT_FALSE(goal_reached(spec, robots));  // 0.051 m short
+
+  spec.stop_at_goal = true;
+  spec.steps = 2000;
+  const RunRecord record = run_simulation(spec, by_name("composed"));
+  EXPECT_EQ(record.stop, StopReason::GoalReached);
+  EXPECT_TRUE(metrics::compute_metrics(spec, record, "composed").reached_goal);
+}
+
 TEST(Simulation, DetectsDeadlockBehindAWall) {
   // One robot, goal straight behind a wide wall: the CBF-QP drives it to a standstill.
   SimulationSpec spec;

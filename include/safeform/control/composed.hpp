@@ -50,9 +50,10 @@ struct ComposedParams {
   /// Moving obstacles are kept clear of the region they sweep over this horizon
   /// (barrier::swept_obstacle_barrier); 0 gives the paper's eq. 9 exactly [s], ≥ 0.
   double dynamic_lookahead_s = 1.5;
-  /// A fallback gives up the barrier of an obstacle estimated slower than this last, with the
-  /// static obstacles': the robot can always keep clear of it, and a static wall that lidar sees
-  /// drifting (occluded in part) is not fled into for a faster threat [m/s], ≥ 0.
+  /// A fallback gives up the barrier of an obstacle estimated to approach the robot slower than
+  /// this (or to recede) last, with the static obstacles': the robot can always keep clear of it,
+  /// and a static wall that lidar sees drifting (occluded in part) is not fled into for a faster
+  /// threat [m/s], ≥ 0.
   double fallback_slow_obstacle_mps = 0.06;
   double connectivity_margin_m = 0.1;      ///< links are kept within R_c − this [m], ≥ 0
   double connectivity_gain = 2.0;          ///< γ of the connectivity rows [1/s], > 0
@@ -154,7 +155,9 @@ struct RowInfo {
   double gate = 1.0;       ///< Π Φ applied to the row
   bool swept = false;      ///< safety rows: the swept (anticipating) barrier of a moving obstacle
   bool moving = false;     ///< safety rows: of a moving obstacle (its barrier now or its sweep)
-  double speed_mps = 0.0;  ///< safety rows of an obstacle: its estimated speed [m/s]
+  /// Safety rows of an obstacle: how fast its estimated motion closes the barrier, −∂h/∂t per
+  /// ‖∇h‖, 0 for one that recedes [m/s].
+  double approach_mps = 0.0;
   double rate_gain_per_s = 0.0;  ///< share·γ of the row: a slack s [m/s] concedes s / this of h
   /// Safety rows: how far h is above the same barrier at contact (d_safe for an obstacle,
   /// d_min² − (2r)² for a teammate), in h's units. A fallback relaxes the row by at most this,
@@ -168,7 +171,7 @@ struct RowInfo {
 /// What an infeasible step's fallback relaxes, most protected first (docs/composed.md).
 enum class FallbackPriority : std::uint8_t {
   Hard,      ///< the speed bound, or a row whose barrier is above its whole safety margin
-  Static,    ///< a static (or slow: fallback_slow_obstacle_mps) obstacle's row within its margin
+  Static,    ///< a static, receding or slowly approaching obstacle's row within its margin
   Moving,    ///< a faster moving obstacle's barrier now, within its margin
   Sweep,     ///< a moving obstacle's swept barrier, within its margin
   Teammate,  ///< a teammate pair row within its margin
@@ -255,6 +258,9 @@ class ComposedController final : public Controller {
   void update_map(const AgentInput& in);
   /// Decides whether the goal is occluded, replans when needed and picks this step's waypoint.
   void update_guidance(double time_s);
+  /// Fills sight_polygons_ and sight_discs_ with what blocks the robot's view: the perceived
+  /// obstacles and the sensed teammates.
+  void collect_sight(const AgentInput& in);
   [[nodiscard]] Vec2 detour_heading(const AgentInput& in);
   [[nodiscard]] bool solve_fallback(AgentOutput& out);
   /// After a solved QP held by the speed octagon: turns the octagon to put a vertex along the
@@ -286,7 +292,7 @@ class ComposedController final : public Controller {
   std::vector<LinkState> link_states_;
   std::vector<Primitive> safety_, connectivity_, formation_;
   std::vector<barrier::BarrierValue> scratch_;
-  std::vector<geometry::Polygon> sight_polygons_;  // detour_heading's scratch
+  std::vector<geometry::Polygon> sight_polygons_;  // collect_sight's, for the map and the detour
   std::vector<geometry::Disc> sight_discs_;
   qp::DenseQpSolver solver_;
   qp::DenseQpSolver fallback_solver_;

@@ -8,6 +8,7 @@
 /// interior from the outside, which is all a path search needs.
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -60,9 +61,12 @@ class OccupancyGrid {
   /// Marks every cell the outline of `polygon` passes through as occupied (it stays so until
   /// cleared) and as seen at `stamp`. Returns how many cells were newly occupied.
   int mark_outline(const geometry::Polygon& polygon, std::uint32_t stamp);
-  /// Clears every occupied cell whose centre is within `radius_m` of `centre_m` and that was last
-  /// marked before `stamp` and has no neighbour marked at `stamp`. Returns how many were cleared.
-  int clear_unseen(const Vec2& centre_m, double radius_m, std::uint32_t stamp);
+  /// Clears every occupied cell whose centre is within `radius_m` of `centre_m`, was last marked
+  /// before `stamp`, has no neighbour marked at `stamp`, and is `in_view` (called with the cell's
+  /// centre [m]: whether the sensor saw that far, so that an obstacle there would have been marked).
+  /// Returns how many were cleared.
+  int clear_unseen(const Vec2& centre_m, double radius_m, std::uint32_t stamp,
+                   const std::function<bool(const Vec2&)>& in_view);
 
   /// True when an obstacle outline passes through the cell.
   [[nodiscard]] bool occupied(int index) const { return occupied_[index] != 0; }

@@ -233,9 +233,6 @@ class Simulation {
 [[nodiscard]] RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& make,
                                        const ProgressCallback& progress = {});
 
-/// Centre of the robots' controlled points at one instant [m].
-[[nodiscard]] Vec2 formation_centre(const std::vector<RobotSample>& robots);
-
 /// True when the robots' controlled points at one instant reach the goal as spec.goal_mode says.
 [[nodiscard]] bool goal_reached(const SimulationSpec& spec, const std::vector<RobotSample>& robots);
 
