@@ -123,7 +123,7 @@ TEST(Guidance, AWallHiddenBehindATeammateOrAnotherObstacleStaysOnTheMap) {
   (void)robot.step(in, out);  // the map is made and the prior marked: nothing is cleared yet
   in.time_s = 0.1;
   (void)robot.step(in, out);
-  EXPECT_TRUE(robot.map().blocked_at({0.3, 0.0}));    // behind the teammate
+  EXPECT_TRUE(robot.map().blocked_at({0.3, 0.0}));   // behind the teammate
   EXPECT_FALSE(robot.map().blocked_at({0.3, 0.4}));  // seen past it, and nothing there
 
   control::ComposedController other(0, team);
