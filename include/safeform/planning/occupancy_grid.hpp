@@ -63,7 +63,7 @@ class OccupancyGrid {
   int mark_outline(const geometry::Polygon& polygon, std::uint32_t stamp);
   /// Clears every occupied cell whose centre is within `radius_m` of `centre_m`, was last marked
   /// before `stamp`, has no neighbour marked at `stamp`, and is `in_view` (called with the cell's
-  /// centre [m]: whether the sensor saw that far, so that an obstacle there would have been marked).
+  /// centre [m]: whether the sensor saw that far, so that an obstacle there would be marked).
   /// Returns how many were cleared.
   int clear_unseen(const Vec2& centre_m, double radius_m, std::uint32_t stamp,
                    const std::function<bool(const Vec2&)>& in_view);
