@@ -149,12 +149,12 @@ enum class RowLevel : std::uint8_t { Safety, Connectivity, Formation, Goal, Spee
 struct RowInfo {
   RowLevel level = RowLevel::Safety;  ///< need level
   int index = -1;  ///< obstacle / sensed robot / neighbour index, −1 for composed or speed rows
-  bool upper = false;      ///< formation rows: the upper (stretch) barrier
-  bool robot = false;      ///< safety rows: a teammate (index into sensed robots), not an obstacle
-  double h = 0.0;          ///< the primitive's (or composition's) value
-  double gate = 1.0;       ///< Π Φ applied to the row
-  bool swept = false;      ///< safety rows: the swept (anticipating) barrier of a moving obstacle
-  bool moving = false;     ///< safety rows: of a moving obstacle (its barrier now or its sweep)
+  bool upper = false;   ///< formation rows: the upper (stretch) barrier
+  bool robot = false;   ///< safety rows: a teammate (index into sensed robots), not an obstacle
+  double h = 0.0;       ///< the primitive's (or composition's) value
+  double gate = 1.0;    ///< Π Φ applied to the row
+  bool swept = false;   ///< safety rows: the swept (anticipating) barrier of a moving obstacle
+  bool moving = false;  ///< safety rows: of a moving obstacle (its barrier now or its sweep)
   /// Safety rows of an obstacle: how fast its estimated motion closes the barrier, −∂h/∂t per
   /// ‖∇h‖, 0 for one that recedes [m/s].
   double approach_mps = 0.0;
