@@ -271,21 +271,28 @@ void block_contacts(const SimulationSpec& spec, double t_next, std::span<const s
   }
 }
 
-// The goal test of spec.goal_mode on the controlled points point(0) … point(n − 1).
-template <class Point>
-bool reaches_goal(const SimulationSpec& spec, const Point& point) {
+// The goal test of spec.goal_mode on the controlled points point(0) … point(n − 1) of the robots
+// still running (halted(i) false): a robot a fault has halted cannot reach its slot, and the
+// others' goal does not wait for it. False when every robot has halted.
+template <class Point, class Halted>
+bool reaches_goal(const SimulationSpec& spec, const Point& point, const Halted& halted) {
   const int n = spec.team.size();
-  if (spec.goal_mode == GoalMode::EverySlot) {
-    for (int i = 0; i < n; ++i) {
-      if ((point(i) - spec.team.slot_goal(i)).norm() > spec.goal_tolerance_m) return false;
+  int running = 0;
+  Vec2 offset = Vec2::Zero();
+  for (int i = 0; i < n; ++i) {
+    if (halted(i)) continue;
+    const Vec2 from_slot = point(i) - spec.team.slot_goal(i);
+    if (spec.goal_mode == GoalMode::EverySlot && from_slot.norm() > spec.goal_tolerance_m) {
+      return false;
     }
-    return true;
+    offset += from_slot;
+    ++running;
   }
+  if (running == 0) return false;
+  if (spec.goal_mode == GoalMode::EverySlot) return true;
   // The formation's centre at its goal is the mean of the slot goals: goal_m itself where the
   // offsets are centred, and where the robots' mean goes in formation where they are not.
-  Vec2 offset = Vec2::Zero();
-  for (int i = 0; i < n; ++i) offset += point(i) - spec.team.slot_goal(i);
-  return (offset / static_cast<double>(n)).norm() <= spec.goal_tolerance_m;
+  return (offset / static_cast<double>(running)).norm() <= spec.goal_tolerance_m;
 }
 
 // The no-progress measure: over running robots, the path length from each robot to its slot
@@ -369,7 +376,9 @@ void record_blocked(const Blocked& b, RobotSample& sample) {
 }  // namespace
 
 bool goal_reached(const SimulationSpec& spec, const std::vector<RobotSample>& robots) {
-  return reaches_goal(spec, [&](int i) { return robots[static_cast<std::size_t>(i)].point_m; });
+  return reaches_goal(
+      spec, [&](int i) { return robots[static_cast<std::size_t>(i)].point_m; },
+      [&](int i) { return robots[static_cast<std::size_t>(i)].halted; });
 }
 
 struct Simulation::State {
@@ -680,8 +689,9 @@ void Simulation::State::judge(int k) {
   for (std::size_t i = 0; i < count; ++i) {
     points[i] = controlled_point(spec.dynamics, spec.unicycle, poses[i]);
   }
-  const bool at_goal =
-      reaches_goal(spec, [&](int i) { return points[static_cast<std::size_t>(i)]; });
+  const bool at_goal = reaches_goal(
+      spec, [&](int i) { return points[static_cast<std::size_t>(i)]; },
+      [&](int i) { return halted[static_cast<std::size_t>(i)] != 0; });
   const double t_next = (k + 1) * spec.dt_s;
   if (const double measure = progress_measure(points, halted);
       at_goal || measure < best_progress_m - spec.progress_m) {

@@ -230,8 +230,9 @@ TEST(Simulation, StopsAtGoalWhenAsked) {
 
 // Offsets need not be centred on the formation's reference point: the goal is reached where the
 // robots' mean reaches the mean of their slot goals (crowds_2 of the oracle campaign, 75 robots
-// of a 9-wide grid, stood in formation 0.10 m from goal_m and ended in a deadlock).
-TEST(Simulation, AFormationWhoseOffsetsAreNotCentredReachesItsGoal) {
+// of a 9-wide grid, stood in formation 0.10 m from goal_m and ended in a deadlock). And a robot a
+// fault has halted is left out (dead_robot_1: seven robots at their slots, a "deadlock").
+TEST(Simulation, AFormationWhoseOffsetsAreNotCentredOrThatLostARobotReachesItsGoal) {
   SimulationSpec spec = square_team();
   spec.obstacles.clear();
   const Vec2 shift(0.3, 0.2);
@@ -245,6 +246,14 @@ TEST(Simulation, AFormationWhoseOffsetsAreNotCentredReachesItsGoal) {
   EXPECT_TRUE(goal_reached(spec, robots));  // 0.049 m short of the slots' mean
   for (RobotSample& r : robots) r.point_m -= Vec2(0.002, 0.0);
   EXPECT_FALSE(goal_reached(spec, robots));  // 0.051 m short
+  // A robot halted by a fault, far from its slot, does not hold the others' goal back.
+  for (int i = 0; i < 4; ++i) robots[static_cast<std::size_t>(i)].point_m = spec.team.slot_goal(i);
+  robots[0].point_m = Vec2(-3.0, 0.0);
+  EXPECT_FALSE(goal_reached(spec, robots));
+  robots[0].halted = true;
+  EXPECT_TRUE(goal_reached(spec, robots));
+  for (RobotSample& r : robots) r.halted = true;
+  EXPECT_FALSE(goal_reached(spec, robots));  // no robot is left to reach it
 
   spec.stop_at_goal = true;
   spec.steps = 2000;

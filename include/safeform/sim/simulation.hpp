@@ -233,7 +233,8 @@ class Simulation {
 [[nodiscard]] RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& make,
                                        const ProgressCallback& progress = {});
 
-/// True when the robots' controlled points at one instant reach the goal as spec.goal_mode says.
+/// True when the controlled points at one instant of the robots still running (not halted by a
+/// fault) reach the goal as spec.goal_mode says; false when every robot has halted.
 [[nodiscard]] bool goal_reached(const SimulationSpec& spec, const std::vector<RobotSample>& robots);
 
 }  // namespace safeform::sim
