@@ -46,9 +46,6 @@ constexpr double kMinMatchedFraction = 0.3;
 /// The registration measures a direction only if its normals constrain it at least this fraction
 /// as much as the best-constrained direction.
 constexpr double kMinRelativeSupport = 0.1;
-// A return's surface stretch is counted at most 1/this times r·Δθ (grazing incidence, where the
-// local normal is least sure).
-constexpr double kMinFacing = 0.1;
 
 /// Key of the cell (i, j) of a grid: sorting keys orders cells by i, then j, so the cells (i, j..k)
 /// have consecutive keys. Indices are clamped to ±2³⁰ (cells beyond are merged).
@@ -125,20 +122,6 @@ Vec2 centroid(const std::vector<Vec2>& points) {
   return mean / static_cast<double>(points.size());
 }
 
-// The first and last of the ordered returns that run on from return j within sqrt(radius_squared)
-// of it, both ways along the boundary.
-std::pair<std::size_t, std::size_t> window_around(const std::vector<Vec2>& points, std::size_t j,
-                                                  double radius_squared) {
-  std::size_t first = j;
-  while (first > 0 && (points[first - 1] - points[j]).squaredNorm() <= radius_squared) --first;
-  std::size_t last = j;
-  while (last + 1 < points.size() &&
-         (points[last + 1] - points[j]).squaredNorm() <= radius_squared) {
-    ++last;
-  }
-  return {first, last};
-}
-
 }  // namespace
 
 void TrackerParams::validate() const {
@@ -196,7 +179,10 @@ void ObstacleTracker::local_normals(const std::vector<Vec2>& points) {
   }
   const double radius_squared = params_.normal_radius_m * params_.normal_radius_m;
   for (std::size_t j = 1; j + 1 < n; ++j) {
-    const auto [first, last] = window_around(points, j, radius_squared);
+    std::size_t first = j;
+    while (first > 0 && (points[first - 1] - points[j]).squaredNorm() <= radius_squared) --first;
+    std::size_t last = j;
+    while (last + 1 < n && (points[last + 1] - points[j]).squaredNorm() <= radius_squared) ++last;
     if (last - first < 2) continue;
     const PrefixMoments& lo = prefix_[first];
     const PrefixMoments& hi = prefix_[last + 1];
@@ -218,27 +204,6 @@ void ObstacleTracker::compute_surfels(const std::vector<Vec2>& points, double ti
   local_normals(points);
   for (std::size_t j = 0; j < points.size(); ++j) {
     if (!normals_[j].isZero()) surfels_.push_back({points[j], normals_[j], time_s});
-  }
-}
-
-void ObstacleTracker::add_surface_moments(const Cluster& cluster, const Scan& scan,
-                                          Vec2& weighted_sum_m2, double& length_m) const {
-  // A return stands for r·Δθ of surface facing the beam, 1/cos(incidence) times that where the
-  // surface turns away (the local normal; an end return takes its neighbour's). Range noise moves
-  // these weights by its relative size only, so the mean is hardly noisier than the plain one.
-  const std::vector<Vec2>& points = cluster.points_m;
-  const std::size_t n = points.size();
-  for (std::size_t j = 0; j < n; ++j) {
-    const std::size_t inner = j == 0 ? std::min<std::size_t>(1, n - 1) : (j + 1 == n ? j - 1 : j);
-    const Vec2& normal = normals_[normals_[j].isZero() ? inner : j];
-    const double facing =
-        normal.isZero()
-            ? 1.0
-            : std::max(kMinFacing, std::abs(scan.direction(cluster.beams[j]).dot(normal)));
-    const double stretch_m =
-        (points[j] - scan.sensor_pose.position_m).norm() * scan.angle_step_rad / facing;
-    weighted_sum_m2 += stretch_m * points[j];
-    length_m += stretch_m;
   }
 }
 
@@ -792,13 +757,10 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     if (clusters_of[s].empty()) continue;
     returns.clear();
     surfels_.clear();
-    Vec2 surface_sum = Vec2::Zero();
-    double surface_length_m = 0.0;
     for (const std::size_t c : clusters_of[s]) {
       const std::vector<Vec2>& piece = clusters[c].points_m;
       returns.insert(returns.end(), piece.begin(), piece.end());
       compute_surfels(piece, time_s);
-      add_surface_moments(clusters[c], scan, surface_sum, surface_length_m);
     }
     // The track's outer ends in view, and whether each is the obstacle's silhouette.
     const Cluster& first = clusters[clusters_of[s].front()];
@@ -811,18 +773,12 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
                         first.first_is_silhouette && registrable(first),
                         last.last_is_silhouette && registrable(last)};
     const Vec2 centre = centroid(returns);
-    // The mean of the returns, each weighted by the stretch of surface it stands for: the beams
-    // fan out, so returns crowd where a face is nearest the sensor, and their plain mean slides
-    // along a static face as the sensor passes it, at about half the sensor's speed.
-    const Vec2 surface_centre =
-        surface_length_m > 0.0 ? Vec2(surface_sum / surface_length_m) : centre;
     const std::vector<Surfel>& seen = surfels_;
     TrackState& state = states_[s];
     Track& t = state.track;
     if (t.updates == 0) {  // a new track
       restart(state, centre, seen, time_s, false);
       state.ends = ends;
-      state.surface_centroid_m = surface_centre;
       t.updates = 1;
       continue;
     }
@@ -830,13 +786,12 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     const Vector6d prior = state.state;
     const Matrix6d prior_covariance = state.covariance;
     predict(state, dt);
-    // What measures the motion the registration leaves unmeasured: the surface centroid's shift
-    // where one cluster is bounded by silhouette ends on both sides (the whole visible outline
-    // moves with the obstacle), else the mean shift of its silhouette ends seen in this scan and
-    // the last.
+    // What measures the motion the registration leaves unmeasured: the centroid's shift where one
+    // cluster is bounded by silhouette ends on both sides (the whole visible outline moves with
+    // the obstacle), else the mean shift of its silhouette ends seen in this scan and the last.
     std::optional<Vec2> shift;
     if (clusters_of[s].size() == 1 && ends.first_is_silhouette && ends.last_is_silhouette) {
-      shift = surface_centre - state.surface_centroid_m;
+      shift = centre - t.centroid_m;
     } else {
       Vec2 sum = Vec2::Zero();
       int count = 0;
@@ -878,7 +833,6 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     }
     remember_surface(state, seen, time_s);
     state.ends = ends;
-    state.surface_centroid_m = surface_centre;
     t.centroid_m = centre;
     t.velocity_mps = state.state.segment<2>(2);
     t.acceleration_mps2 = state.state.segment<2>(4);

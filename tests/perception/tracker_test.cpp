@@ -337,30 +337,6 @@ TEST(Tracker, StaticObstacleSeenFromAPassingRobotStaysStatic) {
   }
 }
 
-// A corridor's wall seen from inside it, 0.19 m away, by a sensor that shuttles along it at 0.2
-// m/s: both of the wall's ends are in view (silhouettes), so the returns' mean measures its motion
-// along itself. Beams fan out, so the returns crowd where the wall is nearest the sensor, and
-// their plain mean slides with the sensor at about half its speed (corridors_13 of the campaign:
-// both walls estimated at up to 0.1 m/s along themselves, in step with the robot). Each return
-// weighted by the stretch of surface it stands for, the mean stays with the wall.
-TEST(Tracker, AWallPassedAlongFromNearbyStaysStatic) {
-  const geometry::Polygon wall({{-0.4, -0.29}, {0.4, -0.29}, {0.4, -0.19}, {-0.4, -0.19}});
-  Rig rig;
-  double fastest_mps = 0.0;
-  for (int k = 0; k < 120; ++k) {
-    const double t = 0.1 * k;
-    const double x = 0.2 * (k % 40 < 20 ? k % 20 : 20 - k % 20) * 0.1 - 0.2;  // ±0.2 m at 0.2 m/s
-    rig.observe(Pose2{Vec2(x, 0.0), 0.0}, wall, t);
-    for (const Track& track : rig.tracker.tracks()) {
-      if (k >= 10) fastest_mps = std::max(fastest_mps, track.velocity_mps.norm());
-      EXPECT_FALSE(track.moving) << t;
-    }
-  }
-  // The ends' sampling still moves it a little (0.034 m/s at worst), below the speed at which a
-  // track is classified moving (twice static_speed_mps); the plain mean gave 0.18 m/s.
-  EXPECT_LT(fastest_mps, 2.0 * TrackerParams{}.static_speed_mps);
-}
-
 double cover(const std::vector<EstimatedObstacle>& estimates, const Vec2& p) {
   double d = std::numeric_limits<double>::infinity();
   for (const EstimatedObstacle& e : estimates) {

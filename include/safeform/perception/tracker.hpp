@@ -134,7 +134,6 @@ class ObstacleTracker {
   struct TrackState {
     Track track;
     ViewEnds ends;                           // in the last scan it was seen in
-    Vec2 surface_centroid_m = Vec2::Zero();  // of that scan's returns, by surface stretch
     bool mismatched = false;                 // the last scan did not fit the model where predicted
     Vector6d state = Vector6d::Zero();       // position of the model frame, velocity, acceleration
     Matrix6d covariance = Matrix6d::Zero();  // of state
@@ -154,11 +153,6 @@ class ObstacleTracker {
   /// Appends to surfels_ the returns of one cluster with their local normals (the end returns are
   /// left out).
   void compute_surfels(const std::vector<Vec2>& points, double time_s);
-  /// Adds to `weighted_sum_m2` each return of `cluster` (of `scan`) weighted by the stretch of
-  /// surface it stands for, and those stretches to `length_m`. Reads normals_: call it right after
-  /// compute_surfels on the cluster's points.
-  void add_surface_moments(const Cluster& cluster, const Scan& scan, Vec2& weighted_sum_m2,
-                           double& length_m) const;
   /// Where the state's model frame is predicted to be at time_s.
   static Vec2 predicted_origin(const TrackState& state, double time_s);
   /// Sets model_boxes_ to each track's model bounds at its predicted position at time_s, padded by
