@@ -180,6 +180,7 @@ void ComposedController::reset() {
   map_ = planning::OccupancyGrid{};
   follower_.clear();
   map_stamp_ = 0;
+  sight_stamp_ = 0;
   planned_version_ = -1;
   planned_at_s_ = 0.0;
   detour_until_s_ = -1.0;
@@ -298,12 +299,11 @@ void ComposedController::update_map(const AgentInput& in) {
   // A cell is cleared only where the robot saw it free: the line of sight to it is clear of every
   // obstacle it perceives and every teammate it senses (a teammate in the way, or an obstacle
   // estimated moving over it, leaves the map as it was). The sight lists are built only if a cell
-  // asks.
-  bool sight_ready = false;
-  const auto in_view = [&](const Vec2& cell_m) {
-    if (!sight_ready) {
+  // asks. (Two captures: the callable stays inside std::function's own storage, no allocation.)
+  const auto in_view = [this, &in](const Vec2& cell_m) {
+    if (sight_stamp_ != map_stamp_) {
       collect_sight(in);
-      sight_ready = true;
+      sight_stamp_ = map_stamp_;
     }
     const Vec2 ray = cell_m - position_;
     const double reach_m = ray.norm() - map_.cell_m();  // up to the cell's near side

@@ -294,6 +294,7 @@ class ComposedController final : public Controller {
   std::vector<barrier::BarrierValue> scratch_;
   std::vector<geometry::Polygon> sight_polygons_;  // collect_sight's, for the map and the detour
   std::vector<geometry::Disc> sight_discs_;
+  std::uint32_t sight_stamp_ = 0;  // the map stamp the map's sight lists were collected at
   qp::DenseQpSolver solver_;
   qp::DenseQpSolver fallback_solver_;
   qp::RowMatrix fallback_rows_;  // solve_fallback's workspace, grown on demand
