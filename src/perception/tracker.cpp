@@ -61,6 +61,18 @@ std::int64_t cell_of(const Vec2& point_m, double cells_per_m) {
                   geometry::lattice_index(point_m.y(), cells_per_m));
 }
 
+/// Calls visit(key) for the key of every cell within reach_cells cells of the one holding
+/// `point_m` along each axis, the (2·reach_cells + 1)² of them in a fixed order.
+template <class Visit>
+void for_each_cell_around(const Vec2& point_m, double cells_per_m, int reach_cells,
+                          const Visit& visit) {
+  const std::int64_t i0 = geometry::lattice_index(point_m.x(), cells_per_m);
+  const std::int64_t j0 = geometry::lattice_index(point_m.y(), cells_per_m);
+  for (int di = -reach_cells; di <= reach_cells; ++di) {
+    for (int dj = -reach_cells; dj <= reach_cells; ++dj) visit(cell_key(i0 + di, j0 + dj));
+  }
+}
+
 /// Adds each of `fresh` to `items`: one item per cell (Item::cell, a cell key). Each fresh item
 /// is filed under the cell refile(item, held) names, where held(cell) is the item a cell holds
 /// so far (nullptr for none); an item filed under a cell that already holds one is merged into it
@@ -448,37 +460,32 @@ void ObstacleTracker::merge_twins(std::vector<Remembered>& memory, std::vector<s
   };
   for (const std::size_t seen : placed) {
     const std::size_t a = standing(seen);
-    const Remembered& fresh = memory[a];
-    const std::int64_t i0 = geometry::lattice_index(fresh.point_m.x(), cells_per_m);
-    const std::int64_t j0 = geometry::lattice_index(fresh.point_m.y(), cells_per_m);
-    for (int di = -reach_cells; di <= reach_cells; ++di) {
-      for (int dj = -reach_cells; dj <= reach_cells; ++dj) {
-        const std::optional<std::size_t> other = find(cell_key(i0 + di, j0 + dj));
-        if (!other || standing(*other) != *other || *other == standing(a)) continue;
-        const std::size_t keep_index = standing(a);
-        const Remembered& twin = memory[*other];
-        const Remembered& kept = memory[keep_index];
-        const Vec2 offset = twin.point_m - kept.point_m;
-        if (std::abs(kept.normal.dot(offset)) > normal_reach_m ||
-            std::abs(cross(kept.normal, offset)) > tangent_reach_m) {
-          continue;
-        }
-        // The lighter joins the heavier, each weighted by its count; the merged point was seen
-        // now, from where this scan saw it.
-        const bool twin_keeps = twin.count > kept.count;
-        const std::size_t into = twin_keeps ? *other : keep_index;
-        const std::size_t from = twin_keeps ? keep_index : *other;
-        Remembered& target = memory[into];
-        const Remembered& source = memory[from];
-        const int total = target.count + source.count;
-        target.point_m = (target.count * target.point_m + source.count * source.point_m) / total;
-        target.count = std::min(total, params_.memory_average_cap);
-        target.seen_s = std::max(target.seen_s, source.seen_s);
-        target.viewpoint_m = memory[keep_index].viewpoint_m;
-        target.normal = memory[keep_index].normal;
-        survivor_scratch_[from] = into;
+    for_each_cell_around(memory[a].point_m, cells_per_m, reach_cells, [&](std::int64_t key) {
+      const std::optional<std::size_t> other = find(key);
+      if (!other || standing(*other) != *other || *other == standing(a)) return;
+      const std::size_t keep_index = standing(a);
+      const Remembered& twin = memory[*other];
+      const Remembered& kept = memory[keep_index];
+      const Vec2 offset = twin.point_m - kept.point_m;
+      if (std::abs(kept.normal.dot(offset)) > normal_reach_m ||
+          std::abs(cross(kept.normal, offset)) > tangent_reach_m) {
+        return;
       }
-    }
+      // The lighter joins the heavier, each weighted by its count; the merged point was seen
+      // now, from where this scan saw it.
+      const bool twin_keeps = twin.count > kept.count;
+      const std::size_t into = twin_keeps ? *other : keep_index;
+      const std::size_t from = twin_keeps ? keep_index : *other;
+      Remembered& target = memory[into];
+      const Remembered& source = memory[from];
+      const int total = target.count + source.count;
+      target.point_m = (target.count * target.point_m + source.count * source.point_m) / total;
+      target.count = std::min(total, params_.memory_average_cap);
+      target.seen_s = std::max(target.seen_s, source.seen_s);
+      target.viewpoint_m = memory[keep_index].viewpoint_m;
+      target.normal = memory[keep_index].normal;
+      survivor_scratch_[from] = into;
+    });
   }
   for (std::size_t& k : placed) k = standing(k);
   // Drop the merged items, keeping the order of the rest.
@@ -896,23 +903,19 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     // bound plus half a cell across it and a cell along it), if there is one. A cell's mean then
     // averages the returns of its stretch whatever their noise.
     const auto refile = [&](const Remembered& fresh, const auto& held_in) {
-      const std::int64_t i0 = geometry::lattice_index(fresh.point_m.x(), cells_per_m);
-      const std::int64_t j0 = geometry::lattice_index(fresh.point_m.y(), cells_per_m);
       double nearest_tangent_m = cell;
       std::optional<double> across_m;  // the nearest mean's offset along the normal
-      for (int di = -reach_cells; di <= reach_cells; ++di) {
-        for (int dj = -reach_cells; dj <= reach_cells; ++dj) {
-          const Remembered* held = held_in(cell_key(i0 + di, j0 + dj));
-          if (held == nullptr) continue;
-          const Vec2 offset = held->point_m - fresh.point_m;
-          const double normal_m = fresh.normal.dot(offset);
-          const double tangent_m = std::abs(cross(fresh.normal, offset));
-          if (std::abs(normal_m) <= normal_reach_m && tangent_m <= nearest_tangent_m) {
-            nearest_tangent_m = tangent_m;
-            across_m = normal_m;
-          }
+      for_each_cell_around(fresh.point_m, cells_per_m, reach_cells, [&](std::int64_t key) {
+        const Remembered* held = held_in(key);
+        if (held == nullptr) return;
+        const Vec2 offset = held->point_m - fresh.point_m;
+        const double normal_m = fresh.normal.dot(offset);
+        const double tangent_m = std::abs(cross(fresh.normal, offset));
+        if (std::abs(normal_m) <= normal_reach_m && tangent_m <= nearest_tangent_m) {
+          nearest_tangent_m = tangent_m;
+          across_m = normal_m;
         }
-      }
+      });
       return across_m ? cell_of(fresh.point_m + *across_m * fresh.normal, cells_per_m) : fresh.cell;
     };
     merge_by_cell(
