@@ -22,6 +22,7 @@ constexpr int kClfSlack = 4;
 constexpr int kSpeedRows = kSpeedFaces;     // octagon inscribed in ‖u‖ ≤ v_max
 constexpr double kEdgeBandM = 0.3;          // a concave obstacle's edges this much farther get rows
 constexpr double kBeaconMatchM = 0.05;      // a sensed teammate is the beacon this close to it
+constexpr double kPairShare = 0.5;          // a robot's share of a pair row (the half-gain rule)
 constexpr double kContactOverMargin = 1e4;  // a contact slack's weight over its margin slack's
 constexpr double kFallbackHardTolerance = 1e-12;  // round-off of the fallback's row tests
 constexpr double kToleranceTimeConstantS = 0.5;   // ε approaches its target no faster than this
@@ -542,7 +543,8 @@ double fallback_contact_weight(FallbackPriority priority) {
 }
 
 double ComposedController::contact_cap(const RowInfo& info) const {
-  return info.gate * (info.rate_gain_per_s * info.contact_margin + info.yield_rate);
+  const double rate_gain = info.yields ? kPairShare * params_.robot_gain : info.rate_gain_per_s;
+  return info.gate * (rate_gain * info.contact_margin + info.yield_rate);
 }
 
 FallbackPriority ComposedController::fallback_priority(const RowInfo& info, double rhs) const {
@@ -814,9 +816,10 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   select_robot_rows(in, dt);
   for (const std::size_t k : robot_rows_) {
     const Vec2& other = in.sensed_robots_m[k];
-    double share = 0.5;
+    double share = kPairShare;
     double gain = params_.robot_gain;
     double yield_rate = 0.0;
+    bool yielding_to_it = false;
     barrier::BarrierValue value = barrier::pair_barrier(position_, other, d_min);
     if (const control::Beacon* beacon = beacons_matter ? beacon_of(in, other) : nullptr) {
       if (beacon->escaping && (!escaping() || beacon->escape_clearance_m < escape_clearance_m_)) {
@@ -827,6 +830,7 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
         gain = 0.0;
         yield_rate = -value.dh_dt;
         yielding = true;
+        yielding_to_it = true;
       } else if (escaping() && beacon->yielding && !beacon->escaping) {
         share = 1.0;
       }
@@ -839,6 +843,7 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
     p.info.h = p.value.h;
     p.info.contact_margin = std::max(0.0, d_min * d_min - 4.0 * radius * radius);
     p.info.yield_rate = yield_rate;
+    p.info.yields = yielding_to_it;
     context_.robot_clearance_m =
         std::min(context_.robot_clearance_m, (position_ - other).norm() - d_min);
     safety_.push_back(p);

@@ -545,6 +545,11 @@ void Simulation::State::sense_and_control_robot(std::size_t i, std::size_t worke
     samples[i].halted = true;
     return;
   }
+  sensed_robots[i].clear();
+  point_grid.within(points[i], spec.sensing_range_m, work.near);
+  for (const std::size_t j : work.near) {
+    if (j != i) sensed_robots[i].push_back(points[j]);
+  }
   std::size_t perceived_count = 0;
   const auto perception_start = std::chrono::steady_clock::now();
   scan_points[i].clear();
@@ -570,6 +575,13 @@ void Simulation::State::sense_and_control_robot(std::size_t i, std::size_t worke
     }
     for (const control::Beacon& b : net.beacons(static_cast<int>(i))) {
       work.teammates.push_back({b.position_at(t), steered.robot_radius_m});
+    }
+    // Teammates known as teammates (beacons on) include those sensed beyond earshot: between
+    // R_c and the sensing range, or whose beacon was lost.
+    if (spec.network.beacons) {
+      for (const Vec2& other : sensed_robots[i]) {
+        work.teammates.push_back({other, steered.robot_radius_m});
+      }
     }
     trackers[i].update(work.scan, work.teammates, t);
     for (const perception::EstimatedObstacle& e : trackers[i].estimates()) {
@@ -597,11 +609,6 @@ void Simulation::State::sense_and_control_robot(std::size_t i, std::size_t worke
       score_estimate(e, shapes, obstacle_velocities, work.other_robots, work.other_velocities,
                      work.max_outline_error_m, work.max_velocity_error_mps);
     }
-  }
-  sensed_robots[i].clear();
-  point_grid.within(points[i], spec.sensing_range_m, work.near);
-  for (const std::size_t j : work.near) {
-    if (j != i) sensed_robots[i].push_back(points[j]);
   }
   control::AgentInput in;
   in.robot = static_cast<int>(i);

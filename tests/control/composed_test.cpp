@@ -710,6 +710,49 @@ TEST(Composed, OfTwoEscapingTeammatesTheNearerToItsMoverHasTheRightOfWay) {
   EXPECT_EQ(gain_first, 1.0);  // half of γ_col: the teammate yields but escapes too
 }
 
+// Robot 0 escapes a block sliding north at 0.1 m/s (its top 0.15 m south) with three teammates
+// 0.2 m west, east and north, each escaping a greater threat: robot 0 yields to all three, and
+// with share 0 it could not move but south, into the block. Its fallback gives up the yields, last
+// of all, down to its half share of each pair's barrier at contact, and flees north.
+TEST(Composed, AFallbackGivesUpAYieldRatherThanStayInItsOwnMoversWay) {
+  ComposedController c(0, pair_team());
+  const std::vector<ObstacleEstimate> obstacles{ObstacleEstimate{
+      geometry::Polygon({{-0.2, -0.35}, {0.2, -0.35}, {0.2, -0.15}, {-0.2, -0.15}}),
+      Vec2(0.0, 0.1)}};
+  const std::vector<NeighborMessage> inbox{message_from_1(0.0)};
+  const std::vector<Vec2> sensed{Vec2(-0.2, 0.0), Vec2(0.2, 0.0), Vec2(0.0, 0.2)};
+  std::vector<Beacon> beacons;
+  for (const Vec2& at : sensed) beacons.push_back({1, 0.0, at, Vec2::Zero(), true, false, -1.0});
+  AgentInput in;
+  in.obstacles = obstacles;
+  in.inbox = inbox;
+  in.sensed_robots_m = sensed;
+  in.beacons = beacons;
+  AgentOutput out;
+  (void)c.step(in, out);  // learns that it escapes
+  ASSERT_TRUE(out.outbox.escaping);
+  in.time_s = 0.1;
+  out = AgentOutput{};
+  ASSERT_EQ(c.step(in, out), StepStatus::SafeFallback);
+  EXPECT_TRUE(out.outbox.yielding);
+  // Away from the block, as fast as its half share toward the north teammate allows:
+  // 0.4·u_y ≤ ½γ(0.15² − 0.1²), u_y ≤ 0.031 m/s (with the yields hard it could not move north).
+  EXPECT_GT(out.command_mps.y(), 0.02);
+  int yield_rows = 0;
+  for (std::size_t r = 0; r < c.row_info().size(); ++r) {
+    const RowInfo& info = c.row_info()[r];
+    if (!info.robot) continue;
+    ASSERT_TRUE(info.yields);
+    ++yield_rows;
+    const auto row = static_cast<Eigen::Index>(r);
+    EXPECT_EQ(c.fallback_priority(info, c.rhs()[row]), FallbackPriority::Teammate);
+    // Never past the half-share barrier at contact: ∇h·u ≥ −½γ(d_min² − (2r)²).
+    EXPECT_GE(c.rows().row(row).head<2>().dot(out.command_mps),
+              c.rhs()[row] - c.contact_cap(info) - 1e-9);
+  }
+  EXPECT_EQ(yield_rows, 3);
+}
+
 // Robot 0 bound east for (2, 0); teammate 1, heard only by its beacon, 0.3 m ahead.
 AgentOutput step_with_teammate_ahead(const Vec2& teammate_velocity_mps,
                                      const ComposedParams& params = {}) {

@@ -9,6 +9,7 @@
 
 #include "safeform/control/registry.hpp"
 #include "safeform/core/error.hpp"
+#include "safeform/geometry/signed_distance.hpp"
 #include "safeform/metrics/metrics.hpp"
 
 namespace safeform::sim {
@@ -335,6 +336,39 @@ TEST(Simulation, BeaconsRemoveEveryHeardTeammateFromTheScan) {
   const RunRecord without = run_simulation(spec, by_name("composed"));
   EXPECT_GT(traced_obstacle_rows(without), 0);
   EXPECT_EQ(without.beacons_sent, 0);
+}
+
+// Robot 2 stands 1.24 m from robot 0: beyond R_c (1 m), so unheard, but within the sensing range
+// (1.5 m). With beacons on it is a teammate to robot 0's tracker and leaves no estimate; in the
+// paper's setting it is seen as an obstacle.
+TEST(Simulation, ASensedTeammateBeyondEarshotIsNoObstacle) {
+  SimulationSpec spec = three_in_a_row();
+  spec.team.formation_offsets_m[2] = Vec2(0.0, 1.2);
+  spec.starts[2].position_m = spec.team.formation_offsets_m[2];
+  spec.team.goal_m = Vec2(-0.1, 0.4);
+  ASSERT_GT((spec.starts[2].position_m - spec.starts[0].position_m).norm(),
+            spec.team.communication_range_m);
+  ASSERT_LT((spec.starts[2].position_m - spec.starts[0].position_m).norm(), spec.sensing_range_m);
+  const auto estimates_at_robot_2 = [](const SimulationSpec& run) {
+    int near = 0;
+    int sensed = 0;
+    Simulation simulation(run, by_name("composed"));
+    simulation.set_observer([&](const RobotStepView& view) {
+      if (view.robot != 0) return;
+      const Vec2 robot2 = view.input->sensed_robots_m.back();
+      sensed += view.input->sensed_robots_m.size() == 2 ? 1 : 0;
+      for (const control::ObstacleEstimate& e : view.input->obstacles) {
+        near += geometry::signed_distance(e.polygon, robot2).distance_m < 0.1 ? 1 : 0;
+      }
+    });
+    while (simulation.step()) {
+    }
+    EXPECT_EQ(sensed, run.steps);  // robot 0 senses both teammates every step
+    return near;
+  };
+  EXPECT_EQ(estimates_at_robot_2(spec), 0);
+  spec.network.beacons = false;
+  EXPECT_GT(estimates_at_robot_2(spec), 0);
 }
 
 TEST(Simulation, AHaltedRobotStandsStillAndFallsSilent) {

@@ -164,8 +164,12 @@ struct RowInfo {
   /// so it gives up the safety margin but never approaches contact faster than the CBF allows.
   double contact_margin = 0.0;
   /// Teammate rows of a robot that yields: the escaper's closing rate it backs off at (the row's
-  /// right-hand side). A fallback may give that up, but never lets the robot close in.
+  /// right-hand side).
   double yield_rate = 0.0;
+  /// Teammate rows of a robot that yields (share 0 of the pair). A fallback may give up the yield,
+  /// last of all, down to the robot's half share of the pair's barrier at contact: a robot that
+  /// yields while it flees a mover of its own is not held in that mover's way.
+  bool yields = false;
 };
 
 /// What an infeasible step's fallback relaxes, most protected first (docs/composed.md).
@@ -205,7 +209,8 @@ class ComposedController final : public Controller {
   /// The priority a row of the last step (its info and right-hand side) has in a fallback.
   [[nodiscard]] FallbackPriority fallback_priority(const RowInfo& info, double rhs) const;
   /// How far a fallback may relax a row before it reaches the row's barrier at contact, in the
-  /// row's right-hand-side units: gate·share·γ·contact_margin.
+  /// row's right-hand-side units: gate·share·γ·contact_margin (for a yielding row, its yield rate
+  /// plus gate·½γ·contact_margin).
   [[nodiscard]] double contact_cap(const RowInfo& info) const;
   /// The QP rows of the last step (A of A x ≥ b, x = (u, δ₂, δ₃, δ_clf)).
   [[nodiscard]] Eigen::Ref<const qp::RowMatrix> rows() const { return rows_.topRows(row_count_); }
