@@ -670,31 +670,44 @@ TEST(Composed, YieldsToAnEscapingTeammateBacksOffAsItClosesAndTakesTheWholeShare
   EXPECT_NEAR(pair_rhs(), 0.5 * -2.0 * h, 1e-12);  // half each again
 }
 
+/// Two steps of robot 0 escaping a block that slides north at 0.1 m/s, its top 0.15 m south of
+/// the robot, with teammates sensed at `sensed` and their `beacons` (the first step learns that
+/// it escapes).
+struct BlockEscape {
+  AgentOutput first;
+  AgentOutput second;
+  StepStatus second_status = StepStatus::Ok;
+};
+BlockEscape escape_a_block_sliding_north(ComposedController& c, const std::vector<Vec2>& sensed,
+                                         const std::vector<Beacon>& beacons) {
+  const std::vector<ObstacleEstimate> obstacles{ObstacleEstimate{
+      geometry::Polygon({{-0.2, -0.35}, {0.2, -0.35}, {0.2, -0.15}, {-0.2, -0.15}}),
+      Vec2(0.0, 0.1)}};
+  const std::vector<NeighborMessage> inbox{message_from_1(0.0)};
+  AgentInput in;
+  in.obstacles = obstacles;
+  in.inbox = inbox;
+  in.sensed_robots_m = sensed;
+  in.beacons = beacons;
+  BlockEscape escape;
+  (void)c.step(in, escape.first);
+  in.time_s = 0.1;
+  escape.second_status = c.step(in, escape.second);
+  return escape;
+}
+
 TEST(Composed, OfTwoEscapingTeammatesTheNearerToItsMoverHasTheRightOfWay) {
   // Robot 0 escapes a block sliding north at 0.1 m/s whose top is 0.15 m south of it (barrier
   // 0.15 − 0.13 − sweep < 0); its teammate 0.2 m east escapes too, with a smaller or a larger
   // escape clearance.
   const auto run = [](double teammate_clearance_m) {
     ComposedController c(0, pair_team());
-    const std::vector<ObstacleEstimate> obstacles{ObstacleEstimate{
-        geometry::Polygon({{-0.2, -0.35}, {0.2, -0.35}, {0.2, -0.15}, {-0.2, -0.15}}),
-        Vec2(0.0, 0.1)}};
-    const std::vector<NeighborMessage> inbox{message_from_1(0.0)};
-    const std::vector<Vec2> sensed{Vec2(0.2, 0.0)};
-    const std::vector<Beacon> beacons{
-        {1, 0.0, Vec2(0.2, 0.0), Vec2::Zero(), true, true, teammate_clearance_m}};
-    AgentInput in;
-    in.obstacles = obstacles;
-    in.inbox = inbox;
-    in.sensed_robots_m = sensed;
-    in.beacons = beacons;
-    AgentOutput out;
-    (void)c.step(in, out);  // learns that it escapes
-    EXPECT_TRUE(out.outbox.escaping);
-    EXPECT_LT(out.outbox.escape_clearance_m, 0.0);
-    in.time_s = 0.1;
-    out = AgentOutput{};
-    (void)c.step(in, out);
+    const BlockEscape escape = escape_a_block_sliding_north(
+        c, {Vec2(0.2, 0.0)},
+        {{1, 0.0, Vec2(0.2, 0.0), Vec2::Zero(), true, true, teammate_clearance_m}});
+    EXPECT_TRUE(escape.first.outbox.escaping);
+    EXPECT_LT(escape.first.outbox.escape_clearance_m, 0.0);
+    const AgentOutput& out = escape.second;
     for (std::size_t r = 0; r < c.row_info().size(); ++r) {
       if (c.row_info()[r].robot) {
         return std::pair{out.outbox.yielding, c.row_info()[r].rate_gain_per_s};
@@ -716,24 +729,13 @@ TEST(Composed, OfTwoEscapingTeammatesTheNearerToItsMoverHasTheRightOfWay) {
 // of all, down to its half share of each pair's barrier at contact, and flees north.
 TEST(Composed, AFallbackGivesUpAYieldRatherThanStayInItsOwnMoversWay) {
   ComposedController c(0, pair_team());
-  const std::vector<ObstacleEstimate> obstacles{ObstacleEstimate{
-      geometry::Polygon({{-0.2, -0.35}, {0.2, -0.35}, {0.2, -0.15}, {-0.2, -0.15}}),
-      Vec2(0.0, 0.1)}};
-  const std::vector<NeighborMessage> inbox{message_from_1(0.0)};
   const std::vector<Vec2> sensed{Vec2(-0.2, 0.0), Vec2(0.2, 0.0), Vec2(0.0, 0.2)};
   std::vector<Beacon> beacons;
   for (const Vec2& at : sensed) beacons.push_back({1, 0.0, at, Vec2::Zero(), true, false, -1.0});
-  AgentInput in;
-  in.obstacles = obstacles;
-  in.inbox = inbox;
-  in.sensed_robots_m = sensed;
-  in.beacons = beacons;
-  AgentOutput out;
-  (void)c.step(in, out);  // learns that it escapes
-  ASSERT_TRUE(out.outbox.escaping);
-  in.time_s = 0.1;
-  out = AgentOutput{};
-  ASSERT_EQ(c.step(in, out), StepStatus::SafeFallback);
+  const BlockEscape escape = escape_a_block_sliding_north(c, sensed, beacons);
+  ASSERT_TRUE(escape.first.outbox.escaping);
+  ASSERT_EQ(escape.second_status, StepStatus::SafeFallback);
+  const AgentOutput& out = escape.second;
   EXPECT_TRUE(out.outbox.yielding);
   // Away from the block, as fast as its half share toward the north teammate allows:
   // 0.4·u_y ≤ ½γ(0.15² − 0.1²), u_y ≤ 0.031 m/s (with the yields hard it could not move north).
