@@ -77,13 +77,13 @@ void bm_clusters_and_pieces(benchmark::State& state) {
   perception::Scan scan;
   lidar.scan(scene.pose, scene.polygons, scene.robots, rng, scan);
   const perception::ClusterParams params;
+  const double noise_m = perception::LidarParams{}.range_noise_m;
   for (auto _ : state) {
     std::size_t pieces = 0;
     for (const perception::Cluster& cluster :
-         perception::cluster_scan(scan, scene.robots, params)) {
-      pieces += perception::cluster_pieces(cluster, scan.sensor_pose.position_m,
-                                           perception::LidarParams{}.range_noise_m, params)
-                    .size();
+         perception::cluster_scan(scan, scene.robots, noise_m, params)) {
+      pieces +=
+          perception::cluster_pieces(cluster, scan.sensor_pose.position_m, noise_m, params).size();
     }
     benchmark::DoNotOptimize(pieces);
   }

@@ -684,6 +684,16 @@ void ComposedController::select_robot_rows(const AgentInput& in, double dt) {
   std::sort(robot_rows_.begin(), robot_rows_.end());  // rows in the sensed order, as uncapped
 }
 
+bool ComposedController::obstacle_within_detour_reach(const AgentInput& in) const {
+  const double cap = std::min(params_.nominal_speed_mps, team_.max_speed_mps);
+  return std::any_of(safety_.begin(), safety_.end(), [&](const Primitive& p) {
+    if (p.info.robot) return false;
+    const double speed_mps =
+        in.obstacles[static_cast<std::size_t>(p.info.index)].velocity_mps.norm();
+    return p.info.h <= params_.detour_time_s * (cap + speed_mps);
+  });
+}
+
 Vec2 ComposedController::detour_heading(const AgentInput& in) {
   // A waypoint round the blockage on the freer side: of kDetourHeadings directions, prefer one the
   // safety rows allow at the nominal speed, then the one whose probe point (kDetourProbeM ahead)
@@ -905,7 +915,15 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   // The tree picks the mode, the levels, the tolerance schedule and adds the CLF.
   (void)tree_.tick_once();
   const ModeDecision& decision = context_.decision;
-  if (decision.detour_allowed && !detour_active_) {
+  // A formation member held by teammates alone, with no obstacle a detour could meet, does not
+  // detour: its formation rows and the CLF sort the team out, and a detour would only take it from
+  // its slot and drag its neighbours after it (docs/composed.md, "Deadlock").
+  const auto held_by_teammates_only = [&] {
+    const Primitive* nearest = most_constraining();
+    return nearest != nullptr && nearest->info.robot && !links_.empty() &&
+           !obstacle_within_detour_reach(in);
+  };
+  if (decision.detour_allowed && !detour_active_ && !held_by_teammates_only()) {
     // Blocked by a moving obstacle: follow its tangent on the side the goal leans to (it clears
     // itself, and its sweep changes side as it turns). Blocked by anything still: a waypoint on
     // the freer side.

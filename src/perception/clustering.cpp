@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <optional>
 
 #include "safeform/core/error.hpp"
@@ -14,6 +15,13 @@ namespace {
 /// A cluster's end whose range, extrapolated one beam on, comes this close to the sensor's range
 /// may continue out of range (range noise) [m].
 constexpr double kRangeLimitBandM = 0.03;
+
+/// Missing returns past a cluster's end after which the same surface resuming shows them to be
+/// dropouts (a run of 5 dropouts at a 5 % rate is a 3e-7 event).
+constexpr int kResumeBeams = 4;
+
+/// A cluster end's range growth a beam is the mean over this many beams toward its end.
+constexpr std::size_t kGrowthBeams = 3;
 
 /// Distance from p to the line through a and b (to a when a == b).
 double distance_to_chord(const Vec2& p, const Vec2& a, const Vec2& b) {
@@ -106,7 +114,7 @@ void ClusterParams::validate() const {
 }
 
 std::vector<Cluster> cluster_scan(const Scan& scan, std::span<const geometry::Disc> teammates,
-                                  const ClusterParams& params) {
+                                  double range_noise_m, const ClusterParams& params) {
   const std::size_t beams = scan.ranges_m.size();
   // Which beams carry a usable (non-teammate) return.
   std::vector<char> usable(beams, 0);
@@ -118,13 +126,39 @@ std::vector<Cluster> cluster_scan(const Scan& scan, std::span<const geometry::Di
       return (p - d.center_m).squaredNorm() <= reach * reach;
     });
   }
-  const bool full_circle = std::abs(static_cast<double>(beams) * scan.angle_step_rad -
-                                    2.0 * 3.14159265358979323846) < 1e-9;
-  // Start right after a break so that a cluster wrapping past the last beam stays whole.
+  const bool full_circle = scan.full_circle();
+  // Whether a return at range r starts a new cluster after one at last_range with `gap` unusable
+  // beams between them.
+  const auto jumps = [&](double r, double last_range, std::ptrdiff_t gap) {
+    const auto skipped = static_cast<double>(gap + 1);
+    const double allowed = params.jump_m + params.jump_spacings * skipped *
+                                               std::max(r, last_range) * scan.angle_step_rad;
+    return std::abs(r - last_range) > allowed;
+  };
+  const auto breaks = [&](double r, double last_range, int gap) {
+    return gap > params.max_gap_beams || jumps(r, last_range, gap);
+  };
+  // A full ring starts at a break, so that no cluster is cut where the ring is joined: after a gap
+  // too wide to bridge or at a range jump, not at a dropout inside a face. (A ring without a
+  // break is one cluster, from beam 0.)
   std::size_t start = 0;
-  if (full_circle) {  // (a full ring of returns starts anywhere)
-    const auto empty = std::find(usable.begin(), usable.end(), 0);
-    if (empty != usable.end()) start = static_cast<std::size_t>(empty - usable.begin());
+  if (full_circle) {
+    std::optional<std::size_t> previous;  // the last usable beam before beam 0, if any
+    for (std::size_t k = beams; k-- > 0;) {
+      if (usable[k]) {
+        previous = k;
+        break;
+      }
+    }
+    for (std::size_t k = 0; previous && k < beams; ++k) {
+      if (!usable[k]) continue;
+      const auto gap = static_cast<int>((k + beams - *previous - 1) % beams);
+      if (breaks(scan.ranges_m[k], scan.ranges_m[*previous], gap)) {
+        start = k;
+        break;
+      }
+      previous = k;
+    }
   }
   std::vector<Cluster> clusters;
   Cluster current;
@@ -143,12 +177,7 @@ std::vector<Cluster> cluster_scan(const Scan& scan, std::span<const geometry::Di
       continue;
     }
     const double r = scan.ranges_m[k];
-    if (!current.beams.empty()) {
-      const auto skipped = static_cast<double>(gap + 1);
-      const double allowed = params.jump_m + params.jump_spacings * skipped *
-                                                 std::max(r, last_range) * scan.angle_step_rad;
-      if (std::abs(r - last_range) > allowed) close();
-    }
+    if (!current.beams.empty() && breaks(r, last_range, gap)) close();
     if (!current.beams.empty()) current.missing_beams += gap;
     gap = 0;
     current.beams.push_back(k);
@@ -157,25 +186,49 @@ std::vector<Cluster> cluster_scan(const Scan& scan, std::span<const geometry::Di
     last_range = r;
   }
   if (!current.beams.empty()) close();
-  // Whether the end beam `end` of a cluster, continued by `step` (±1) and preceded by `inner`,
-  // is a silhouette. Continued at the rate its range grows toward the end, the surface may leave
-  // the sensor's range at the next beam.
-  const auto silhouette = [&](std::size_t end, std::size_t inner, int step) {
+  // Whether a cluster's first (or last) return is a silhouette. Its range grows toward the end
+  // by `growth` a beam (the mean over its last kGrowthBeams): continued at that rate, the surface
+  // may leave the sensor's range at the next beam, or go on to the next return, farther but
+  // within twice that growth and the noise bound of a range step (a face met at a grazing angle,
+  // cut at a range jump). Where the same surface resumes past a few missing returns, they were
+  // dropouts. In each case the end is no silhouette.
+  const auto count = static_cast<std::ptrdiff_t>(beams);
+  const auto beam_after = [&](std::size_t end,
+                              std::ptrdiff_t offset) -> std::optional<std::size_t> {
+    const std::ptrdiff_t k = static_cast<std::ptrdiff_t>(end) + offset;
+    if (!full_circle && (k < 0 || k >= count)) return std::nullopt;  // the field of view's edge
+    return static_cast<std::size_t>(((k % count) + count) % count);
+  };
+  const double step_noise_m = std::numbers::sqrt2 * params.noise_sigmas * range_noise_m;
+  const auto silhouette = [&](const Cluster& c, bool first) {
+    const std::size_t n = c.beams.size();
+    const std::size_t end = first ? c.beams.front() : c.beams.back();
+    const std::ptrdiff_t step = first ? -1 : +1;
+    const std::size_t back = std::min<std::size_t>(kGrowthBeams, n - 1);
+    const std::size_t inner = first ? c.beams[back] : c.beams[n - 1 - back];
     const double r = scan.ranges_m[end];
-    const double growth = std::max(0.0, r - scan.ranges_m[inner]);
+    const double growth =
+        back == 0 ? 0.0 : std::max(0.0, (r - scan.ranges_m[inner]) / static_cast<double>(back));
     if (r + growth + kRangeLimitBandM > scan.max_range_m) return false;
-    const auto next = static_cast<std::ptrdiff_t>(end) + step;
-    const auto count = static_cast<std::ptrdiff_t>(beams);
-    if (!full_circle && (next < 0 || next >= count)) return false;  // the field of view's edge
-    const auto k = static_cast<std::size_t>((next + count) % count);
-    if (!scan.hit(k)) return true;
-    return usable[k] && scan.ranges_m[k] > r;  // a teammate or a nearer return occludes it
+    const std::optional<std::size_t> next = beam_after(end, step);
+    if (!next) return false;
+    if (scan.hit(*next)) {
+      if (!usable[*next]) return false;  // a teammate occludes it
+      const double beyond = scan.ranges_m[*next];
+      return beyond > r && beyond - r > 2.0 * growth + step_noise_m;  // (nearer: it occludes)
+    }
+    for (std::ptrdiff_t missing = 1; missing <= kResumeBeams; ++missing) {
+      const std::optional<std::size_t> k = beam_after(end, step * (missing + 1));
+      if (!k) return true;
+      if (!scan.hit(*k)) continue;
+      const double beyond = scan.ranges_m[*k];
+      return usable[*k] && jumps(beyond, r, missing) && beyond > r;
+    }
+    return true;
   };
   for (Cluster& c : clusters) {
-    const std::size_t n = c.beams.size();
-    c.first_is_silhouette =
-        silhouette(c.beams.front(), c.beams[std::min<std::size_t>(1, n - 1)], -1);
-    c.last_is_silhouette = silhouette(c.beams.back(), c.beams[n >= 2 ? n - 2 : 0], +1);
+    c.first_is_silhouette = silhouette(c, true);
+    c.last_is_silhouette = silhouette(c, false);
   }
   return clusters;
 }

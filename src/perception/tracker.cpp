@@ -47,6 +47,10 @@ constexpr double kMinMatchedFraction = 0.3;
 /// as much as the best-constrained direction.
 constexpr double kMinRelativeSupport = 0.1;
 
+/// A silhouette end's footprint along its surface is taken to span at most r·Δθ/kMinFootprintSine
+/// (a surface met within 3° of its beam).
+constexpr double kMinFootprintSine = 0.05;
+
 /// Key of the cell (i, j) of a grid: sorting keys orders cells by i, then j, so the cells (i, j..k)
 /// have consecutive keys. Indices are clamped to ±2³⁰ (cells beyond are merged).
 std::int64_t cell_key(std::int64_t i, std::int64_t j) {
@@ -125,6 +129,39 @@ void keep_newest_in_cell(std::vector<Item>& items, std::span<const Item> fresh,
   merge_by_cell(
       items, fresh, table, [](Item& held, const Item& item) { held = item; },
       [](const Item& item, const auto& /*held*/) { return item.cell; });
+}
+
+/// Sorts a track's clusters (indices into `clusters`) in scan order round the sensor. On a full
+/// ring, which has no first beam, they start after the widest gap between them, so that the first
+/// and the last are the track's outer ends in view.
+void order_round_sensor(std::vector<std::size_t>& of, const std::vector<Cluster>& clusters,
+                        const Scan& scan) {
+  if (of.size() < 2) return;
+  std::sort(of.begin(), of.end(), [&](std::size_t a, std::size_t b) {
+    return clusters[a].beams.front() < clusters[b].beams.front();
+  });
+  if (!scan.full_circle()) return;
+  const std::size_t beams = scan.ranges_m.size();
+  std::size_t first = 0;
+  std::size_t widest = 0;
+  for (std::size_t i = 0; i < of.size(); ++i) {
+    const std::size_t next = (i + 1) % of.size();
+    const std::size_t gap =
+        (clusters[of[next]].beams.front() + beams - clusters[of[i]].beams.back()) % beams;
+    if (gap > widest) {
+      widest = gap;
+      first = next;
+    }
+  }
+  std::rotate(of.begin(), of.begin() + static_cast<std::ptrdiff_t>(first), of.end());
+}
+
+/// The covariance with its variances raised to at least `floor_m2` in every direction.
+Eigen::Matrix2d at_least(const Eigen::Matrix2d& covariance_m2, double floor_m2) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> principal;
+  principal.computeDirect(covariance_m2);
+  const Eigen::Vector2d variances = principal.eigenvalues().cwiseMax(floor_m2);
+  return principal.eigenvectors() * variances.asDiagonal() * principal.eigenvectors().transpose();
 }
 
 /// Mean of the returns: where a track is looked for in the next scan.
@@ -219,6 +256,24 @@ void ObstacleTracker::compute_surfels(const std::vector<Vec2>& points, double ti
   }
 }
 
+Eigen::Matrix2d ObstacleTracker::end_covariance(const Cluster& cluster, bool first,
+                                                const Scan& scan) const {
+  const std::size_t n = cluster.points_m.size();
+  const std::size_t k = first ? cluster.beams.front() : cluster.beams.back();
+  const Vec2& beam = scan.direction(k);
+  Eigen::Matrix2d covariance = range_noise_m_ * range_noise_m_ * beam * beam.transpose();
+  if (n < 2) return covariance;
+  const Vec2& end = first ? cluster.points_m.front() : cluster.points_m.back();
+  const Vec2& inner = first ? cluster.points_m[1] : cluster.points_m[n - 2];
+  const Vec2 along = end - inner;
+  if (along.norm() < 1e-12) return covariance;
+  const Vec2 tangent = along.normalized();
+  // One beam spacing at the end's range spans r·Δθ/sin α of a surface met at an angle α.
+  const double sine = std::max(std::abs(cross(beam, tangent)), kMinFootprintSine);
+  const double footprint_m = scan.ranges_m[k] * scan.angle_step_rad / sine;
+  return covariance + footprint_m * footprint_m / 12.0 * tangent * tangent.transpose();
+}
+
 void ObstacleTracker::predict(TrackState& state, double dt_s) const {
   Matrix6d f = Matrix6d::Identity();
   const Eigen::Matrix2d i2 = Eigen::Matrix2d::Identity();
@@ -242,7 +297,7 @@ void ObstacleTracker::predict(TrackState& state, double dt_s) const {
 
 ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
                                                        const std::vector<Vec2>& points,
-                                                       const std::optional<Vec2>& shift_m,
+                                                       const std::optional<Shift>& shift,
                                                        double dt_s) {
   const Vec2 predicted = state.state.head<2>();
   // Each matched return measures the normal offset with the noise of two returns (the scan's and
@@ -378,22 +433,22 @@ ObstacleTracker::Registration ObstacleTracker::correct(TrackState& state,
   // viewpoint: a face without visible ends cannot show its motion along itself, so a registered
   // surface is taken to be at rest along its weak directions, and a cluster too small to
   // register keeps its prediction.
+  // With C the shift's information and R the registration's, the weight is C(C + R)⁻¹C: C where
+  // the registration measures nothing, c²/(c + λ) along a principal direction of both.
   const Vec2 predicted_shift = dt_s * (h.bottomRows<2>() * state.state);
   const bool shift_measures =
-      shift_m && (*shift_m - predicted_shift).norm() <= params_.centroid_gate_m;
-  if (dt_s > 0.0 && (shift_measures || (registrable && !shift_m))) {
-    const double c = 1.0 / (params_.centroid_sigma_m * params_.centroid_sigma_m);
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> principal;
-    principal.computeDirect(registration_information);
-    Eigen::Matrix2d shift_weight = Eigen::Matrix2d::Zero();  // on the shift [1/m²]
-    for (int k = 0; k < 2; ++k) {
-      const Vec2 e = principal.eigenvectors().col(k);
-      const double lambda = std::max(0.0, principal.eigenvalues()[k]);
-      shift_weight += c * c / (c + lambda) * e * e.transpose();
-    }
+      shift && (shift->shift_m - predicted_shift).norm() <= params_.centroid_gate_m;
+  if (dt_s > 0.0 && (shift_measures || (registrable && !shift))) {
+    const double floor_m2 = params_.centroid_sigma_m * params_.centroid_sigma_m;
+    const Eigen::Matrix2d shift_information =
+        shift_measures ? Eigen::Matrix2d(shift->covariance_m2.inverse())
+                       : Eigen::Matrix2d(Eigen::Matrix2d::Identity() / floor_m2);
+    const Eigen::Matrix2d shift_weight =  // on the shift [1/m²]
+        shift_information *
+        (shift_information + registration_information).ldlt().solve(shift_information);
     const Eigen::Matrix2d velocity_weight = dt_s * dt_s * shift_weight;  // on the mean velocity
     weight.bottomRightCorner<2, 2>() = velocity_weight;
-    if (shift_measures) weighted.tail<2>() = velocity_weight * (*shift_m / dt_s);
+    if (shift_measures) weighted.tail<2>() = velocity_weight * (shift->shift_m / dt_s);
   }
   // With P the covariance, H the measured quantities and W their information:
   // P⁺ = (P⁻¹ + HᵀWH)⁻¹ = P − PHᵀS⁻¹WHP and x⁺ = x + PHᵀS⁻¹(w − WHx), S = I + WHPHᵀ,
@@ -679,7 +734,7 @@ void ObstacleTracker::split_merged(std::vector<Cluster>& clusters, std::vector<i
 
 void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> teammates,
                              double time_s) {
-  std::vector<Cluster> clusters = cluster_scan(scan, teammates, params_.clusters);
+  std::vector<Cluster> clusters = cluster_scan(scan, teammates, range_noise_m_, params_.clusters);
   // A cluster that several tracks' models explain (obstacles that now touch in view) is split
   // between them.
   predict_model_boxes(time_s);
@@ -759,6 +814,7 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
   for (std::size_t c = 0; c < clusters.size(); ++c) {
     clusters_of[static_cast<std::size_t>(cluster_state[c])].push_back(c);
   }
+  for (std::vector<std::size_t>& of : clusters_of) order_round_sensor(of, clusters, scan);
   std::vector<Vec2> returns;
   for (std::size_t s = 0; s < states_.size(); ++s) {
     if (clusters_of[s].empty()) continue;
@@ -776,9 +832,12 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     const auto registrable = [&](const Cluster& c) {
       return static_cast<int>(c.points_m.size()) >= params_.min_registration_points;
     };
-    const ViewEnds ends{first.points_m.front(), last.points_m.back(),
+    const ViewEnds ends{first.points_m.front(),
+                        last.points_m.back(),
                         first.first_is_silhouette && registrable(first),
-                        last.last_is_silhouette && registrable(last)};
+                        last.last_is_silhouette && registrable(last),
+                        end_covariance(first, true, scan),
+                        end_covariance(last, false, scan)};
     const Vec2 centre = centroid(returns);
     const std::vector<Surfel>& seen = surfels_;
     TrackState& state = states_[s];
@@ -796,21 +855,29 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     // What measures the motion the registration leaves unmeasured: the centroid's shift where one
     // cluster is bounded by silhouette ends on both sides (the whole visible outline moves with
     // the obstacle), else the mean shift of its silhouette ends seen in this scan and the last.
-    std::optional<Vec2> shift;
+    std::optional<Shift> shift;
+    // Its noise is centroid_sigma_m at least; an end's, more where the range noise or the beam's
+    // footprint on the surface (end_covariance) make it so.
+    const double floor_m2 = params_.centroid_sigma_m * params_.centroid_sigma_m;
     if (clusters_of[s].size() == 1 && ends.first_is_silhouette && ends.last_is_silhouette) {
-      shift = centre - t.centroid_m;
+      shift = Shift{centre - t.centroid_m, floor_m2 * Eigen::Matrix2d::Identity()};
     } else {
-      Vec2 sum = Vec2::Zero();
+      Shift sum{Vec2::Zero(), Eigen::Matrix2d::Zero()};
       int count = 0;
       if (ends.first_is_silhouette && state.ends.first_is_silhouette) {
-        sum += ends.first_m - state.ends.first_m;
+        sum.shift_m += ends.first_m - state.ends.first_m;
+        sum.covariance_m2 += ends.first_covariance_m2 + state.ends.first_covariance_m2;
         ++count;
       }
       if (ends.last_is_silhouette && state.ends.last_is_silhouette) {
-        sum += ends.last_m - state.ends.last_m;
+        sum.shift_m += ends.last_m - state.ends.last_m;
+        sum.covariance_m2 += ends.last_covariance_m2 + state.ends.last_covariance_m2;
         ++count;
       }
-      if (count > 0) shift = sum / count;
+      if (count > 0) {
+        const auto n = static_cast<double>(count);
+        shift = Shift{sum.shift_m / n, at_least(sum.covariance_m2 / (n * n), floor_m2)};
+      }
     }
     if (correct(state, returns, shift, dt) != Registration::Mismatch) {
       state.mismatched = false;

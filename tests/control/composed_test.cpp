@@ -791,6 +791,46 @@ TEST(Composed, KeepsRightOfAnOncomingTeammateOnly) {
 
 // One robot, a square block exactly on the line to its goal: the plain CBF-QP stalls against
 // it (u_nom anti-parallel to ∇h), the composed controller detects the stall and goes round.
+/// Robot 0 of pair_team held at the origin for 4 s by a teammate 0.2 m ahead, between it and its
+/// slot goal (2, 0), and, if given, beside a block: the last step's mode and CLF target.
+struct Stalled {
+  std::string mode;
+  Vec2 clf_target_m = Vec2::Zero();
+};
+Stalled stalled_behind_a_teammate(const std::vector<ObstacleEstimate>& obstacles) {
+  ComposedController c(0, pair_team(), ComposedParams{});
+  Step s;
+  s.obstacles = obstacles;
+  s.sensed = {Vec2(0.4, 0.0), Vec2(0.2, 0.0)};
+  for (int k = 0; k <= 40; ++k) {
+    const double t = 0.1 * k;
+    s.inbox = {message_from_1(t)};
+    EXPECT_NE(s.run(c, t), StepStatus::InvalidInput);
+  }
+  StepTrace trace;
+  c.trace(trace);
+  Stalled out{std::string(s.out.mode), Vec2::Zero()};
+  for (const auto& [name, value] : trace.values) {
+    if (name == "clf_target_x_m") out.clf_target_m.x() = value;
+    if (name == "clf_target_y_m") out.clf_target_m.y() = value;
+  }
+  return out;
+}
+
+TEST(Composed, AFormationMemberHeldByTeammatesAloneDoesNotDetour) {
+  // In the open the stall changes the mode, but the robot keeps aiming at its slot: a detour
+  // would only take it from its slot and drag its neighbour after it.
+  const Stalled open = stalled_behind_a_teammate({});
+  EXPECT_EQ(open.mode, "connectivity_separation");
+  EXPECT_LT((open.clf_target_m - pair_team().slot_goal(0)).norm(), 1e-9);
+  // A block within a detour's reach (0.35 m north; a detour covers detour_time_s = 4 s at the
+  // nominal speed): it detours, to a waypoint.
+  const geometry::Polygon block({{-0.2, 0.35}, {0.2, 0.35}, {0.2, 0.6}, {-0.2, 0.6}});
+  const Stalled near = stalled_behind_a_teammate({{block, Vec2::Zero(), Vec2::Zero(), 0.0, 1.0}});
+  EXPECT_EQ(near.mode, "connectivity_separation");
+  EXPECT_GT((near.clf_target_m - pair_team().slot_goal(0)).norm(), 0.5);
+}
+
 sim::SimulationSpec blocked_spec() {
   sim::SimulationSpec spec;
   spec.name = "blocked";

@@ -44,7 +44,7 @@ TEST(Clustering, SeparateObstaclesGiveSeparateClusters) {
       geometry::Polygon({{1.0, 0.3}, {1.3, 0.3}, {1.3, 0.6}, {1.0, 0.6}})};
   const Scan scan = scan_of(boxes, {}, Pose2{Vec2::Zero(), 0.0});
   const ClusterParams params;
-  const std::vector<Cluster> clusters = cluster_scan(scan, {}, params);
+  const std::vector<Cluster> clusters = cluster_scan(scan, {}, 0.0, params);
   ASSERT_EQ(clusters.size(), 2U);
   for (const Cluster& cluster : clusters) {
     EXPECT_EQ(cluster.missing_beams, 0);
@@ -62,7 +62,7 @@ TEST(Clustering, RangeJumpSplitsAWallBehindAPost) {
       geometry::Polygon({{2.0, -1.0}, {2.2, -1.0}, {2.2, 1.0}, {2.0, 1.0}}),
       geometry::Polygon({{1.0, -0.05}, {1.1, -0.05}, {1.1, 0.05}, {1.0, 0.05}})};
   const Scan scan = scan_of(shapes, {}, Pose2{Vec2::Zero(), 0.0});
-  EXPECT_EQ(cluster_scan(scan, {}, ClusterParams{}).size(), 3U);  // wall, post, wall
+  EXPECT_EQ(cluster_scan(scan, {}, 0.0, ClusterParams{}).size(), 3U);  // wall, post, wall
 }
 
 TEST(Clustering, TeammateReturnsAreDroppedOthersStay) {
@@ -70,7 +70,7 @@ TEST(Clustering, TeammateReturnsAreDroppedOthersStay) {
   const std::vector<geometry::Disc> robots{{Vec2(0.8, 0.0), 0.05}, {Vec2(0.8, 0.6), 0.05}};
   const Scan scan = scan_of(std::span(&wall, 1), robots, Pose2{Vec2::Zero(), 0.0});
   const std::vector<geometry::Disc> teammates{robots[0]};  // robots[1] is not a neighbour
-  const std::vector<Cluster> clusters = cluster_scan(scan, teammates, ClusterParams{});
+  const std::vector<Cluster> clusters = cluster_scan(scan, teammates, 0.0, ClusterParams{});
   bool saw_stranger = false;
   for (const Cluster& cluster : clusters) {
     for (const Vec2& p : cluster.points_m) {
@@ -81,6 +81,68 @@ TEST(Clustering, TeammateReturnsAreDroppedOthersStay) {
   EXPECT_TRUE(saw_stranger);
   // The wall is split where the teammate shadows it: wall, stranger, wall pieces remain.
   EXPECT_GE(clusters.size(), 3U);
+}
+
+/// The clusters with a return within 5 cm of `shape`.
+std::vector<Cluster> clusters_on(const std::vector<Cluster>& clusters,
+                                 const geometry::Polygon& shape) {
+  std::vector<Cluster> on;
+  for (const Cluster& c : clusters) {
+    const bool near = std::any_of(c.points_m.begin(), c.points_m.end(), [&](const Vec2& p) {
+      return std::abs(geometry::signed_distance(shape, p).distance_m) < 0.05;
+    });
+    if (near) on.push_back(c);
+  }
+  return on;
+}
+
+TEST(Clustering, ADropoutWhereTheRingIsJoinedDoesNotCutAFace) {
+  // A wall west of the sensor: its returns run past the last beam into beam 0, which drops out.
+  const geometry::Polygon wall({{-1.2, -0.5}, {-1.0, -0.5}, {-1.0, 0.5}, {-1.2, 0.5}});
+  Scan scan = scan_of(std::span(&wall, 1), {}, Pose2{Vec2::Zero(), 0.0});
+  ASSERT_TRUE(scan.full_circle());
+  ASSERT_TRUE(scan.hit(0) && scan.hit(1) && scan.hit(scan.ranges_m.size() - 1));
+  scan.ranges_m[0] = Scan::kNoReturn;
+  const std::vector<Cluster> on = clusters_on(cluster_scan(scan, {}, 0.0, {}), wall);
+  ASSERT_EQ(on.size(), 1U);  // bridged, as a dropout anywhere else is
+  EXPECT_EQ(on.front().missing_beams, 1);
+  EXPECT_TRUE(on.front().first_is_silhouette);
+  EXPECT_TRUE(on.front().last_is_silhouette);
+}
+
+TEST(Clustering, AFaceCutByDropoutsHasNoSilhouetteAtTheCut) {
+  const geometry::Polygon wall({{1.0, -0.5}, {1.2, -0.5}, {1.2, 0.5}, {1.0, 0.5}});
+  Scan scan = scan_of(std::span(&wall, 1), {}, Pose2{Vec2::Zero(), 0.0});
+  const std::size_t east = scan.ranges_m.size() / 2;  // the beam along +x
+  ASSERT_TRUE(scan.hit(east - 1) && scan.hit(east + 2));
+  scan.ranges_m[east] = scan.ranges_m[east + 1] = Scan::kNoReturn;  // wider than max_gap_beams
+  const std::vector<Cluster> clusters = cluster_scan(scan, {}, 0.0, {});
+  ASSERT_EQ(clusters.size(), 2U);
+  const Cluster& south =
+      clusters[0].beams.front() < clusters[1].beams.front() ? clusters[0] : clusters[1];
+  const Cluster& north = &south == &clusters[0] ? clusters[1] : clusters[0];
+  EXPECT_TRUE(south.first_is_silhouette);  // the wall's own ends
+  EXPECT_TRUE(north.last_is_silhouette);
+  EXPECT_FALSE(south.last_is_silhouette);  // the cut: the same face resumes past it
+  EXPECT_FALSE(north.first_is_silhouette);
+}
+
+TEST(Clustering, AFaceMetAtAGrazingAngleHasNoSilhouetteWhereARangeJumpCutsIt) {
+  // A long thin wall along y = 0.2 from x = 0.3: toward its far end the beams meet it ever more
+  // obliquely, and the range steps between them outgrow the jump threshold (from 10°, where the
+  // range is 1.15 m).
+  const geometry::Polygon wall({{0.3, 0.2}, {3.5, 0.2}, {3.5, 0.25}, {0.3, 0.25}});
+  const Scan scan = scan_of(std::span(&wall, 1), {}, Pose2{Vec2::Zero(), 0.0});
+  const std::vector<Cluster> on = clusters_on(cluster_scan(scan, {}, 0.0, {}), wall);
+  ASSERT_EQ(on.size(), 1U);  // (past the cut, each return stands alone: too few for a cluster)
+  const Cluster& c = on.front();
+  // Scan order runs counter-clockwise: from the far end toward the near corner.
+  ASSERT_LT(c.points_m.back().x(), 0.32);
+  EXPECT_TRUE(c.last_is_silhouette);  // the wall's corner
+  const std::size_t beyond = c.beams.front() - 1;
+  ASSERT_TRUE(scan.hit(beyond));  // the face goes on past the cut, farther away
+  EXPECT_GT(scan.ranges_m[beyond], scan.ranges_m[c.beams.front()] + 0.1);
+  EXPECT_FALSE(c.first_is_silhouette);
 }
 
 TEST(Clustering, AUSeenFromItsMouthIsNotFilledIn) {
@@ -96,7 +158,7 @@ TEST(Clustering, AUSeenFromItsMouthIsNotFilledIn) {
   const Vec2 sensor(0.2, 0.0);
   const Scan scan = scan_of(std::span(&u, 1), {}, Pose2{sensor, 0.0});
   const ClusterParams params;
-  const std::vector<Cluster> clusters = cluster_scan(scan, {}, params);
+  const std::vector<Cluster> clusters = cluster_scan(scan, {}, 0.0, params);
   ASSERT_FALSE(clusters.empty());
   std::vector<geometry::Polygon> pieces;
   std::vector<Vec2> all_points;
@@ -118,7 +180,7 @@ TEST(Clustering, MarginAndConfidenceUnderNoiseAndDropouts) {
   const Scan scan = scan_of(std::span(&wall, 1), {}, Pose2{Vec2::Zero(), 0.0}, 0.01, 0.2, 7);
   ClusterParams params;
   params.max_gap_beams = 3;
-  const std::vector<Cluster> clusters = cluster_scan(scan, {}, params);
+  const std::vector<Cluster> clusters = cluster_scan(scan, {}, 0.01, params);
   ASSERT_EQ(clusters.size(), 1U);  // the dropouts are bridged
   const Cluster& c = clusters.front();
   EXPECT_GT(c.missing_beams, 0);
@@ -146,7 +208,7 @@ TEST(Clustering, VisibleBoundaryHausdorffErrorIsWithinTheNoiseBound) {
   const Pose2 pose{Vec2::Zero(), 0.0};
   const Scan noisy = scan_of(std::span(&box, 1), {}, pose, 0.01, 0.0, 11);
   const ClusterParams params;
-  const std::vector<Cluster> clusters = cluster_scan(noisy, {}, params);
+  const std::vector<Cluster> clusters = cluster_scan(noisy, {}, 0.01, params);
   ASSERT_EQ(clusters.size(), 1U);
   const std::vector<geometry::Polygon> pieces =
       cluster_pieces(clusters[0], Vec2::Zero(), 0.01, params);

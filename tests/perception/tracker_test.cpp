@@ -261,7 +261,8 @@ TEST(Tracker, AMoverSplitInViewKeepsItsIdentityAndItsMotion) {
     ASSERT_EQ(ids.size(), 1U) << "the square is one track at t = " << t;
     if (k < 10) continue;
     EXPECT_EQ(ids.front(), mover_id) << t;
-    std::size_t clusters = cluster_scan(rig.scan, std::span(&teammate, 1), {}).size();
+    std::size_t clusters =
+        cluster_scan(rig.scan, std::span(&teammate, 1), rig.lidar_params.range_noise_m, {}).size();
     split_scans += clusters >= 2 ? 1 : 0;
     // (Along the bar its motion is measured by its silhouette ends only: the bound of sideways
     // motion in OscillationTowardTheSensorIsFollowedClosely.)
@@ -299,7 +300,8 @@ TEST(Tracker, AMoverMergedInViewWithAWallKeepsItsMotionAndTheWallStaysStatic) {
       mover_id = on_square.front().track;
       wall_id = on_wall.front().track;
     }
-    merged_scans += cluster_scan(rig.scan, {}, {}).size() == 1 ? 1 : 0;
+    merged_scans +=
+        cluster_scan(rig.scan, {}, rig.lidar_params.range_noise_m, {}).size() == 1 ? 1 : 0;
     if (k < 15) continue;
     // Every piece is the wall's, static, or the square's, with its motion. (Where the two touch
     // in view, a return at the junction may go to the other one: the wall may remember a return

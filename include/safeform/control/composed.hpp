@@ -267,6 +267,10 @@ class ComposedController final : public Controller {
   /// obstacles and the sensed teammates.
   void collect_sight(const AgentInput& in);
   [[nodiscard]] Vec2 detour_heading(const AgentInput& in);
+  /// Whether an obstacle (a safety row's) lies within a detour's reach: within what the robot
+  /// covers in detour_time_s at its nominal speed plus what the obstacle covers at its estimated
+  /// speed.
+  [[nodiscard]] bool obstacle_within_detour_reach(const AgentInput& in) const;
   [[nodiscard]] bool solve_fallback(AgentOutput& out);
   /// After a solved QP held by the speed octagon: turns the octagon to put a vertex along the
   /// answer and solves again (the speed rows are the last kSpeedFaces rows).

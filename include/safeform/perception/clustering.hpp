@@ -60,10 +60,12 @@ struct Cluster {
 
 /// Splits `scan` into clusters. Returns within teammate_margin_m of a `teammates` disc are dropped
 /// first and count as gaps (teammates are handled by the inter-robot barriers). For a full-circle
-/// scan a cluster may wrap past the last beam. A field of view's edge is an occluded end.
+/// scan a cluster may wrap past the last beam, and no cluster is cut at a dropout where the ring
+/// is joined. A field of view's edge is an occluded end. `range_noise_m` (the lidar's σ) bounds
+/// how far a face's next return may step back and still be the same face (no silhouette).
 [[nodiscard]] std::vector<Cluster> cluster_scan(const Scan& scan,
                                                 std::span<const geometry::Disc> teammates,
-                                                const ClusterParams& params);
+                                                double range_noise_m, const ClusterParams& params);
 
 /// One run of an ordered boundary: points [first, first + count).
 struct BoundaryRun {

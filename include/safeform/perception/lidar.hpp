@@ -4,7 +4,9 @@
 /// seeded Gaussian range noise and dropouts. The simulator owns the truth it is given; a scan is
 /// what one robot's sensor returns.
 
+#include <cmath>
 #include <limits>
+#include <numbers>
 #include <span>
 #include <vector>
 
@@ -52,6 +54,11 @@ struct Scan {
   std::vector<Vec2> directions;    ///< world unit direction of each beam
   double max_range_m = kNoReturn;  ///< the sensor's range: nothing beyond it returns [m]
 
+  /// Whether the beams go round the full circle (beam 0 follows the last one).
+  [[nodiscard]] bool full_circle() const {
+    return std::abs(static_cast<double>(ranges_m.size()) * angle_step_rad -
+                    2.0 * std::numbers::pi) < 1e-9;
+  }
   /// Whether beam k returned.
   [[nodiscard]] bool hit(std::size_t k) const { return ranges_m[k] < kNoReturn; }
   /// World direction of beam k (unit).

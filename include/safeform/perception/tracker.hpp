@@ -44,7 +44,9 @@ struct TrackerParams {
   double normal_radius_m = 0.08;    ///< local normals fit the returns within this distance [m], > 0
   int min_registration_points = 5;  ///< with fewer matched returns the position is predicted, ≥ 1
   double centroid_sigma_m = 0.02;   ///< noise of a silhouette's (centroid's or end's) shift between
-                                    ///< scans, as a motion measurement [m], > 0
+                                    ///< scans, as a motion measurement [m], > 0; an end's is more
+                                    ///< where its range noise or its beam's footprint on a surface
+                                    ///< met at a grazing angle is
   double centroid_gate_m = 0.08;    ///< larger jumps of a silhouette's shift from its prediction
                                     ///< (re-segmentation) are not motion measurements [m], > 0
   double model_cell_m = 0.02;   ///< the surface model keeps one return per cell of this size [m]
@@ -130,6 +132,15 @@ class ObstacleTracker {
     Vec2 last_m = Vec2::Zero();
     bool first_is_silhouette = false;  // (and its cluster large enough to register)
     bool last_is_silhouette = false;
+    // How far each may lie from the obstacle's true end, as a covariance [m²]: the range noise
+    // along its beam, and the beam's footprint along the surface (the end lies between this beam
+    // and the next, which missed).
+    Eigen::Matrix2d first_covariance_m2 = Eigen::Matrix2d::Zero();
+    Eigen::Matrix2d last_covariance_m2 = Eigen::Matrix2d::Zero();
+  };
+  struct Shift {  // the shift since the last scan of something that moves with the obstacle
+    Vec2 shift_m = Vec2::Zero();
+    Eigen::Matrix2d covariance_m2 = Eigen::Matrix2d::Zero();  // of its noise
   };
   struct TrackState {
     Track track;
@@ -175,10 +186,13 @@ class ObstacleTracker {
     Mismatch,    // the returns do not fit the model
   };
   /// Registers the returns against the model and updates the filter with that and, along the
-  /// directions the registration leaves unmeasured, with `shift_m`: the shift since the last scan
+  /// directions the registration leaves unmeasured, with `shift`: the shift since the last scan
   /// of something that moves with the obstacle (its centroid or its silhouette ends), if any.
   [[nodiscard]] Registration correct(TrackState& state, const std::vector<Vec2>& points,
-                                     const std::optional<Vec2>& shift_m, double dt_s);
+                                     const std::optional<Shift>& shift, double dt_s);
+  /// The covariance of a cluster's first (or last) return as the obstacle's end in `scan`.
+  [[nodiscard]] Eigen::Matrix2d end_covariance(const Cluster& cluster, bool first,
+                                               const Scan& scan) const;
   /// The filter's variances for a new track: its position known (its model frame is placed on
   /// it), its velocity and acceleration not.
   [[nodiscard]] Vector6d initial_variances() const;
