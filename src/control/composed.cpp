@@ -543,8 +543,13 @@ double fallback_contact_weight(FallbackPriority priority) {
 }
 
 double ComposedController::contact_cap(const RowInfo& info) const {
-  const double rate_gain = info.yields ? kPairShare * params_.robot_gain : info.rate_gain_per_s;
-  return info.gate * (rate_gain * info.contact_margin + info.yield_rate);
+  // A yielding row's right-hand side is the back-off rate, not −share·γ·h: given up, it goes down
+  // to the robot's half share of the pair's barrier at contact, h + Δ, as it stands now.
+  if (info.yields) {
+    return info.gate * (info.yield_rate + kPairShare * params_.robot_gain *
+                                              std::max(0.0, info.h + info.contact_margin));
+  }
+  return info.gate * (info.rate_gain_per_s * info.contact_margin + info.yield_rate);
 }
 
 FallbackPriority ComposedController::fallback_priority(const RowInfo& info, double rhs) const {
@@ -898,15 +903,18 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
 
   // Progress toward the slot goal (along the path where there is one), for the deadlock
   // predicate. During a detour the clock is frozen so that the detour mode persists; when it ends
-  // the clock restarts, as it does when the robot starts or stops following a path.
+  // the clock restarts, as it does when the robot starts or stops following a path. A robot within
+  // ε_nom of its slot (or 2·progress_m, if more) is where the formation lets it be, not stalled:
+  // a detour could only take it away.
   context_.goal_distance_m = (team_.slot_goal(robot_) - position_).norm();
   const double goal_distance =
       context_.path_available ? follower_.remaining_m(position_) : context_.goal_distance_m;
+  const double arrived_m = std::max(2.0 * params_.progress_m, params_.tolerance_nominal_m);
   const bool detour_ended = detour_active_ && in.time_s >= detour_until_s_;
   if (detour_ended) detour_active_ = false;
-  if (!detour_active_ && (dt == 0.0 || detour_ended || had_path != context_.path_available ||
-                          goal_distance <= 2.0 * params_.progress_m ||
-                          goal_distance < best_goal_distance_m_ - params_.progress_m)) {
+  if (!detour_active_ &&
+      (dt == 0.0 || detour_ended || had_path != context_.path_available ||
+       goal_distance <= arrived_m || goal_distance < best_goal_distance_m_ - params_.progress_m)) {
     best_goal_distance_m_ = goal_distance;
     progress_time_s_ = in.time_s;
   }

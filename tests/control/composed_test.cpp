@@ -738,7 +738,8 @@ TEST(Composed, AFallbackGivesUpAYieldRatherThanStayInItsOwnMoversWay) {
   const AgentOutput& out = escape.second;
   EXPECT_TRUE(out.outbox.yielding);
   // Away from the block, as fast as its half share toward the north teammate allows:
-  // 0.4·u_y ≤ ½γ(0.15² − 0.1²), u_y ≤ 0.031 m/s (with the yields hard it could not move north).
+  // 0.4·u_y ≤ ½γ(h + Δ) = 0.2² − 0.15² + 0.15² − 0.1², u_y ≤ 0.075 m/s (with the yields hard it
+  // could not move north).
   EXPECT_GT(out.command_mps.y(), 0.02);
   int yield_rows = 0;
   for (std::size_t r = 0; r < c.row_info().size(); ++r) {
@@ -748,11 +749,27 @@ TEST(Composed, AFallbackGivesUpAYieldRatherThanStayInItsOwnMoversWay) {
     ++yield_rows;
     const auto row = static_cast<Eigen::Index>(r);
     EXPECT_EQ(c.fallback_priority(info, c.rhs()[row]), FallbackPriority::Teammate);
-    // Never past the half-share barrier at contact: ∇h·u ≥ −½γ(d_min² − (2r)²).
+    // Never past the half share of the pair's barrier at contact: ∇h·u ≥ −½γ(h + Δ).
     EXPECT_GE(c.rows().row(row).head<2>().dot(out.command_mps),
               c.rhs()[row] - c.contact_cap(info) - 1e-9);
   }
   EXPECT_EQ(yield_rows, 3);
+}
+
+// As above, with one teammate north at 1 mm from contact: giving up the yield, robot 0 flees the
+// block no faster than its half share of what is left of the pair's barrier before contact, so
+// the pair does not touch (with the teammate still, as a yielded-to escaper may be).
+TEST(Composed, AYieldGivenUpNeverTakesThePairPastContact) {
+  ComposedController c(0, pair_team());
+  const double contact_m = 2.0 * pair_team().robot_radius_m;
+  const std::vector<Vec2> sensed{Vec2(0.0, contact_m + 0.001)};
+  const std::vector<Beacon> beacons{{1, 0.0, sensed[0], Vec2::Zero(), true, false, -1.0}};
+  const BlockEscape escape = escape_a_block_sliding_north(c, sensed, beacons);
+  ASSERT_EQ(escape.second_status, StepStatus::SafeFallback);
+  EXPECT_TRUE(escape.second.outbox.yielding);
+  const Vec2 next_m = 0.1 * escape.second.command_mps;  // one control period
+  EXPECT_GE((sensed[0] - next_m).norm(), contact_m);
+  EXPECT_GE(escape.second.command_mps.y(), 0.0);  // still away from the block, as far as it may
 }
 
 // Robot 0 bound east for (2, 0); teammate 1, heard only by its beacon, 0.3 m ahead.
