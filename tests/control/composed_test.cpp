@@ -848,6 +848,25 @@ TEST(Composed, AFormationMemberHeldByTeammatesAloneDoesNotDetour) {
   EXPECT_GT((near.clf_target_m - pair_team().slot_goal(0)).norm(), 0.5);
 }
 
+TEST(Composed, ARobotHeldWithinTheNominalToleranceOfItsSlotIsNotStalled) {
+  // Robot 0 held still for 4 s, 3 cm short of its slot (ε_nom = 5 cm) or 8 cm short of it.
+  const auto mode_after_4_s = [](double short_m) {
+    ComposedController c(0, pair_team(), ComposedParams{});
+    Step s;
+    s.sensed = {Vec2(0.4, 0.0)};
+    const Vec2 at = pair_team().slot_goal(0) - Vec2(short_m, 0.0);
+    for (int k = 0; k <= 40; ++k) {
+      s.inbox = {message_from_1(0.1 * k)};
+      s.inbox.front().position_m = at + Vec2(0.4, 0.0);
+      s.sensed = {at + Vec2(0.4, 0.0)};
+      EXPECT_NE(s.run(c, 0.1 * k, at), StepStatus::InvalidInput);
+    }
+    return std::string(s.out.mode);
+  };
+  EXPECT_NE(mode_after_4_s(0.03), "connectivity_separation");
+  EXPECT_EQ(mode_after_4_s(0.08), "connectivity_separation");  // stalled: the deadlock branch
+}
+
 sim::SimulationSpec blocked_spec() {
   sim::SimulationSpec spec;
   spec.name = "blocked";
