@@ -365,7 +365,7 @@ void ComposedController::plan_nominal() {
     nominal_.setZero();
     return;
   }
-  const double cap = std::min(params_.nominal_speed_mps, team_.max_speed_mps);
+  const double cap = nominal_speed_cap_mps();
   nominal_ = params_.nominal_gain * (clf_target_ - position_);
   if (context_.decision.follow_path && clf_target_ != team_.slot_goal(robot_) &&
       nominal_.norm() > 1e-9) {
@@ -689,8 +689,12 @@ void ComposedController::select_robot_rows(const AgentInput& in, double dt) {
   std::sort(robot_rows_.begin(), robot_rows_.end());  // rows in the sensed order, as uncapped
 }
 
+double ComposedController::nominal_speed_cap_mps() const {
+  return std::min(params_.nominal_speed_mps, team_.max_speed_mps);
+}
+
 bool ComposedController::obstacle_within_detour_reach(const AgentInput& in) const {
-  const double cap = std::min(params_.nominal_speed_mps, team_.max_speed_mps);
+  const double cap = nominal_speed_cap_mps();
   return std::any_of(safety_.begin(), safety_.end(), [&](const Primitive& p) {
     if (p.info.robot) return false;
     const double speed_mps =
@@ -705,7 +709,7 @@ Vec2 ComposedController::detour_heading(const AgentInput& in) {
   // sees most of the straight line to the slot goal free of obstacles and teammates, then the
   // most goal-ward. Ties go to the lower index (deterministic).
   collect_sight(in);
-  const double cap = std::min(params_.nominal_speed_mps, team_.max_speed_mps);
+  const double cap = nominal_speed_cap_mps();
   const Vec2 goal = team_.slot_goal(robot_);
   const Vec2 goal_direction =
       (goal - position_).norm() > 1e-9 ? Vec2((goal - position_).normalized()) : Vec2::UnitX();
@@ -926,16 +930,14 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   // A formation member held by teammates alone, with no obstacle a detour could meet, does not
   // detour: its formation rows and the CLF sort the team out, and a detour would only take it from
   // its slot and drag its neighbours after it (docs/composed.md, "Deadlock").
-  const auto held_by_teammates_only = [&] {
-    const Primitive* nearest = most_constraining();
-    return nearest != nullptr && nearest->info.robot && !links_.empty() &&
-           !obstacle_within_detour_reach(in);
-  };
-  if (decision.detour_allowed && !detour_active_ && !held_by_teammates_only()) {
+  const bool may_detour = decision.detour_allowed && !detour_active_;
+  const Primitive* nearest = may_detour ? most_constraining() : nullptr;
+  const bool held_by_teammates_only = nearest != nullptr && nearest->info.robot &&
+                                      !links_.empty() && !obstacle_within_detour_reach(in);
+  if (may_detour && !held_by_teammates_only) {
     // Blocked by a moving obstacle: follow its tangent on the side the goal leans to (it clears
     // itself, and its sweep changes side as it turns). Blocked by anything still: a waypoint on
     // the freer side.
-    const Primitive* nearest = most_constraining();
     // Blocked by a teammate with no formation links to hold: round it on the right, as every
     // such robot does (a swap's roundabout); a formation member takes the freer side instead.
     const bool teammate = nearest != nullptr && nearest->info.robot && links_.empty();
@@ -955,7 +957,7 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
       detour_sign_ =
           std::abs(lean) > 0.1 * normal.norm() * to_goal.norm() && lean < 0.0 ? -1.0 : 1.0;
     } else {
-      const double cap = std::min(params_.nominal_speed_mps, team_.max_speed_mps);
+      const double cap = nominal_speed_cap_mps();
       detour_waypoint_ = position_ + params_.detour_time_s * cap * detour_heading(in);
     }
     detour_until_s_ = in.time_s + params_.detour_time_s;

@@ -271,6 +271,8 @@ class ComposedController final : public Controller {
   /// covers in detour_time_s at its nominal speed plus what the obstacle covers at its estimated
   /// speed.
   [[nodiscard]] bool obstacle_within_detour_reach(const AgentInput& in) const;
+  /// u_nom's saturation, and a detour's speed: nominal_speed_mps, at most v_max [m/s].
+  [[nodiscard]] double nominal_speed_cap_mps() const;
   [[nodiscard]] bool solve_fallback(AgentOutput& out);
   /// After a solved QP held by the speed octagon: turns the octagon to put a vertex along the
   /// answer and solves again (the speed rows are the last kSpeedFaces rows).
