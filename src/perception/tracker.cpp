@@ -46,6 +46,10 @@ constexpr double kMinMatchedFraction = 0.3;
 /// The registration measures a direction only if its normals constrain it at least this fraction
 /// as much as the best-constrained direction.
 constexpr double kMinRelativeSupport = 0.1;
+/// A model surfel is superseded by a newer one of the same stretch of surface facing within 18° of
+/// it (the cosine of that angle). Wider, the blended normals at a corner let a face's newest view
+/// drop the corner's older surfels, which alone register the motion along that face.
+constexpr double kSupersedeMinCosine = 0.95;
 
 /// A silhouette end's footprint along its surface is taken to span at most r·Δθ/kMinFootprintSine
 /// (a surface met within 3° of its beam).
@@ -574,8 +578,43 @@ void ObstacleTracker::remember_surface(TrackState& state, const std::vector<Surf
     const Vec2 local = s.point_m - origin;
     surfel_scratch_.push_back({local, s.normal, s.seen_s, cell_of(local, cells_per_m)});
   }
+  supersede(state.model, surfel_scratch_);
   keep_newest_in_cell(state.model, std::span<const Surfel>(surfel_scratch_), cell_scratch_);
   std::erase_if(state.model, [&](const Surfel& m) { return time_s - m.seen_s > params_.memory_s; });
+}
+
+void ObstacleTracker::supersede(std::vector<Surfel>& model, const std::vector<Surfel>& fresh) {
+  if (fresh.empty() || model.empty()) return;
+  const double gate = params_.registration_gate_m;
+  const double cell = params_.model_cell_m;
+  const int reach_cells = static_cast<int>(std::ceil(gate / cell - 1e-9));
+  Eigen::AlignedBox2d reach;
+  model_points_.clear();
+  for (const Surfel& s : fresh) {
+    model_points_.push_back(s.point_m);
+    reach.extend(s.point_m);
+  }
+  reach.min().array() -= gate;
+  reach.max().array() += gate;
+  const bool indexed = model_index_.build(model_points_, cell, reach_cells);
+  const auto superseded = [&](const Surfel& old) {
+    if (!reach.contains(old.point_m)) return false;
+    bool found = false;
+    const auto visit = [&](std::size_t k, const Vec2& at) {
+      if (found || k == geometry::LatticeIndex::kEmpty) return;
+      const Vec2& normal = fresh[k].normal;
+      const Vec2 offset = old.point_m - at;
+      found = normal.dot(old.normal) >= kSupersedeMinCosine &&
+              std::abs(normal.dot(offset)) <= gate && std::abs(cross(normal, offset)) <= cell;
+    };
+    if (indexed) {
+      model_index_.for_each_cell_near(old.point_m, reach_cells, visit);
+    } else {
+      for (std::size_t k = 0; k < fresh.size() && !found; ++k) visit(k, fresh[k].point_m);
+    }
+    return found;
+  };
+  std::erase_if(model, superseded);
 }
 
 Vec2 ObstacleTracker::predicted_origin(const TrackState& state, double time_s) {

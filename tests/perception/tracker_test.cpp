@@ -222,6 +222,33 @@ TEST(Tracker, AMoverKeepsItsMotionEstimateThroughItsReversals) {
   EXPECT_GT(static_steps_after_moving, 0);
 }
 
+TEST(Tracker, SharpReversalsTowardTheSensorDoNotRunTheEstimateAway) {
+  // A square (turned 0.3 rad: two faces in view) goes back and forth toward a sensor at 0.19 m/s,
+  // reversing at once every 4 s. After each reversal the estimate lags, and the model frame with
+  // it; a model that kept every view of the last memory_s became a slab of the face at each
+  // offset it was registered at, into which any scan registers without a correction, and the
+  // velocity ran free (0.33 m/s off 2 s after a reversal). The newest view of a face supersedes
+  // the older ones.
+  Rig rig;
+  const double speed = 0.19;
+  const double leg_s = 4.0;
+  double worst = 0.0;
+  for (int k = 0; k < 600; ++k) {
+    const double t = 0.1 * k;
+    const double phase = std::fmod(t, 2.0 * leg_s);
+    const bool approaching = phase < leg_s;
+    const double y = approaching ? 0.9 - speed * phase : 0.9 - speed * (2.0 * leg_s - phase);
+    rig.observe(Pose2{Vec2(0.0, -0.5), 0.0}, kSquare.transformed(Pose2{Vec2(0.05, y), 0.3}), t);
+    ASSERT_EQ(rig.tracker.tracks().size(), 1U) << t;
+    if (t < leg_s || std::fmod(t, leg_s) < 2.0) continue;
+    const Vec2 velocity(0.0, approaching ? -speed : speed);
+    worst = std::max(worst, (rig.tracker.tracks()[0].velocity_mps - velocity).norm());
+  }
+  std::printf("sharp reversals: worst velocity error 2–4 s after a reversal %.4f m/s\n", worst);
+  // Measured 0.12 m/s.
+  EXPECT_LT(worst, 0.15);
+}
+
 TEST(Tracker, MotionAlongAFaceWithoutVisibleEndsIsNotInvented) {
   // A 4 m wall slides along itself at 0.2 m/s past a sensor 0.5 m away whose 1.5 m range never
   // reaches its ends: that motion is unobservable, and the estimate must not make one up.

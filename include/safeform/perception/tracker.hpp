@@ -204,6 +204,12 @@ class ObstacleTracker {
   void restart(TrackState& state, const Vec2& centroid_m, const std::vector<Surfel>& seen,
                double time_s, bool keep_motion);
   void remember_surface(TrackState& state, const std::vector<Surfel>& seen, double time_s);
+  /// Drops from `model` (the track's frame) every surfel that a `fresh` one (same frame) sees
+  /// again: within one model cell of it across its normal and the registration gate along it,
+  /// facing the same way (of the fresh surfels in one cell, the last stands for all). The newest
+  /// view of a stretch of surface replaces the older ones, so that the model stays one layer
+  /// thick. Uses the registration's scratch index.
+  void supersede(std::vector<Surfel>& model, const std::vector<Surfel>& fresh);
   /// Merges into each remembered point that this scan refreshed (`placed`, indices into
   /// `memory`, updated) its twins: points of the same stretch of surface (within normal_reach_m
   /// along its normal and half a cell along the surface, in cells up to reach_cells away), filed
