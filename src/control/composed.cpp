@@ -706,11 +706,14 @@ bool ComposedController::obstacle_within_detour_reach(const AgentInput& in) cons
 Vec2 ComposedController::detour_heading(const AgentInput& in) {
   // A waypoint round the blockage on the freer side: of kDetourHeadings directions, prefer one the
   // safety rows allow at the nominal speed, then the one whose probe point (kDetourProbeM ahead)
-  // sees most of the straight line to the slot goal free of obstacles and teammates, then the
-  // most goal-ward. Ties go to the lower index (deterministic).
+  // sees most of the straight line to where the robot is bound free of obstacles and teammates,
+  // then the one most toward it. Ties go to the lower index (deterministic). It is bound for the
+  // path's waypoint where the tree has it follow a path (the straight line to the slot goal may
+  // cross the very obstacle the path goes round, as the back wall of a trap), else for its slot
+  // goal.
   collect_sight(in);
   const double cap = nominal_speed_cap_mps();
-  const Vec2 goal = team_.slot_goal(robot_);
+  const Vec2 goal = context_.decision.follow_path ? waypoint_ : team_.slot_goal(robot_);
   const Vec2 goal_direction =
       (goal - position_).norm() > 1e-9 ? Vec2((goal - position_).normalized()) : Vec2::UnitX();
   Vec2 best = goal_direction;
@@ -824,8 +827,8 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   // yields: share 0, so it may not close in at all, and it backs off as fast as the escaper last
   // came toward it (from the escaper's beacon velocity), so that the escaper is not pinned against
   // it. The escaper takes the whole share with a teammate whose beacon says it yields and that
-  // escapes nothing itself; otherwise it keeps half. Two robots escaping equal threats keep half
-  // each.
+  // escapes nothing itself or a lesser threat (by that rule it yields to this robot); otherwise
+  // it keeps half. Two robots escaping equal threats keep half each.
   bool yielding = false;
   // A beacon changes a share only if it escapes, or yields to this robot's escape: without one,
   // matching sensed robots to beacons is skipped.
@@ -850,7 +853,8 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
         yield_rate = -value.dh_dt;
         yielding = true;
         yielding_to_it = true;
-      } else if (escaping() && beacon->yielding && !beacon->escaping) {
+      } else if (escaping() && beacon->yielding &&
+                 (!beacon->escaping || beacon->escape_clearance_m > escape_clearance_m_)) {
         share = 1.0;
       }
     }

@@ -720,7 +720,8 @@ TEST(Composed, OfTwoEscapingTeammatesTheNearerToItsMoverHasTheRightOfWay) {
   EXPECT_EQ(gain_yielding, 0.0);
   const auto [yields_to_farther, gain_first] = run(-1e-3);
   EXPECT_FALSE(yields_to_farther);
-  EXPECT_EQ(gain_first, 1.0);  // half of γ_col: the teammate yields but escapes too
+  // The whole γ_col: the teammate yields, and escapes a lesser threat, so it yields to robot 0.
+  EXPECT_EQ(gain_first, 2.0);
 }
 
 // Robot 0 escapes a block sliding north at 0.1 m/s (its top 0.15 m south) with three teammates

@@ -68,6 +68,48 @@ TEST(Guidance, TheFormationTreeLeavesAUTrapThatTheStraightLineLawCannot) {
   EXPECT_TRUE(straight.failed());
 }
 
+TEST(Guidance, AFormationStalledOnItsWayRoundATrapDetoursAlongThePathNotIntoTheTrap) {
+  // The campaign's traps_12 (oracle): a triangle of three robots, a U 1.71 m wide and 0.85 m deep
+  // opening toward it, the goal behind it. Stalled at the U's mouth while its path went round
+  // the top, a robot detoured toward the heading that saw most of the straight line to its slot
+  // free, which crossed the U's back wall: into the U, where the team stalled until no_progress
+  // (t = 32 s). A detour now judges the headings by the line to the path's waypoint.
+  SimulationSpec spec;
+  spec.name = "trap_triangle";
+  spec.steps = 1535;
+  spec.seed = 12;
+  spec.stop_at_goal = true;
+  spec.team.formation_offsets_m = {Vec2(0.1922, 0.0), Vec2(-0.0961, 0.1665),
+                                   Vec2(-0.0961, -0.1665)};
+  spec.team.formation_edges = {{0, 1}, {1, 2}, {2, 0}};
+  spec.team.goal_m = Vec2(1.8372, 0.1556);
+  spec.team.robot_radius_m = 0.045;
+  spec.team.communication_range_m = 1.2;
+  spec.starts = {Pose2{.position_m = Vec2(-1.6450, 0.1853), .heading_rad = 0.0},
+                 Pose2{.position_m = Vec2(-1.9333, 0.3518), .heading_rad = 0.0},
+                 Pose2{.position_m = Vec2(-1.9333, 0.0189), .heading_rad = 0.0}};
+  spec.obstacles.emplace_back(geometry::Polygon({{-0.2797, -0.6976},
+                                                 {0.5718, -0.6976},
+                                                 {0.5718, 1.0087},
+                                                 {-0.2797, 1.0087},
+                                                 {-0.2797, 0.9055},
+                                                 {0.4686, 0.9055},
+                                                 {0.4686, -0.5944},
+                                                 {-0.2797, -0.5944}}),
+                              Fixed{});
+  const ControllerFactory factory = [](int robot, const control::TeamSpec& team) {
+    control::ComposedParams params;
+    params.tree_file = std::string(SAFEFORM_TREE_DIR) + "/formation.xml";
+    params.robot_distance_m = 0.1;
+    return std::make_unique<control::ComposedController>(robot, team, params);
+  };
+  const metrics::RunMetrics m =
+      metrics::compute_metrics(spec, run_simulation(spec, factory), "composed");
+  EXPECT_TRUE(m.reached_goal);
+  EXPECT_EQ(m.stop_reason, "goal_reached");
+  EXPECT_EQ(m.collisions, 0);
+}
+
 TEST(Guidance, APriorMapWithAMissingAndAnExtraObstacleIsCorrectedBySensing) {
   SimulationSpec spec = lone_robot();
   spec.obstacles.emplace_back(u_trap(), Fixed{});    // missing from the map
