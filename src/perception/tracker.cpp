@@ -871,12 +871,16 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     const auto registrable = [&](const Cluster& c) {
       return static_cast<int>(c.points_m.size()) >= params_.min_registration_points;
     };
-    const ViewEnds ends{first.points_m.front(),
-                        last.points_m.back(),
-                        first.first_is_silhouette && registrable(first),
-                        last.last_is_silhouette && registrable(last),
-                        end_covariance(first, true, scan),
-                        end_covariance(last, false, scan)};
+    const bool first_silhouette = first.first_is_silhouette && registrable(first);
+    const bool last_silhouette = last.last_is_silhouette && registrable(last);
+    // An end's covariance is read only where the end is a silhouette, in this scan and the last.
+    const ViewEnds ends{
+        first.points_m.front(),
+        last.points_m.back(),
+        first_silhouette,
+        last_silhouette,
+        first_silhouette ? end_covariance(first, true, scan) : Eigen::Matrix2d::Zero(),
+        last_silhouette ? end_covariance(last, false, scan) : Eigen::Matrix2d::Zero()};
     const Vec2 centre = centroid(returns);
     const std::vector<Surfel>& seen = surfels_;
     TrackState& state = states_[s];
