@@ -23,6 +23,9 @@ constexpr int kResumeBeams = 4;
 /// A cluster end's range growth a beam is the mean over this many beams toward its end.
 constexpr std::size_t kGrowthBeams = 3;
 
+/// Half the width of the piece behind a lone point [m]: a sliver, so that the piece has an area.
+constexpr double kSliverHalfWidthM = 0.005;
+
 /// Distance from p to the line through a and b (to a when a == b).
 double distance_to_chord(const Vec2& p, const Vec2& a, const Vec2& b) {
   const Vec2 ab = b - a;
@@ -51,7 +54,7 @@ void split(std::span<const Vec2> points, std::size_t first, std::size_t last, do
 }
 
 /// Convex hull of the points, each drawn toward its viewpoint by its noise bound, and of their
-/// copies pushed `depth` beyond that bound; a square behind them when that is degenerate (one
+/// copies pushed `depth` beyond that bound; a sliver behind them when that is degenerate (one
 /// point, or points along a beam).
 geometry::Polygon piece(std::span<const Vec2> points, std::span<const Vec2> viewpoints,
                         std::span<const double> noise_bounds, double depth) {
@@ -85,8 +88,10 @@ geometry::Polygon piece(std::span<const Vec2> points, std::span<const Vec2> view
     hull = geometry::Polygon::hull_of(cloud, min_area_m2);
   }
   if (hull) return std::move(*hull);
-  // The obstacle lies beyond what was seen: a square behind the points' centre, its near side
-  // centred there, facing the mean viewpoint.
+  // The obstacle lies beyond what was seen: a sliver behind the points' centre, its near side
+  // centred there, facing the mean viewpoint. What was seen says only that a surface passes
+  // there; how far it runs to either side is the margin's to cover (the beam spacing in view, a
+  // cell out of view), not the piece's.
   Vec2 centre = Vec2::Zero();
   Vec2 viewpoint = Vec2::Zero();
   for (std::size_t i = 0; i < points.size(); ++i) {
@@ -95,12 +100,156 @@ geometry::Polygon piece(std::span<const Vec2> points, std::span<const Vec2> view
   }
   const Vec2 away = centre - viewpoint;
   const Vec2 a = away.norm() > 1e-12 ? Vec2(away.normalized()) : Vec2::UnitX();
-  const Vec2 b = 0.5 * depth * Vec2(-a.y(), a.x());
+  const Vec2 b = kSliverHalfWidthM * Vec2(-a.y(), a.x());
   const Vec2 back = centre + depth * a;
   return geometry::Polygon({centre - b, back - b, back + b, centre + b});
 }
 
+/// Below this sine of the angle between two face lines their meeting point is no corner (15°).
+constexpr double kMinCornerSine = 0.2588;
+
+/// Below this sine of the angle between a beam and an end segment their meeting point is too
+/// sensitive to the segment's noise to extend the end to (20°).
+constexpr double kMinEndSine = 0.342;
+
+/// How much a point at parameter u along the line through two points (0 at the first, 1 at the
+/// second) may move when each of them moves by 1.
+double extrapolation_factor(double u) {
+  return std::abs(1.0 - u) + std::abs(u);
+}
+
+/// A restored corner: where two face lines meet, and its noise bound [m].
+struct Corner {
+  Vec2 point_m;
+  double noise_bound_m;
+};
+
+/// Where the line through points a0, a1 of the chain meets the line through b0, b1, with the noise
+/// bound that the four points' bounds give it, if the lines meet at kMinCornerSine or more.
+std::optional<Corner> meet(const BoundaryChain& chain, std::size_t a0, std::size_t a1,
+                           std::size_t b0, std::size_t b1) {
+  const auto& p = chain.points_m;
+  const auto& bound = chain.noise_bounds_m;
+  const Vec2 ea = p[a1] - p[a0];
+  const Vec2 eb = p[b1] - p[b0];
+  const double turn = cross(ea, eb);
+  const double lengths = ea.norm() * eb.norm();
+  if (lengths < 1e-18 || std::abs(turn) < kMinCornerSine * lengths) return std::nullopt;
+  const double u = cross(p[b0] - p[a0], eb) / turn;
+  const Vec2 x = p[a0] + u * ea;
+  const double v = (x - p[b0]).dot(eb) / eb.squaredNorm();
+  // A line moved by δ across itself moves the meeting point by δ/sin φ along the other.
+  const double moved = extrapolation_factor(u) * std::max(bound[a0], bound[a1]) +
+                       extrapolation_factor(v) * std::max(bound[b0], bound[b1]);
+  return Corner{x, moved * lengths / std::abs(turn)};
+}
+
+/// Signed distance of x from the chord through points i and j of the chain, positive toward
+/// their viewpoints (outside the surface).
+double outward_offset(const BoundaryChain& chain, const Vec2& x, std::size_t i, std::size_t j) {
+  const Vec2& a = chain.points_m[i];
+  const Vec2 chord = chain.points_m[j] - a;
+  const double length = chord.norm();
+  if (length < 1e-12) return 0.0;
+  const Vec2 view = 0.5 * (chain.viewpoints_m[i] + chain.viewpoints_m[j]);
+  const double side = cross(chord, view - a) >= 0.0 ? 1.0 : -1.0;
+  return side * cross(chord, x - a) / length;
+}
+
 }  // namespace
+
+void BoundaryChain::push_back(const Vec2& point_m, const Vec2& viewpoint_m, double noise_bound_m,
+                              bool is_coarse) {
+  points_m.push_back(point_m);
+  viewpoints_m.push_back(viewpoint_m);
+  noise_bounds_m.push_back(noise_bound_m);
+  coarse.push_back(is_coarse ? 1 : 0);
+}
+
+void BoundaryChain::clear() {
+  points_m.clear();
+  viewpoints_m.clear();
+  noise_bounds_m.clear();
+  coarse.clear();
+}
+
+BoundaryChain restore_corners(const BoundaryChain& chain, double reach_m,
+                              double max_noise_bound_m) {
+  const std::size_t m = chain.size();
+  const auto& p = chain.points_m;
+  const auto& bound = chain.noise_bounds_m;
+  // Whether point k lies on the line through points a and b, within their noise bounds (a face
+  // line, not one tilted through a mean that straddles a corner). Points off the chain pass.
+  const auto on_line = [&](std::ptrdiff_t k, std::size_t a, std::size_t b) {
+    if (k < 0 || static_cast<std::size_t>(k) >= m) return true;
+    const auto i = static_cast<std::size_t>(k);
+    return std::abs(outward_offset(chain, p[i], a, b)) <= bound[i] + bound[a] + bound[b];
+  };
+  BoundaryChain out;
+  std::vector<std::size_t> placed(m);  // where each point of the chain went in `out`
+  std::vector<char> restored(m, 0);    // a corner was restored at or next to the point
+  for (std::size_t i = 0; i < m; ++i) {
+    placed[i] = out.size();
+    out.push_back(p[i], chain.viewpoints_m[i], bound[i], chain.coarse[i] != 0);
+    // The faces on either side, one point away, each a line through two points that a third
+    // continues, meet beyond point i (a mean that straddles the corner, or the last before it).
+    if (i < 2 || i + 2 >= m) continue;
+    const auto k = static_cast<std::ptrdiff_t>(i);
+    if (!on_line(k - 3, i - 2, i - 1) || !on_line(k + 3, i + 1, i + 2)) continue;
+    const std::optional<Corner> corner = meet(chain, i - 2, i - 1, i + 1, i + 2);
+    if (corner && corner->noise_bound_m <= max_noise_bound_m &&
+        (corner->point_m - p[i]).norm() <= reach_m &&
+        outward_offset(chain, corner->point_m, i - 1, i + 1) > 0.0) {
+      out.push_back(corner->point_m, chain.viewpoints_m[i], corner->noise_bound_m, false);
+      restored[i - 1] = restored[i] = restored[i + 1] = 1;
+    }
+  }
+  for (std::size_t i = 1; i + 1 < m; ++i) {
+    const double turn_m = outward_offset(chain, p[i], i - 1, i + 1);
+    if (turn_m > bound[i - 1] + bound[i] + bound[i + 1] && !restored[i]) {
+      out.coarse[placed[i]] = 1;
+    }
+  }
+  for (std::size_t i = 0; i + 1 < m; ++i) {
+    if ((p[i + 1] - p[i]).norm() > reach_m) out.coarse[placed[i]] = out.coarse[placed[i + 1]] = 1;
+  }
+  return out;
+}
+
+bool extend_end_to_beam(BoundaryChain& chain, bool front, const Vec2& sensor_m,
+                        const Vec2& return_m, double return_bound_m, double reach_m,
+                        double max_noise_bound_m) {
+  const std::size_t m = chain.size();
+  if (m < 2) return false;
+  const std::size_t end = front ? 0 : m - 1;
+  const std::size_t inner = front ? 1 : m - 2;
+  const Vec2& a = chain.points_m[end];
+  const Vec2 along = a - chain.points_m[inner];  // outward along the end segment
+  const double length = along.norm();
+  const Vec2 beam = return_m - sensor_m;
+  const double range = beam.norm();
+  if (length < 1e-12 || range < 1e-12) return false;
+  const Vec2 direction = beam / range;
+  const double sine = cross(direction, along) / length;
+  if (std::abs(sine) < kMinEndSine) return false;
+  const double t = cross(a - sensor_m, along) / (sine * length);  // along the beam [m]
+  const Vec2 meeting = sensor_m + t * direction;
+  const double beyond = (meeting - a).dot(along) / length;
+  const double segment_bound = std::max(chain.noise_bounds_m[end], chain.noise_bounds_m[inner]) *
+                               extrapolation_factor(1.0 + std::max(0.0, beyond) / length);
+  if (beyond > reach_m || segment_bound > max_noise_bound_m ||
+      std::abs(t - range) > return_bound_m + segment_bound / std::abs(sine)) {
+    return false;
+  }
+  chain.coarse[end] = 0;
+  if (beyond <= 0.0) return true;
+  const auto at = [&](auto& v) { return front ? v.begin() : v.end(); };
+  chain.points_m.insert(at(chain.points_m), meeting);
+  chain.viewpoints_m.insert(at(chain.viewpoints_m), sensor_m);
+  chain.noise_bounds_m.insert(at(chain.noise_bounds_m), segment_bound);
+  chain.coarse.insert(at(chain.coarse), 0);
+  return true;
+}
 
 void ClusterParams::validate() const {
   require_parameter(jump_m >= 0.0, "perception", "jump_m", ">= 0");

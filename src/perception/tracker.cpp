@@ -51,6 +51,9 @@ constexpr double kMinRelativeSupport = 0.1;
 /// drop the corner's older surfels, which alone register the motion along that face.
 constexpr double kSupersedeMinCosine = 0.95;
 
+/// A corner of a remembered outline is restored within this many memory cells of its means.
+constexpr double kCornerReachCells = 2.0;
+
 /// A silhouette end's footprint along its surface is taken to span at most r·Δθ/kMinFootprintSine
 /// (a surface met within 3° of its beam).
 constexpr double kMinFootprintSine = 0.05;
@@ -480,21 +483,41 @@ bool ObstacleTracker::index_model(const TrackState& state, int reach_cells) {
   return model_index_.build(model_points_, params_.model_cell_m, reach_cells);
 }
 
-void ObstacleTracker::add_averaged_pieces(std::span<const Vec2> points,
-                                          std::span<const Vec2> viewpoints,
-                                          std::span<const int> counts, double sampling_m,
-                                          double confidence, int track) {
-  // The mean of n returns has σ/√n: each point is drawn toward where it was seen by its own bound.
-  const double noise_bound = params_.clusters.noise_sigmas * range_noise_m_;
-  noise_scratch_.clear();
-  for (const int n : counts) {
-    noise_scratch_.push_back(noise_bound / std::sqrt(static_cast<double>(n)));
+double ObstacleTracker::averaged_noise_bound(int count) const {
+  return params_.clusters.noise_sigmas * range_noise_m_ / std::sqrt(static_cast<double>(count));
+}
+
+void ObstacleTracker::add_chain_pieces(const BoundaryChain& chain, double margin_m,
+                                       double coarse_margin_m, double confidence, int track) {
+  const double cell = params_.memory_cell_m;
+  const BoundaryChain restored = restore_corners(chain, kCornerReachCells * cell, 0.5 * cell);
+  const std::size_t n = restored.size();
+  const auto add = [&](std::size_t first, std::size_t count, bool coarse) {
+    const auto span = [&](const auto& v) { return std::span(v).subspan(first, count); };
+    for (geometry::Polygon& piece :
+         boundary_pieces(span(restored.points_m), span(restored.viewpoints_m),
+                         span(restored.noise_bounds_m), params_.clusters)) {
+      estimates_.push_back({std::move(piece), Vec2::Zero(), Vec2::Zero(),
+                            margin_m + (coarse ? coarse_margin_m : 0.0), confidence, track});
+    }
+  };
+  if (n == 1) {
+    add(0, 1, restored.coarse[0] != 0);
+    return;
   }
-  for (geometry::Polygon& piece :
-       boundary_pieces(points, viewpoints, noise_scratch_, params_.clusters)) {
-    estimates_.push_back(
-        {std::move(piece), Vec2::Zero(), Vec2::Zero(), sampling_m, confidence, track});
+  // Stretches of segments alike in coarseness (a segment is coarse where either end is), each
+  // with its own margin; neighbouring stretches share their end point.
+  const auto coarse_segment = [&](std::size_t k) {
+    return restored.coarse[k] != 0 || restored.coarse[k + 1] != 0;
+  };
+  std::size_t first = 0;
+  for (std::size_t k = 1; k + 1 < n; ++k) {
+    if (coarse_segment(k) != coarse_segment(first)) {
+      add(first, k - first + 1, coarse_segment(first));
+      first = k;
+    }
   }
+  add(first, n - first, coarse_segment(first));
 }
 
 void ObstacleTracker::merge_twins(std::vector<Remembered>& memory, std::vector<std::size_t>& placed,
@@ -987,9 +1010,15 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     TrackState& state = states_[static_cast<std::size_t>(cluster_state[c])];
     if (state.track.moving) {
       state.memory.clear();
+      state.remembering = false;
       continue;
     }
-    if (time_s - state.track.slow_since_s < params_.static_confirm_s) continue;  // not yet static
+    // Remembered once slow for static_confirm_s, and for as long as it is not moving: a static
+    // track's speed estimate that strays above static_speed_mps (a face end sliding with the
+    // viewpoint) does not drop it back to single scans.
+    state.remembering =
+        state.remembering || time_s - state.track.slow_since_s >= params_.static_confirm_s;
+    if (!state.remembering) continue;  // not yet static
     memory_scratch_.clear();
     local_normals(clusters[c].points_m);
     for (std::size_t j = 0; j < clusters[c].points_m.size(); ++j) {
@@ -1075,19 +1104,28 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
   estimates_.clear();
   tracks_.clear();
   std::vector<char> seen_now(states_.size(), 0);
-  std::vector<Vec2> sensor_viewpoints;
   for (std::size_t c = 0; c < clusters.size(); ++c) {
     const auto s = static_cast<std::size_t>(cluster_state[c]);
     seen_now[s] = 1;
     const Track& t = states_[s].track;
     if (averaged[c].size() >= 2) {
-      // A remembering track's face in view, through its cells' means in scan order: between
-      // beams the outline can reach out by half their spacing, and a mean can sit half a cell
-      // inside.
-      sensor_viewpoints.assign(averaged[c].size(), sensor);
-      add_averaged_pieces(averaged[c], sensor_viewpoints, averaged_counts[c],
-                          0.5 * (clusters[c].max_range_m * scan.angle_step_rad + cell),
-                          cluster_confidence(clusters[c]), t.id);
+      // A remembering track's face in view, through its cells' means in scan order, its ends
+      // carried out to the cluster's end beams: between beams the outline can reach out by half
+      // their spacing, and where a corner or an end could not be restored a mean can sit half a
+      // cell inside it.
+      BoundaryChain chain;
+      const std::size_t n = averaged[c].size();
+      for (std::size_t k = 0; k < n; ++k) {
+        chain.push_back(averaged[c][k], sensor, averaged_noise_bound(averaged_counts[c][k]),
+                        k == 0 || k + 1 == n);
+      }
+      const double reach_m = kCornerReachCells * cell;
+      for (const bool front : {true, false}) {
+        const Vec2& end = front ? clusters[c].points_m.front() : clusters[c].points_m.back();
+        extend_end_to_beam(chain, front, sensor, end, noise_bound, reach_m, 0.5 * cell);
+      }
+      add_chain_pieces(chain, sampling_margin_m(clusters[c], scan), 0.5 * cell,
+                       cluster_confidence(clusters[c]), t.id);
       continue;
     }
     const double margin = sampling_margin_m(clusters[c], scan);
@@ -1114,20 +1152,17 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     if (by_angle.empty()) continue;
     std::sort(by_angle.begin(), by_angle.end(),
               [](const auto& a, const auto& b) { return a.first < b.first; });
-    std::vector<Vec2> points;
-    std::vector<Vec2> viewpoints;
-    std::vector<int> counts;
+    BoundaryChain chain;
     double oldest = time_s;
     const auto flush = [&] {
-      if (!points.empty()) {
+      if (chain.size() > 0) {
         const double confidence = std::max(0.05, 1.0 - (time_s - oldest) / params_.memory_s);
-        // One cell of spacing between the remembered points bounds how far an outline through
-        // them can cut inside a corner.
-        add_averaged_pieces(points, viewpoints, counts, cell, confidence, state.track.id);
+        // Where a corner or an end could not be restored, one cell of spacing between the
+        // remembered points bounds how far an outline through them can cut inside it.
+        chain.coarse.front() = chain.coarse.back() = 1;
+        add_chain_pieces(chain, 0.0, cell, confidence, state.track.id);
       }
-      points.clear();
-      viewpoints.clear();
-      counts.clear();
+      chain.clear();
       oldest = time_s;
     };
     for (std::size_t i = 0; i < by_angle.size(); ++i) {
@@ -1136,10 +1171,8 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
                        4.0 * cell + params_.clusters.jump_m) {
         flush();
       }
-      points.push_back(r.point_m);
-      viewpoints.push_back(r.viewpoint_m);
+      chain.push_back(r.point_m, r.viewpoint_m, averaged_noise_bound(r.count), false);
       oldest = std::min(oldest, r.seen_s);
-      counts.push_back(r.count);
     }
     flush();
   }

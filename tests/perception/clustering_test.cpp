@@ -11,6 +11,7 @@
 #include <numbers>
 
 #include "safeform/core/error.hpp"
+#include "safeform/core/random.hpp"
 #include "safeform/geometry/convex_hull.hpp"
 #include "safeform/geometry/signed_distance.hpp"
 
@@ -227,9 +228,11 @@ TEST(Clustering, VisibleBoundaryHausdorffErrorIsWithinTheNoiseBound) {
   EXPECT_LE(std::max(truth_to_estimate, estimate_to_truth), bound);
 }
 
-TEST(Clustering, ASinglePointGivesASquareBehindIt) {
+TEST(Clustering, ASinglePointGivesASliverBehindIt) {
   // Seen from the origin, a lone return at (1, 1): the obstacle lies beyond it, so the piece's
-  // nearest point to the viewpoint is the return itself, drawn in by its noise bound.
+  // nearest point to the viewpoint is the return itself, drawn in by its noise bound. The piece
+  // is a sliver 1 cm wide and thickness_m deep: how far the surface runs to either side is the
+  // margin's to cover.
   const std::array<Vec2, 1> point{Vec2(1.0, 1.0)};
   const std::array<Vec2, 1> viewpoint{Vec2::Zero()};
   const std::array<double, 1> bound{0.02};
@@ -238,9 +241,122 @@ TEST(Clustering, ASinglePointGivesASquareBehindIt) {
   ASSERT_EQ(pieces.size(), 1U);
   EXPECT_NEAR(geometry::signed_distance(pieces[0], Vec2::Zero()).distance_m,
               std::numbers::sqrt2 - 0.02, 1e-12);
-  EXPECT_NEAR(pieces[0].area_m2(), params.thickness_m * params.thickness_m, 1e-12);
+  EXPECT_NEAR(pieces[0].area_m2(), 0.01 * params.thickness_m, 1e-12);
   // The return is on the piece's near side, not 2.5 cm inside a square round it.
   EXPECT_LE(std::abs(geometry::signed_distance(pieces[0], point[0]).distance_m), 0.02 + 1e-12);
+}
+
+/// An ordered chain through the means of the 3 cm lattice cells that the boundary from `from`
+/// through `corner` to `to` crosses, sampled every millimetre, as seen from `viewpoint`; each mean
+/// has the noise bound 0.1 mm, and the two ends are coarse.
+BoundaryChain cell_means(const Vec2& from, const Vec2& corner, const Vec2& to,
+                         const Vec2& viewpoint) {
+  std::vector<std::pair<std::array<long, 2>, std::pair<Vec2, int>>> cells;  // in order met
+  const auto add = [&](const Vec2& p) {
+    const std::array<long, 2> key{std::lround(std::floor(p.x() / 0.03)),
+                                  std::lround(std::floor(p.y() / 0.03))};
+    auto at =
+        std::find_if(cells.begin(), cells.end(), [&](const auto& c) { return c.first == key; });
+    if (at == cells.end()) at = cells.insert(cells.end(), {key, {Vec2::Zero(), 0}});
+    at->second.first += p;
+    ++at->second.second;
+  };
+  for (const auto& [a, b] : {std::pair{from, corner}, std::pair{corner, to}}) {
+    const int steps = static_cast<int>(std::ceil((b - a).norm() / 0.001));
+    for (int k = 0; k < steps; ++k) add(a + (b - a) * (k + 0.5) / steps);
+  }
+  BoundaryChain chain;
+  for (std::size_t k = 0; k < cells.size(); ++k) {
+    const auto& [sum, n] = cells[k].second;
+    chain.push_back(sum / n, viewpoint, 1e-4, k == 0 || k + 1 == cells.size());
+  }
+  return chain;
+}
+
+std::vector<geometry::Polygon> chain_pieces(const BoundaryChain& chain) {
+  return boundary_pieces(chain.points_m, chain.viewpoints_m, chain.noise_bounds_m, ClusterParams{});
+}
+
+// Convex corners of 80–160° at random places on the 3 cm lattice and random orientations, seen
+// from outside: a chain through the cells' means cuts the corner (a mean that straddles it lies
+// inside), and restore_corners puts it back, or marks a point near it coarse. Every point it adds
+// lies within the bound it may add of the true outline, outside the obstacle.
+TEST(Clustering, RestoredCornersCoverTheCornersThatCellMeansCut) {
+  Rng rng(5);
+  int cut = 0;
+  int restored_exactly = 0;
+  const int trials = 200;
+  for (int trial = 0; trial < trials; ++trial) {
+    const Vec2 corner(rng.uniform(0.0, 0.03), rng.uniform(0.0, 0.03));
+    const double heading = rng.uniform(0.0, 2.0 * std::numbers::pi);
+    const double interior = rng.uniform(80.0, 160.0) * std::numbers::pi / 180.0;
+    const Vec2 a(std::cos(heading), std::sin(heading));
+    const Vec2 b(std::cos(heading + interior), std::sin(heading + interior));
+    const Vec2 viewpoint = corner - (a + b).normalized();
+    const BoundaryChain chain = cell_means(corner + 0.15 * a, corner, corner + 0.15 * b, viewpoint);
+    const double reach_m = 0.06;
+    const double max_bound_m = 0.015;
+    if (min_signed_distance(chain_pieces(chain), corner) > 1e-3) ++cut;
+    const BoundaryChain restored = restore_corners(chain, reach_m, max_bound_m);
+    const geometry::Polygon truth(
+        {corner, corner + 0.15 * a, corner + 0.15 * (a + b), corner + 0.15 * b});
+    for (std::size_t k = 0; k < restored.size(); ++k) {
+      const double outside_m = geometry::signed_distance(truth, restored.points_m[k]).distance_m;
+      EXPECT_LE(outside_m, restored.noise_bounds_m[k] + 1e-9) << trial;
+    }
+    bool coarse_near = false;
+    for (std::size_t k = 0; k < restored.size(); ++k) {
+      coarse_near =
+          coarse_near || (restored.coarse[k] && (restored.points_m[k] - corner).norm() <= reach_m);
+    }
+    const bool covered = min_signed_distance(chain_pieces(restored), corner) <= 1e-3;
+    EXPECT_TRUE(covered || coarse_near) << trial;
+    if (covered && !coarse_near) ++restored_exactly;
+  }
+  EXPECT_GE(cut, trials / 2);                    // the means do cut corners
+  EXPECT_GE(restored_exactly, 9 * trials / 10);  // and most are restored, not just marked
+}
+
+// A face along y = 0 that ends at x = 0.08 m, seen from (0, 1): the last cell's mean (x = 0.07 m)
+// lies half its stretch inside the end, and the end is carried out to where its last beam, through
+// the return at x = 0.079 m, meets the face. A beam that grazes the end segment, a return that is
+// not on its line, or an end segment too noisy to extrapolate leaves the end coarse.
+TEST(Clustering, AnEndIsCarriedOutToItsLastBeam) {
+  const Vec2 sensor(0.0, 1.0);
+  BoundaryChain chain;
+  for (const double x : {-0.015, 0.015, 0.045, 0.07}) {
+    chain.push_back(Vec2(x, 0.0), sensor, 1e-3, x > 0.06);
+  }
+  BoundaryChain extended = chain;
+  EXPECT_TRUE(extend_end_to_beam(extended, false, sensor, Vec2(0.079, 0.0), 0.03, 0.06, 0.015));
+  ASSERT_EQ(extended.size(), 5U);
+  EXPECT_NEAR((extended.points_m.back() - Vec2(0.079, 0.0)).norm(), 0.0, 1e-12);
+  EXPECT_FALSE(extended.coarse.back());
+  EXPECT_FALSE(extended.coarse[3]);
+  // The extrapolated point is as uncertain as a point 0.009 m beyond a 0.025 m segment.
+  EXPECT_NEAR(extended.noise_bounds_m.back(), 1e-3 * (1.0 + 2.0 * 0.009 / 0.025), 1e-12);
+
+  BoundaryChain inconsistent = chain;  // the return lies 5 cm beyond the face's line
+  EXPECT_FALSE(
+      extend_end_to_beam(inconsistent, false, sensor, Vec2(0.083, -0.05), 0.03, 0.06, 0.015));
+  EXPECT_EQ(inconsistent.size(), 4U);
+  EXPECT_TRUE(inconsistent.coarse.back());
+
+  const Vec2 grazing_sensor(-1.0, 0.05);
+  BoundaryChain grazing = chain;
+  EXPECT_FALSE(
+      extend_end_to_beam(grazing, false, grazing_sensor, Vec2(0.079, 0.0), 0.03, 0.06, 0.015));
+  EXPECT_TRUE(grazing.coarse.back());
+
+  BoundaryChain uncertain = chain;  // extrapolated from means of single returns: too uncertain
+  std::fill(uncertain.noise_bounds_m.begin(), uncertain.noise_bounds_m.end(), 0.01);
+  EXPECT_FALSE(extend_end_to_beam(uncertain, false, sensor, Vec2(0.079, 0.0), 0.03, 0.06, 0.015));
+  EXPECT_TRUE(uncertain.coarse.back());
+
+  BoundaryChain past = chain;  // an end already beyond its beam is kept as it is
+  EXPECT_TRUE(extend_end_to_beam(past, false, sensor, Vec2(0.06, 0.0), 0.03, 0.06, 0.015));
+  EXPECT_EQ(past.size(), 4U);
+  EXPECT_FALSE(past.coarse.back());
 }
 
 TEST(Clustering, RejectsInvalidParameters) {

@@ -375,8 +375,9 @@ double cover(const std::vector<EstimatedObstacle>& estimates, const Vec2& p) {
 }
 
 // A wall seen again and again from one place: once the track is remembered its face is given
-// through the means of its memory cells, with the margin 3σ/√n_min + half the beam spacing + half
-// a cell (docs/composed.md#what-the-robot-knows-of-a-wall), and the true face stays within the
+// through the means of its memory cells, each drawn in by 3σ/√n, with the margin half the beam
+// spacing, plus half a cell next to a corner or an end that could not be restored
+// (docs/composed.md#what-the-robot-knows-of-a-wall), and the true face stays within the
 // estimate grown by its margin, scan after scan. (At one place the noise carries returns across
 // cell borders, so some cells keep n = 1 and the smallest margin does not fall below the
 // single-scan one.)
@@ -491,6 +492,43 @@ TEST(Tracker, MemoryBuildsUpGeometryAndDecays) {
   }
   EXPECT_TRUE(rig.tracker.tracks().empty());
   EXPECT_TRUE(rig.tracker.estimates().empty());
+}
+
+// A remembered wall that jumps back 1.5 cm once (as a face end that slides with the viewpoint
+// seems to), with static_speed_mps at 1.2 cm/s: its speed estimate strays above that for a few
+// scans without reaching the moving threshold (2.4 cm/s), and its face in view is still given by
+// its remembered means (drawn in by 3σ/√n, lagging the jump by at most its 1.5 cm), not by single
+// returns drawn in by 3σ.
+TEST(Tracker, ARememberedWallStaysRememberedThroughASpeedBlip) {
+  TrackerParams params;
+  params.static_speed_mps = 0.012;
+  Rig rig(params);
+  const auto wall_at = [](double x) {
+    return geometry::Polygon({{x, -0.6}, {x + 0.1, -0.6}, {x + 0.1, 0.6}, {x, 0.6}});
+  };
+  const Pose2 sensor{Vec2::Zero(), 0.0};
+  const auto front_gap_m = [&](double face_x_m) {  // how far in front of the face, straight ahead
+    std::vector<geometry::Polygon> pieces;
+    for (const EstimatedObstacle& e : rig.tracker.estimates()) pieces.push_back(e.polygon);
+    const std::optional<geometry::RayHit> hit =
+        geometry::cast_ray(Vec2::Zero(), Vec2::UnitX(), 2.0, pieces, {});
+    return hit ? face_x_m - hit->distance_m : std::numeric_limits<double>::infinity();
+  };
+  for (int k = 0; k < 30; ++k) rig.observe(sensor, wall_at(0.435), 0.1 * k);
+  ASSERT_EQ(rig.tracker.tracks().size(), 1U);
+  double fastest_mps = 0.0;
+  double worst_gap_m = 0.0;
+  for (int k = 30; k < 45; ++k) {
+    rig.observe(sensor, wall_at(0.45), 0.1 * k);
+    ASSERT_EQ(rig.tracker.tracks().size(), 1U);
+    const Track& t = rig.tracker.tracks()[0];
+    EXPECT_FALSE(t.moving) << k;
+    fastest_mps = std::max(fastest_mps, t.velocity_mps.norm());
+    worst_gap_m = std::max(worst_gap_m, front_gap_m(0.45));
+  }
+  const double sigma = rig.lidar_params.range_noise_m;
+  EXPECT_GT(fastest_mps, params.static_speed_mps);  // the blip the test is about
+  EXPECT_LT(worst_gap_m, 2.5 * sigma);              // single returns would stand 3σ in front
 }
 
 TEST(Tracker, RejectsInvalidParameters) {

@@ -82,7 +82,7 @@ struct BoundaryRun {
 /// recursively where they leave the chord by more than split_tolerance_m, and each piece is the
 /// convex hull of its points, each drawn toward `sensor_m` by the noise bound noise_sigmas·σ (a
 /// return may be that much long), and of those points pushed thickness_m beyond it. A single point
-/// gives a square of side thickness_m behind it, its near side centred on the point.
+/// gives a sliver 1 cm wide and thickness_m deep behind it, its near side centred on the point.
 [[nodiscard]] std::vector<geometry::Polygon> cluster_pieces(const Cluster& cluster,
                                                             const Vec2& sensor_m,
                                                             double range_noise_m,
@@ -96,6 +96,47 @@ struct BoundaryRun {
                                                              std::span<const Vec2> viewpoints_m,
                                                              std::span<const double> noise_bounds_m,
                                                              const ClusterParams& params);
+
+/// An ordered chain of boundary points (means of returns, in order along the surface), each seen
+/// from its own viewpoint with its own noise bound, and where the chain may fall short of the
+/// surface by up to its points' spacing.
+struct BoundaryChain {
+  std::vector<Vec2> points_m;          ///< in order along the surface [m]
+  std::vector<Vec2> viewpoints_m;      ///< where each point was seen from [m]
+  std::vector<double> noise_bounds_m;  ///< how far each point may lie beyond the surface [m], ≥ 0
+  /// 1 where the surface may reach out of the chain by up to its spacing: a convex turn where no
+  /// corner was restored, an end not extended to a return, either end of a wide gap.
+  std::vector<char> coarse;
+
+  /// Appends a point.
+  void push_back(const Vec2& point_m, const Vec2& viewpoint_m, double noise_bound_m,
+                 bool is_coarse);
+  /// Removes every point, keeping the storage.
+  void clear();
+  /// Number of points.
+  [[nodiscard]] std::size_t size() const { return points_m.size(); }
+};
+
+/// Restores the convex corners that a chain of means cuts (a mean of a cell that straddles a
+/// corner lies inside it, and a segment across a corner cuts it): where the faces on either side
+/// of a point, one point away (each the line through two points that the next point out
+/// continues within their noise bounds), meet outside the chain within `reach_m` of the point at
+/// an angle of at least 15°, the meeting point is inserted after it, its noise bound that of a
+/// point extrapolated from those lines, if that bound is at most `max_noise_bound_m`. A convex
+/// turn left without a restored corner and both ends of a segment longer than `reach_m` are
+/// marked coarse; the other points keep their marks.
+[[nodiscard]] BoundaryChain restore_corners(const BoundaryChain& chain, double reach_m,
+                                            double max_noise_bound_m);
+
+/// Extends one end of a chain (`front`: its first point, else its last) along its end segment to
+/// where the end's beam, from `sensor_m` through `return_m`, meets that segment's line, and
+/// clears the end's coarse mark, when the beam meets the line at 20° or more within the return's
+/// `return_bound_m` plus the line's own noise bound, at most `reach_m` beyond the end, and the
+/// extrapolated point's noise bound is at most `max_noise_bound_m`. An end already past its beam
+/// is cleared as is. Returns whether the end was cleared.
+bool extend_end_to_beam(BoundaryChain& chain, bool front, const Vec2& sensor_m,
+                        const Vec2& return_m, double return_bound_m, double reach_m,
+                        double max_noise_bound_m);
 
 /// The margin to add to clearances for a cluster's pieces: half the beam spacing at its farthest
 /// return (a feature thinner than the spacing can hide between beams, and the outline between two

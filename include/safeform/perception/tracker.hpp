@@ -54,7 +54,8 @@ struct TrackerParams {
   double initial_velocity_sigma_mps = 0.3;  ///< velocity standard deviation of a new track, > 0
   double initial_acceleration_sigma_mps2 =
       0.2;                         ///< acceleration standard deviation of a new track, > 0
-  double static_confirm_s = 1.0;   ///< a track must stay slow this long before it is remembered [s]
+  double static_confirm_s = 1.0;   ///< a track must stay slow this long before it is remembered,
+                                   ///< and is then remembered until it moves [s]
   double static_speed_mps = 0.03;  ///< moving above 2× this, static again below it [m/s]
   int min_updates_moving = 3;      ///< updates before a track may be classified moving, ≥ 1
   double mover_confirm_s =
@@ -150,14 +151,17 @@ class ObstacleTracker {
     Matrix6d covariance = Matrix6d::Zero();  // of state
     std::vector<Surfel> model;               // surface model, in the model frame
     std::vector<Remembered> memory;
+    bool remembering = false;  // slow for static_confirm_s since it last moved: memory is kept
   };
 
-  /// Adds static estimates of averaged points (seen from `viewpoints`, each the mean of `counts`
-  /// returns): each point drawn toward its viewpoint by its own noise bound 3σ/√n, and the pieces'
-  /// margin `sampling_m` (docs/composed.md#what-the-robot-knows-of-a-wall).
-  void add_averaged_pieces(std::span<const Vec2> points, std::span<const Vec2> viewpoints,
-                           std::span<const int> counts, double sampling_m, double confidence,
-                           int track);
+  /// The noise bound 3σ/√n of a mean of `count` returns [m].
+  [[nodiscard]] double averaged_noise_bound(int count) const;
+  /// Adds static estimates along a chain of averaged points, its convex corners restored
+  /// (restore_corners): each point drawn toward its viewpoint by its own noise bound, each piece's
+  /// margin `margin_m`, plus `coarse_margin_m` along the stretches next to a coarse point
+  /// (docs/composed.md#what-the-robot-knows-of-a-wall).
+  void add_chain_pieces(const BoundaryChain& chain, double margin_m, double coarse_margin_m,
+                        double confidence, int track);
   /// Sets normals_ to the local surface normal of each of the ordered returns (unit; zero at the
   /// ends and where fewer than three returns lie within normal_radius_m).
   void local_normals(const std::vector<Vec2>& points);
@@ -236,7 +240,6 @@ class ObstacleTracker {
   std::vector<std::pair<std::int64_t, std::size_t>> cell_scratch_;
   std::vector<Surfel> surfel_scratch_;
   std::vector<Remembered> memory_scratch_;
-  std::vector<double> noise_scratch_;  // each averaged point's noise bound [m]
   // Scratch of merge_twins: the items by cell key, what each was merged into, new indices.
   std::vector<std::pair<std::int64_t, std::size_t>> by_cell_scratch_;
   std::vector<std::size_t> survivor_scratch_;
