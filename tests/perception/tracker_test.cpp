@@ -531,6 +531,28 @@ TEST(Tracker, ARememberedWallStaysRememberedThroughASpeedBlip) {
   EXPECT_LT(worst_gap_m, 2.5 * sigma);              // single returns would stand 3σ in front
 }
 
+// A box remembered as static for 3 s that then moves across the view at 0.1 m/s is a mover again
+// within a second and a half: being remembered does not hold a track static once it moves.
+TEST(Tracker, ARememberedBoxThatStartsToMoveIsAMoverAgainSoon) {
+  Rig rig;
+  const Pose2 sensor{Vec2::Zero(), 0.0};
+  const auto box_at = [](double y) {
+    return geometry::Polygon({{0.6, y - 0.1}, {0.8, y - 0.1}, {0.8, y + 0.1}, {0.6, y + 0.1}});
+  };
+  for (int k = 0; k < 30; ++k) rig.observe(sensor, box_at(0.0), 0.1 * k);
+  ASSERT_EQ(rig.tracker.tracks().size(), 1U);
+  ASSERT_FALSE(rig.tracker.tracks()[0].moving);
+  std::optional<double> moving_after_s;
+  for (int k = 1; k <= 30 && !moving_after_s; ++k) {
+    rig.observe(sensor, box_at(0.01 * k), 2.9 + 0.1 * k);
+    for (const Track& t : rig.tracker.tracks()) {
+      if (t.moving) moving_after_s = 0.1 * k;
+    }
+  }
+  ASSERT_TRUE(moving_after_s.has_value());
+  EXPECT_LE(*moving_after_s, 1.5);
+}
+
 TEST(Tracker, RejectsInvalidParameters) {
   TrackerParams params;
   params.jerk_density = 0.0;
