@@ -54,6 +54,10 @@ constexpr double kSupersedeMinCosine = 0.95;
 /// A corner of a remembered outline is restored within this many memory cells of its means.
 constexpr double kCornerReachCells = 2.0;
 
+/// A restored corner or end is kept only while its noise bound is at most this many memory cells:
+/// the half cell of margin that a face in view would otherwise keep for it.
+constexpr double kMaxRestoredBoundCells = 0.5;
+
 /// A silhouette end's footprint along its surface is taken to span at most r·Δθ/kMinFootprintSine
 /// (a surface met within 3° of its beam).
 constexpr double kMinFootprintSine = 0.05;
@@ -490,7 +494,8 @@ double ObstacleTracker::averaged_noise_bound(int count) const {
 void ObstacleTracker::add_chain_pieces(const BoundaryChain& chain, double margin_m,
                                        double coarse_margin_m, double confidence, int track) {
   const double cell = params_.memory_cell_m;
-  const BoundaryChain restored = restore_corners(chain, kCornerReachCells * cell, 0.5 * cell);
+  const BoundaryChain restored =
+      restore_corners(chain, kCornerReachCells * cell, kMaxRestoredBoundCells * cell);
   const std::size_t n = restored.size();
   const auto add = [&](std::size_t first, std::size_t count, bool coarse) {
     const auto span = [&](const auto& v) { return std::span(v).subspan(first, count); };
@@ -1122,7 +1127,8 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
       const double reach_m = kCornerReachCells * cell;
       for (const bool front : {true, false}) {
         const Vec2& end = front ? clusters[c].points_m.front() : clusters[c].points_m.back();
-        extend_end_to_beam(chain, front, sensor, end, noise_bound, reach_m, 0.5 * cell);
+        extend_end_to_beam(chain, front, sensor, end, noise_bound, reach_m,
+                           kMaxRestoredBoundCells * cell);
       }
       add_chain_pieces(chain, sampling_margin_m(clusters[c], scan), 0.5 * cell,
                        cluster_confidence(clusters[c]), t.id);
