@@ -232,6 +232,7 @@ std::string summary_table(const std::vector<CampaignRun>& runs) {
     int errors = 0;
     double deepest_m = 0.0;  // most negative clearance of a contact run
     int reached = 0;
+    int settled = 0;
     int deadlocks = 0;
     int no_progress = 0;
     long fallbacks = 0;
@@ -255,6 +256,7 @@ std::string summary_table(const std::vector<CampaignRun>& runs) {
       if (std::isfinite(d)) row.deepest_m = std::min(row.deepest_m, d);
     }
     row.reached += m.reached_goal ? 1 : 0;
+    row.settled += m.time_to_settle_s ? 1 : 0;
     row.deadlocks += m.deadlock ? 1 : 0;
     row.no_progress += m.stop_reason == "no_progress" ? 1 : 0;
     row.fallbacks += m.qp_fallbacks;
@@ -262,14 +264,14 @@ std::string summary_table(const std::vector<CampaignRun>& runs) {
   }
   std::string out =
       "| class | controller | runs | with contact | static contact | deepest (cm) | reached goal "
-      "| deadlock | no progress | fallback steps | errors |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|\n";
+      "| settled | deadlock | no progress | fallback steps | errors |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& key : order) {
     const Row& r = rows[key];
-    out += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.2f} % | {} |\n",
+    out += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.2f} % | {} |\n",
                        key.first, key.second, r.runs, r.contact, r.static_contact,
                        r.deepest_m < 0.0 ? fmt::format("{:.1f}", -100.0 * r.deepest_m) : "–",
-                       r.reached, r.deadlocks, r.no_progress,
+                       r.reached, r.settled, r.deadlocks, r.no_progress,
                        r.robot_steps > 0 ? 100.0 * static_cast<double>(r.fallbacks) /
                                                static_cast<double>(r.robot_steps)
                                          : 0.0,

@@ -181,7 +181,8 @@ std::vector<CampaignRun> ResultStore::runs() const {
       "SELECT scene, class, seed, wall_time_s, error, controller, perception, stop_reason, robots, "
       "steps, reached_goal, deadlock, min_robot_obstacle_distance_m, min_robot_robot_distance_m, "
       "min_static_obstacle_distance_m, collisions, static_obstacle_contacts, "
-      "moving_obstacle_contacts, robot_contacts, halted_robot_contacts, qp_fallbacks FROM runs";
+      "moving_obstacle_contacts, robot_contacts, halted_robot_contacts, qp_fallbacks, "
+      "time_to_settle_s FROM runs";
   sqlite3_stmt* statement = nullptr;
   if (sqlite3_prepare_v2(db_, kSql, -1, &statement, nullptr) != SQLITE_OK) {
     throw Error(fmt::format("{}: {}", file_.string(), sqlite3_errmsg(db_)));
@@ -226,6 +227,9 @@ std::vector<CampaignRun> ResultStore::runs() const {
     m.robot_contacts = count(18);
     m.halted_robot_contacts = count(19);
     m.qp_fallbacks = count(20);
+    if (sqlite3_column_type(statement, 21) != SQLITE_NULL) {
+      m.time_to_settle_s = sqlite3_column_double(statement, 21);
+    }
     out.push_back(std::move(run));
   }
   sqlite3_finalize(statement);

@@ -90,6 +90,9 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
       m.reached_goal = true;
       m.time_to_goal_s = t;
     }
+    if (m.reached_goal && !m.time_to_settle_s && sim::settled_at_goal(spec, robots)) {
+      m.time_to_settle_s = t;
+    }
     for (const sim::MovingObstacle& obstacle : spec.obstacles) {
       const geometry::Polygon shape = obstacle.shape_at(t);
       for (const sim::RobotSample& r : robots) {
@@ -208,6 +211,8 @@ std::string to_json(const RunMetrics& m) {
   j["stop_reason"] = m.stop_reason;
   j["goal_mode"] = m.goal_mode;
   j["time_to_goal_s"] = m.time_to_goal_s ? nlohmann::ordered_json(*m.time_to_goal_s) : nullptr;
+  j["time_to_settle_s"] =
+      m.time_to_settle_s ? nlohmann::ordered_json(*m.time_to_settle_s) : nullptr;
   j["final_formation_error_m"] = m.final_formation_error_m;
   j["avg_formation_error_m"] = m.avg_formation_error_m;
   // Without obstacles or without a second robot the minimum is over nothing: null, not infinity.

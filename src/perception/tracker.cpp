@@ -62,6 +62,13 @@ constexpr double kMaxRestoredBoundCells = 0.5;
 /// (a surface met within 3° of its beam).
 constexpr double kMinFootprintSine = 0.05;
 
+/// The returns' centroid of a cluster bounded by silhouettes measures its shift only while the
+/// beams sample its outline about evenly: the stretch of surface one beam spans, r·Δθ/sin α for a
+/// surface met at the angle α, varies by at most this factor along it. Beyond, the returns crowd
+/// where the surface is nearest the sensor and their mean slides with the viewpoint (a corridor's
+/// wall seen from inside spans 20 to 40; a 1.2 m wall seen head-on from 0.45 m, 3).
+constexpr double kMaxEvenFootprintRatio = 4.0;
+
 /// Key of the cell (i, j) of a grid: sorting keys orders cells by i, then j, so the cells (i, j..k)
 /// have consecutive keys. Indices are clamped to ±2³⁰ (cells beyond are merged).
 std::int64_t cell_key(std::int64_t i, std::int64_t j) {
@@ -173,6 +180,25 @@ Eigen::Matrix2d at_least(const Eigen::Matrix2d& covariance_m2, double floor_m2) 
   principal.computeDirect(covariance_m2);
   const Eigen::Vector2d variances = principal.eigenvalues().cwiseMax(floor_m2);
   return principal.eigenvectors() * variances.asDiagonal() * principal.eigenvectors().transpose();
+}
+
+/// Whether the beams sample the ordered returns `points` of one cluster about evenly
+/// (kMaxEvenFootprintRatio), judged where `normals` (their local surface normals) are known.
+bool sampled_evenly(const std::vector<Vec2>& points, const std::vector<Vec2>& normals,
+                    const Vec2& sensor_m) {
+  double least = std::numeric_limits<double>::infinity();
+  double most = 0.0;
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    if (normals[k].isZero()) continue;
+    const Vec2 ray = points[k] - sensor_m;
+    const double range_m = ray.norm();
+    // r / sin α, with sin α = |n·ray| / r floored at kMinFootprintSine.
+    const double span =
+        range_m * range_m / std::max(std::abs(normals[k].dot(ray)), kMinFootprintSine * range_m);
+    least = std::min(least, span);
+    most = std::max(most, span);
+  }
+  return most <= kMaxEvenFootprintRatio * least;
 }
 
 /// Mean of the returns: where a track is looked for in the next scan.
@@ -924,13 +950,16 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     const Matrix6d prior_covariance = state.covariance;
     predict(state, dt);
     // What measures the motion the registration leaves unmeasured: the centroid's shift where one
-    // cluster is bounded by silhouette ends on both sides (the whole visible outline moves with
-    // the obstacle), else the mean shift of its silhouette ends seen in this scan and the last.
+    // cluster, sampled about evenly, is bounded by silhouette ends on both sides (the whole
+    // visible outline moves with the obstacle), else the mean shift of its silhouette ends seen
+    // in this scan and the last.
     std::optional<Shift> shift;
     // Its noise is centroid_sigma_m at least; an end's, more where the range noise or the beam's
     // footprint on the surface (end_covariance) make it so.
     const double floor_m2 = params_.centroid_sigma_m * params_.centroid_sigma_m;
-    if (clusters_of[s].size() == 1 && ends.first_is_silhouette && ends.last_is_silhouette) {
+    // (normals_ holds the local normals of the track's last cluster: compute_surfels above.)
+    if (clusters_of[s].size() == 1 && ends.first_is_silhouette && ends.last_is_silhouette &&
+        sampled_evenly(first.points_m, normals_, sensor)) {
       shift = Shift{centre - t.centroid_m, floor_m2 * Eigen::Matrix2d::Identity()};
     } else {
       Shift sum{Vec2::Zero(), Eigen::Matrix2d::Zero()};

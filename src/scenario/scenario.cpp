@@ -314,6 +314,7 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
                   "steps",
                   "seed",
                   "stop_at_goal",
+                  "settle_s",
                   "goal_tolerance_m",
                   "goal_m",
                   "robots",
@@ -348,6 +349,7 @@ Scenario parse_scenario(std::string_view yaml_text, std::string_view source) {
     sim.seed = static_cast<std::uint64_t>(v->integer_in(0, std::numeric_limits<long long>::max()));
   }
   if (auto v = top.find("stop_at_goal")) sim.stop_at_goal = v->boolean();
+  if (auto v = top.find("settle_s")) sim.settle_s = v->non_negative();
   if (auto v = top.find("goal_tolerance_m")) sim.goal_tolerance_m = v->positive();
   if (auto v = top.find("goal_mode")) {
     const std::string mode = v->text();

@@ -65,6 +65,7 @@ void SimulationSpec::validate() const {
   if (!(deadlock_duration_s > 0.0)) fail("deadlock_duration_s must be > 0");
   if (!(progress_m > 0.0) || !std::isfinite(progress_m)) fail("progress_m must be finite and > 0");
   if (!(no_progress_s > 0.0)) fail("no_progress_s must be > 0");
+  if (!(settle_s >= 0.0) || !std::isfinite(settle_s)) fail("settle_s must be finite and >= 0");
   if (threads < 0) fail(fmt::format("threads must be >= 0 (got {})", threads));
   network.validate();
   std::vector<bool> faulty(static_cast<std::size_t>(std::max(0, team.size())), false);
@@ -271,25 +272,24 @@ void block_contacts(const SimulationSpec& spec, double t_next, std::span<const s
   }
 }
 
-// The goal test of spec.goal_mode on the controlled points point(0) … point(n − 1) of the robots
-// still running (halted(i) false): a robot a fault has halted cannot reach its slot, and the
-// others' goal does not wait for it. False when every robot has halted.
+// The goal test of goal mode `mode` on the controlled points point(0) … point(n − 1) of the
+// robots still running (halted(i) false): a robot a fault has halted cannot reach its slot, and
+// the others' goal does not wait for it. False when every robot has halted.
 template <class Point, class Halted>
-bool reaches_goal(const SimulationSpec& spec, const Point& point, const Halted& halted) {
+bool reaches_goal(const SimulationSpec& spec, GoalMode mode, const Point& point,
+                  const Halted& halted) {
   const int n = spec.team.size();
   int running = 0;
   Vec2 offset = Vec2::Zero();
   for (int i = 0; i < n; ++i) {
     if (halted(i)) continue;
     const Vec2 from_slot = point(i) - spec.team.slot_goal(i);
-    if (spec.goal_mode == GoalMode::EverySlot && from_slot.norm() > spec.goal_tolerance_m) {
-      return false;
-    }
+    if (mode == GoalMode::EverySlot && from_slot.norm() > spec.goal_tolerance_m) return false;
     offset += from_slot;
     ++running;
   }
   if (running == 0) return false;
-  if (spec.goal_mode == GoalMode::EverySlot) return true;
+  if (mode == GoalMode::EverySlot) return true;
   // The formation's centre at its goal is the mean of the slot goals: goal_m itself where the
   // offsets are centred, and where the robots' mean goes in formation where they are not.
   return (offset / static_cast<double>(running)).norm() <= spec.goal_tolerance_m;
@@ -377,7 +377,13 @@ void record_blocked(const Blocked& b, RobotSample& sample) {
 
 bool goal_reached(const SimulationSpec& spec, const std::vector<RobotSample>& robots) {
   return reaches_goal(
-      spec, [&](int i) { return robots[static_cast<std::size_t>(i)].point_m; },
+      spec, spec.goal_mode, [&](int i) { return robots[static_cast<std::size_t>(i)].point_m; },
+      [&](int i) { return robots[static_cast<std::size_t>(i)].halted; });
+}
+
+bool settled_at_goal(const SimulationSpec& spec, const std::vector<RobotSample>& robots) {
+  return reaches_goal(
+      spec, GoalMode::EverySlot, [&](int i) { return robots[static_cast<std::size_t>(i)].point_m; },
       [&](int i) { return robots[static_cast<std::size_t>(i)].halted; });
 }
 
@@ -442,6 +448,7 @@ struct Simulation::State {
   double best_progress_m;          // the measure at the last progress
   double progress_since_s = 0.0;   // and when it was made
   bool goal_reached_once = false;  // a run that reached its goal no longer stops for no progress
+  double goal_reached_at_s = 0.0;  // when it first did
   int steps_done = 0;
   bool lidar_mode;        // perception is Perception::Lidar
   bool any_scans;         // some robot scans
@@ -696,10 +703,11 @@ void Simulation::State::judge(int k) {
   for (std::size_t i = 0; i < count; ++i) {
     points[i] = controlled_point(spec.dynamics, spec.unicycle, poses[i]);
   }
-  const bool at_goal = reaches_goal(
-      spec, [&](int i) { return points[static_cast<std::size_t>(i)]; },
-      [&](int i) { return halted[static_cast<std::size_t>(i)] != 0; });
+  const auto point = [&](int i) { return points[static_cast<std::size_t>(i)]; };
+  const auto is_halted = [&](int i) { return halted[static_cast<std::size_t>(i)] != 0; };
+  const bool at_goal = reaches_goal(spec, spec.goal_mode, point, is_halted);
   const double t_next = (k + 1) * spec.dt_s;
+  if (at_goal && !goal_reached_once) goal_reached_at_s = t_next;
   if (const double measure = progress_measure(points, halted);
       at_goal || measure < best_progress_m - spec.progress_m) {
     best_progress_m = measure;
@@ -716,7 +724,12 @@ void Simulation::State::judge(int k) {
   } else {
     slow_since_s = -1.0;
   }
-  if (spec.stop_at_goal && at_goal) record.stop = StopReason::GoalReached;
+  // A team that has reached its goal stops once it has settled there, or settle_s later.
+  if (spec.stop_at_goal && goal_reached_once &&
+      (reaches_goal(spec, GoalMode::EverySlot, point, is_halted) ||
+       t_next - goal_reached_at_s >= spec.settle_s - 1e-9)) {
+    record.stop = StopReason::GoalReached;
+  }
   if (record.stop == StopReason::StepLimit && k + 1 < spec.steps) return;
   finished = true;
   std::vector<RobotSample> final_state(count);

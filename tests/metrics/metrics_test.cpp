@@ -80,6 +80,24 @@ TEST(Metrics, HandComputedRun) {
   EXPECT_DOUBLE_EQ(m.mode_time_fraction[1].second, 0.25);
 }
 
+// The goal is reached when the centre is (0.2 s, robot 0 still 0.1 m short of its slot), the
+// team settles when every robot is within the tolerance of its slot (0.3 s).
+TEST(Metrics, TheTeamSettlesWhenEveryRobotIsAtItsSlot) {
+  sim::RunRecord r = hand_record();
+  r.samples[2] = {at(0.7, 0.0), at(1.3, 0.0)};  // centre (1.0, 0): goal; 0.1 m off each slot
+  r.time_s.push_back(0.3);
+  r.samples.push_back({at(0.79, 0.0), at(1.24, 0.0)});  // 0.01 and 0.04 m off
+  RunMetrics m = compute_metrics(two_robot_spec(), r, "test");
+  ASSERT_TRUE(m.time_to_goal_s);
+  EXPECT_DOUBLE_EQ(*m.time_to_goal_s, 0.2);
+  ASSERT_TRUE(m.time_to_settle_s);
+  EXPECT_DOUBLE_EQ(*m.time_to_settle_s, 0.3);
+  r.samples[3][1] = at(1.26, 0.0);  // 0.06 m off: never settled
+  m = compute_metrics(two_robot_spec(), r, "test");
+  EXPECT_FALSE(m.time_to_settle_s);
+  EXPECT_THAT(to_json(m), ::testing::HasSubstr("\"time_to_settle_s\": null"));
+}
+
 TEST(Metrics, CountsContactsPerInstantAndPair) {
   sim::RunRecord r = hand_record();
   r.samples[1] = {at(0.5, 0.0), at(0.58, 0.0)};  // 0.08 apart: −0.02
@@ -230,6 +248,7 @@ TEST(Metrics, JsonHasExactlyTheDocumentedKeys) {
                                       "stop_reason",
                                       "goal_mode",
                                       "time_to_goal_s",
+                                      "time_to_settle_s",
                                       "final_formation_error_m",
                                       "avg_formation_error_m",
                                       "min_robot_obstacle_distance_m",

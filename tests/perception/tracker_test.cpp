@@ -366,6 +366,28 @@ TEST(Tracker, StaticObstacleSeenFromAPassingRobotStaysStatic) {
   }
 }
 
+// A robot drives down a 0.3 m corridor between two 1 m walls. Seen from inside, each wall's face
+// runs from corner to corner, both silhouettes, while its returns crowd beside the robot and thin
+// out toward the far corner: their mean slides with the robot at about half its speed, and it
+// once made both walls movers halfway in (corridors_1, 2026-12-22). The corners do not slide, and
+// the walls stay static.
+TEST(Tracker, TheWallsOfACorridorStayStaticWhileARobotDrivesThroughIt) {
+  Rig rig;
+  const std::array<geometry::Polygon, 2> walls{
+      geometry::Polygon({{0.0, -0.65}, {1.0, -0.65}, {1.0, -0.15}, {0.0, -0.15}}),
+      geometry::Polygon({{0.0, 0.15}, {1.0, 0.15}, {1.0, 0.65}, {0.0, 0.65}})};
+  double fastest_mps = 0.0;
+  for (int k = 0; k < 75; ++k) {
+    const double t = 0.1 * k;
+    rig.observe(Pose2{Vec2(-0.4 + 0.02 * k, 0.0), 0.0}, walls, {}, t);
+    for (const Track& track : rig.tracker.tracks()) {
+      EXPECT_FALSE(track.moving) << t;
+      fastest_mps = std::max(fastest_mps, track.velocity_mps.norm());
+    }
+  }
+  EXPECT_LT(fastest_mps, 2.0 * TrackerParams{}.static_speed_mps);
+}
+
 double cover(const std::vector<EstimatedObstacle>& estimates, const Vec2& p) {
   double d = std::numeric_limits<double>::infinity();
   for (const EstimatedObstacle& e : estimates) {

@@ -339,22 +339,25 @@ TEST(Scenario, ContactKey) {
 // With its own lidar and tracker (σ = 0.01 m, 360 beams) the composed controller keeps clear of
 // narrow_passage's slowly moving corridor walls, and the run is reproducible. (The Table I scenes,
 // with movers faster than the robots, are not yet safe with lidar: docs/results.md.)
-TEST(Scenario, GoalModeProgressAndPriorMapKeys) {
+TEST(Scenario, GoalModeProgressSettleAndPriorMapKeys) {
   const sim::SimulationSpec defaults = parse_scenario(kValid, "test.yaml").simulation;
   EXPECT_EQ(defaults.goal_mode, sim::GoalMode::Centre);
   EXPECT_EQ(defaults.progress_m, 0.05);
   EXPECT_EQ(defaults.no_progress_s, 20.0);
+  EXPECT_EQ(defaults.settle_s, 15.0);
   EXPECT_TRUE(defaults.team.prior_map.empty());
   const sim::SimulationSpec set =
-      parse_scenario(replace(kValid, "steps: 50",
-                             "steps: 50\ngoal_mode: every_slot\nprogress_m: 0.1\n"
-                             "no_progress_s: 5\nmap:\n  - {name: wall, vertices_m: [[0, 0], "
-                             "[1, 0], [1, 1]]}"),
-                     "test.yaml")
+      parse_scenario(
+          replace(kValid, "steps: 50",
+                  "steps: 50\ngoal_mode: every_slot\nprogress_m: 0.1\n"
+                  "no_progress_s: 5\nsettle_s: 0\nmap:\n  - {name: wall, vertices_m: [[0, 0], "
+                  "[1, 0], [1, 1]]}"),
+          "test.yaml")
           .simulation;
   EXPECT_EQ(set.goal_mode, sim::GoalMode::EverySlot);
   EXPECT_EQ(set.progress_m, 0.1);
   EXPECT_EQ(set.no_progress_s, 5.0);
+  EXPECT_EQ(set.settle_s, 0.0);
   ASSERT_EQ(set.team.prior_map.size(), 1U);
   EXPECT_NEAR(set.team.prior_map[0].area_m2(), 0.5, 1e-12);
   EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\ngoal_mode: nearest")),
@@ -362,6 +365,8 @@ TEST(Scenario, GoalModeProgressAndPriorMapKeys) {
                         "every_slot)"));
   EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\nno_progress_s: 0")),
               HasSubstr("no_progress_s: must be > 0"));
+  EXPECT_THAT(error_of(replace(kValid, "steps: 50", "steps: 50\nsettle_s: -1")),
+              HasSubstr("test.yaml:4: settle_s: must be >= 0"));
   EXPECT_THAT(
       error_of(replace(kValid, "steps: 50", "steps: 50\nmap:\n  - {vertices_m: [[0, 0], [1, 0]]}")),
       HasSubstr("map[0].vertices_m"));

@@ -229,6 +229,45 @@ TEST(Simulation, StopsAtGoalWhenAsked) {
   EXPECT_NEAR(*m.time_to_goal_s, record.time_s.back(), 1e-12);
 }
 
+// A team whose centre starts at its goal, each robot 0.15 m short of its slot: the goal is
+// reached at once, and stop_at_goal waits until every robot is within goal_tolerance_m of its
+// slot (the formation re-formed), or settle_s.
+TEST(Simulation, AStopAtTheGoalWaitsForTheTeamToSettle) {
+  SimulationSpec spec = square_team();
+  spec.obstacles.clear();
+  spec.stop_at_goal = true;
+  spec.starts.clear();
+  for (const Vec2& offset : spec.team.formation_offsets_m) {
+    spec.starts.push_back(Pose2{.position_m = spec.team.goal_m + 0.25 * offset});
+  }
+  const auto run = [&](double settle_s) {
+    spec.settle_s = settle_s;
+    const RunRecord record = run_simulation(spec, by_name("composed"));
+    EXPECT_EQ(record.stop, StopReason::GoalReached);
+    return std::pair{record, metrics::compute_metrics(spec, record, "composed")};
+  };
+  const auto [waited, waited_metrics] = run(15.0);
+  ASSERT_TRUE(waited_metrics.time_to_goal_s);
+  EXPECT_EQ(*waited_metrics.time_to_goal_s, 0.0);
+  ASSERT_TRUE(waited_metrics.time_to_settle_s);
+  EXPECT_GT(*waited_metrics.time_to_settle_s, 0.5);  // 0.15 m at 0.2 m/s at best
+  EXPECT_NEAR(*waited_metrics.time_to_settle_s, waited.time_s.back(), 1e-12);
+  EXPECT_TRUE(settled_at_goal(spec, waited.samples.back()));
+  EXPECT_LT(waited_metrics.final_formation_error_m, 2.0 * spec.goal_tolerance_m);
+
+  const auto [at_once, at_once_metrics] = run(0.0);
+  EXPECT_NEAR(at_once.time_s.back(), 0.1, 1e-12);  // the first instant judged
+  EXPECT_FALSE(settled_at_goal(spec, at_once.samples.back()));
+  EXPECT_GT(at_once_metrics.final_formation_error_m, 0.2);
+
+  const auto [bounded, bounded_metrics] = run(0.3);
+  EXPECT_NEAR(bounded.time_s.back(), at_once.time_s.back() + 0.3, 1e-9);
+  EXPECT_FALSE(bounded_metrics.time_to_settle_s);
+
+  spec.settle_s = -1.0;
+  EXPECT_THROW(spec.validate(), Error);
+}
+
 // Offsets need not be centred on the formation's reference point: the goal is reached where the
 // robots' mean reaches the mean of their slot goals (crowds_2 of the oracle campaign, 75 robots
 // of a 9-wide grid, stood in formation 0.10 m from goal_m and ended in a deadlock). And a robot a

@@ -36,7 +36,10 @@ struct RunMetrics {
   std::string goal_mode = "centre";  ///< what reached_goal measures: centre or every_slot
   /// The run ended without reaching the goal on a deadlock or for lack of progress (Table I: Fail).
   [[nodiscard]] bool failed() const { return deadlock || stop_reason == "no_progress"; }
-  std::optional<double> time_to_goal_s;        ///< first time the goal was reached [s]
+  std::optional<double> time_to_goal_s;  ///< first time the goal was reached [s]
+  /// first time, from time_to_goal_s on, that every running robot was within goal_tolerance_m of
+  /// its slot goal (the formation re-formed at the goal) [s]
+  std::optional<double> time_to_settle_s;
   double final_formation_error_m = 0.0;        ///< formation error at the last instant [m]
   double avg_formation_error_m = 0.0;          ///< mean formation error over all instants [m]
   double min_robot_obstacle_distance_m = 0.0;  ///< min sd(p_i, P) − r over time [m]; < 0: collision
@@ -79,7 +82,8 @@ struct RunMetrics {
 [[nodiscard]] RunMetrics compute_metrics(const sim::SimulationSpec& spec,
                                          const sim::RunRecord& record, std::string_view controller);
 
-/// metrics.json text (2-space indent); time_to_goal_s is null when the goal was not reached.
+/// metrics.json text (2-space indent); time_to_goal_s is null when the goal was not reached, and
+/// time_to_settle_s when the team did not settle there.
 [[nodiscard]] std::string to_json(const RunMetrics& metrics);
 
 }  // namespace safeform::metrics

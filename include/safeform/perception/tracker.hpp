@@ -12,8 +12,9 @@
 /// neither where the motion predicts it nor, the next time, from where it was last seen restarts
 /// the model. A constant-acceleration Kalman filter turns the positions into velocity and
 /// acceleration. Along a flat face the registration leaves a direction unmeasured: there the shift
-/// of the silhouette (the centroid of a cluster bounded by silhouette ends, else those ends) is the
-/// measurement, and without a silhouette end in view the face is taken to be at rest along itself.
+/// of the silhouette (the centroid of an evenly sampled cluster bounded by silhouette ends, else
+/// those ends) is the measurement, and without a silhouette end in view the face is taken to be at
+/// rest along itself.
 /// Static tracks also remember, in the world frame, what earlier scans saw of them, so partly
 /// observed geometry is reported as it builds up.
 

@@ -87,7 +87,11 @@ struct SimulationSpec {
   double deadlock_duration_s = 5.0;  ///< ... for this long, goal not reached [s], > 0
   int trace_robot = -1;              ///< robot whose controller internals are recorded, or −1
   Perception perception = Perception::Oracle;  ///< how obstacles are perceived
-  bool stop_at_goal = false;                   ///< end the run when the goal is reached
+  bool stop_at_goal = false;                   ///< end the run when the goal is reached ...
+  /// ... and the team has settled there: every running robot within goal_tolerance_m of its slot
+  /// goal (the formation re-formed), or at most this long after the goal was first reached [s],
+  /// ≥ 0 (0: at once)
+  double settle_s = 15.0;
   std::vector<RobotFault> faults;              ///< robots that stop responding, at most one each
   ContactModel contact = ContactModel::Block;  ///< what a contact does to the robots
   /// Threads the robots of a step are sensed and controlled on (0: one per hardware thread);
@@ -236,5 +240,11 @@ class Simulation {
 /// True when the controlled points at one instant of the robots still running (not halted by a
 /// fault) reach the goal as spec.goal_mode says; false when every robot has halted.
 [[nodiscard]] bool goal_reached(const SimulationSpec& spec, const std::vector<RobotSample>& robots);
+
+/// True when every robot still running is within spec.goal_tolerance_m of its own slot goal (the
+/// goal of goal mode every_slot, whatever spec.goal_mode says): the team has settled at the goal,
+/// its formation re-formed. False when every robot has halted.
+[[nodiscard]] bool settled_at_goal(const SimulationSpec& spec,
+                                   const std::vector<RobotSample>& robots);
 
 }  // namespace safeform::sim
