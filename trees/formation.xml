@@ -11,7 +11,7 @@
   CLF aim at: while the straight line to the robot's slot goal crosses an obstacle of its own map
   and the map has a path round it, the path's next waypoint (docs/planning.md); otherwise the slot
   goal, the paper's straight-line law (trees/straight_line.xml keeps only that). KeepRight turns
-  that aim to the right while teammates come toward the robot (docs/composed.md). GoalCLF then adds
+  that aim to the right while a teammate is on a collision course with it (docs/composed.md). GoalCLF then adds
   the goal CLF, and the controller solves one QP. Every action finishes in the tick that starts it, so plain Fallback/Sequence behave
   like their reactive variants here: every condition is re-checked every step.
 
@@ -72,7 +72,8 @@
           <FollowPath name="FollowPath"/>
         </Sequence>
       </ForceSuccess>
-      <KeepRight name="KeepRight" range_m="0.6" gain_rad="2.0" max_turn_rad="1.0" horizon_s="2.0"/>
+      <KeepRight name="KeepRight" range_m="1.0" lookahead_s="5.0" miss_distance_m="0.2" gain_rad="2.0"
+                 max_turn_rad="1.0" horizon_s="2.0"/>
       <GoalCLF name="GoalCLF" rate_per_s="0.5"/>
     </Sequence>
   </BehaviorTree>

@@ -394,9 +394,10 @@ void ComposedController::plan_nominal() {
 }
 
 void ComposedController::keep_right(const AgentInput& in) {
-  // Oncoming teammates ahead turn the heading right, every robot the same way, so that a pair
-  // meeting head-on passes instead of mirroring each other, and a swap turns into a roundabout.
-  // The CLF would pull the robot back onto the straight line, so it aims along the turn too.
+  // A teammate on a collision course turns the heading right, every robot the same way, so that a
+  // pair meeting head-on passes instead of mirroring each other, and robots converging on one
+  // point (a swap) turn into a roundabout before they meet. The CLF would pull the robot back
+  // onto the straight line, so it aims along the turn too.
   const KeepRight& rule = context_.decision.keep_right;
   if (!rule.active || context_.decision.stop || context_.decision.follow_path ||
       nominal_.norm() < 1e-9 || (clf_target_ - position_).norm() < rule.range_m) {
@@ -407,16 +408,22 @@ void ComposedController::keep_right(const AgentInput& in) {
   for (const control::Beacon& beacon : in.beacons) {
     const Vec2 offset = beacon.position_at(in.time_s) - position_;
     const double distance = offset.norm();
-    if (distance >= rule.range_m || distance < 1e-9 || offset.dot(heading) < 0.5 * distance) {
-      continue;  // beyond range, or outside the 60° half-cone ahead
+    if (distance >= rule.range_m || offset.dot(heading) < 0.0) {
+      continue;  // beyond range, or behind: a teammate closing from behind resolves it
     }
-    // Oncoming: moving within 60° of against the robot's heading, not a teammate re-forming.
-    const double speed_toward = -beacon.velocity_mps.dot(offset) / distance;
-    if (speed_toward <= 0.0 ||
-        -beacon.velocity_mps.dot(heading) < 0.5 * beacon.velocity_mps.norm()) {
+    // A formation member counts only teammates moving within 60° of straight against its heading:
+    // the formation keeps its spacing to the others, which may well close in as it re-forms.
+    if (!links_.empty() && -beacon.velocity_mps.dot(heading) < 0.5 * beacon.velocity_mps.norm()) {
       continue;
     }
-    approach += speed_toward / team_.max_speed_mps * (1.0 - distance / rule.range_m);
+    // Both held: the teammate at its beacon velocity, the robot at its speed along its aim.
+    const Vec2 closing = beacon.velocity_mps - in.self.velocity_mps.norm() * heading;
+    const double closing_sq = closing.squaredNorm();
+    if (closing_sq < 1e-12 || offset.dot(closing) >= 0.0) continue;  // not closing in
+    const double closest_s = -offset.dot(closing) / closing_sq;
+    const double miss_m = (offset + closest_s * closing).norm();
+    if (closest_s >= rule.lookahead_s || miss_m >= rule.miss_distance_m) continue;
+    approach += (1.0 - closest_s / rule.lookahead_s) * (1.0 - miss_m / rule.miss_distance_m);
   }
   if (approach <= 0.0) return;
   const double turn = std::min(rule.max_turn_rad, rule.gain_rad * approach);

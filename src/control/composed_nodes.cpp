@@ -343,15 +343,21 @@ class KeepRightAction final : public Action {
     const KeepRight defaults;
     const auto text = [](double v) { return fmt::format("{}", v); };
     return {input_port<double>("range_m", text(defaults.range_m),
-                               "how far ahead oncoming teammates count [m]")
+                               "how far teammates on a collision course count [m]")
                 .within(behavior::kPositive),
             input_port<double>("gain_rad", text(defaults.gain_rad),
-                               "turn per unit of weighted approach [rad]")
+                               "turn per unit of summed collision weight [rad]")
                 .within(behavior::kNonNegative),
             input_port<double>("max_turn_rad", text(defaults.max_turn_rad), "largest turn [rad]")
                 .within(kTurnRange),
             input_port<double>("horizon_s", text(defaults.horizon_s),
                                "the turned CLF target's distance over v_max [s]")
+                .within(behavior::kPositive),
+            input_port<double>("lookahead_s", text(defaults.lookahead_s),
+                               "how soon a predicted closest approach counts [s]")
+                .within(behavior::kPositive),
+            input_port<double>("miss_distance_m", text(defaults.miss_distance_m),
+                               "how close a predicted closest approach counts [m]")
                 .within(behavior::kPositive)};
   }
 
@@ -363,6 +369,8 @@ class KeepRightAction final : public Action {
     k.gain_rad = require_input<double>("gain_rad");
     k.max_turn_rad = require_input<double>("max_turn_rad");
     k.horizon_s = require_input<double>("horizon_s");
+    k.lookahead_s = require_input<double>("lookahead_s");
+    k.miss_distance_m = require_input<double>("miss_distance_m");
     context().decision.keep_right = k;
     return NodeStatus::Success;
   }

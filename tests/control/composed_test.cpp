@@ -773,35 +773,66 @@ TEST(Composed, AYieldGivenUpNeverTakesThePairPastContact) {
   EXPECT_GE(escape.second.command_mps.y(), 0.0);  // still away from the block, as far as it may
 }
 
-// Robot 0 bound east for (2, 0); teammate 1, heard only by its beacon, 0.3 m ahead.
-AgentOutput step_with_teammate_ahead(const Vec2& teammate_velocity_mps,
-                                     const ComposedParams& params = {}) {
-  ComposedController c(0, pair_team(), params);
-  const std::vector<Beacon> beacons{{1, 0.0, Vec2(0.3, 0.0), teammate_velocity_mps, false, false}};
+// Robot 0 bound east for (2, 0), moving at `own_velocity_mps`; teammate 1 at `teammate_m`, heard
+// only by its beacon. With `linked`, the two share a formation edge.
+AgentOutput step_with_teammate(const Vec2& teammate_m, const Vec2& teammate_velocity_mps,
+                               bool linked = true, const Vec2& own_velocity_mps = Vec2::Zero(),
+                               const ComposedParams& params = {}) {
+  TeamSpec team = pair_team();
+  if (!linked) team.formation_edges.clear();
+  ComposedController c(0, team, params);
+  const std::vector<Beacon> beacons{{1, 0.0, teammate_m, teammate_velocity_mps, false, false}};
   AgentInput in;
+  in.self.velocity_mps = own_velocity_mps;
   in.beacons = beacons;
   AgentOutput out;
   EXPECT_EQ(c.step(in, out), StepStatus::Ok);
   return out;
 }
 
-TEST(Composed, KeepsRightOfAnOncomingTeammateOnly) {
-  // Head-on at v_max, 0.3 m away within a 0.6 m range: weighted approach 1·(1 − 0.5) = 0.5,
-  // turn min(1 rad, 2 rad · 0.5) = 1 rad to the right.
-  const Vec2 oncoming = step_with_teammate_ahead(Vec2(-0.2, 0.0)).command_mps;
-  EXPECT_NEAR(std::atan2(oncoming.y(), oncoming.x()), -1.0, 0.05);
-  // A teammate going the same way, or crossing, turns nothing.
-  const Vec2 ahead = step_with_teammate_ahead(Vec2(0.1, 0.0)).command_mps;
-  EXPECT_NEAR(ahead.y(), 0.0, 1e-6);
-  const Vec2 crossing = step_with_teammate_ahead(Vec2(-0.05, 0.2)).command_mps;
-  EXPECT_NEAR(crossing.y(), 0.0, 1e-6);
-  // A tree without the KeepRight node keeps the straight line.
+double heading_rad(const Vec2& v) {
+  return std::atan2(v.y(), v.x());
+}
+
+TEST(Composed, AFormationMemberKeepsRightOfAnOncomingTeammateOnly) {
+  // At rest, a teammate 0.3 m ahead head-on at v_max: closest approach in 1.5 s, missing by 0,
+  // weight (1 − 1.5 / 5)·(1 − 0) = 0.7, turn min(1 rad, 2 rad · 0.7) = 1 rad to the right.
+  const Vec2 ahead_m(0.3, 0.0);
+  EXPECT_NEAR(heading_rad(step_with_teammate(ahead_m, Vec2(-0.2, 0.0)).command_mps), -1.0, 0.05);
+  // A teammate going the same way, or crossing, turns nothing: the formation keeps their spacing.
+  EXPECT_NEAR(step_with_teammate(ahead_m, Vec2(0.1, 0.0)).command_mps.y(), 0.0, 1e-6);
+  EXPECT_NEAR(step_with_teammate(ahead_m, Vec2(-0.05, 0.2)).command_mps.y(), 0.0, 1e-6);
+}
+
+TEST(Composed, ARobotWithoutLinksKeepsRightOfAnyTeammateOnACollisionCourse) {
+  // Robot 0 at v_max east; teammate at (0.4, −0.3) crossing north at v_max. Relative velocity
+  // (−0.2, 0.2): closest approach after 0.14 / 0.08 = 1.75 s at offset (0.05, 0.05), missing by
+  // 0.0707 m; weight (1 − 1.75 / 5)·(1 − 0.0707 / 0.2) = 0.4202, turn 2 · 0.4202 = 0.840 rad.
+  const Vec2 east(0.2, 0.0);
+  const Vec2 crossing =
+      step_with_teammate(Vec2(0.4, -0.3), Vec2(0.0, 0.2), false, east).command_mps;
+  EXPECT_NEAR(heading_rad(crossing), -0.840, 0.02);
+  // The same teammate for a formation member: not oncoming, no turn.
+  EXPECT_NEAR(step_with_teammate(Vec2(0.4, -0.3), Vec2(0.0, 0.2), true, east).command_mps.y(), 0.0,
+              1e-6);
+  // A teammate that passes wide (miss 0.41 / √2 = 0.29 m), draws away ahead, or closes from
+  // behind: no turn.
+  EXPECT_NEAR(step_with_teammate(Vec2(0.4, 0.01), Vec2(0.0, 0.2), false, east).command_mps.y(), 0.0,
+              1e-6);
+  EXPECT_NEAR(step_with_teammate(Vec2(0.3, 0.0), Vec2(0.3, 0.0), false, east).command_mps.y(), 0.0,
+              1e-6);
+  EXPECT_NEAR(step_with_teammate(Vec2(-0.3, 0.0), Vec2(0.4, 0.0), false, east).command_mps.y(), 0.0,
+              1e-6);
+}
+
+TEST(Composed, ATreeWithoutKeepRightKeepsTheStraightLine) {
   ComposedParams params;
   params.tree_file = write_tree("safeform_no_keep_right.xml", R"(<root BTCPP_format="4">
   <BehaviorTree ID="T"><Sequence><NominalModeQP/><GoalCLF rate_per_s="0.5"/></Sequence></BehaviorTree>
 </root>)")
                          .string();
-  const Vec2 straight = step_with_teammate_ahead(Vec2(-0.2, 0.0), params).command_mps;
+  const Vec2 straight =
+      step_with_teammate(Vec2(0.3, 0.0), Vec2(-0.2, 0.0), true, Vec2::Zero(), params).command_mps;
   std::filesystem::remove(params.tree_file);
   EXPECT_NEAR(straight.y(), 0.0, 1e-6);
   EXPECT_GT(straight.x(), 0.1);

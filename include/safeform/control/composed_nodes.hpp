@@ -45,17 +45,21 @@ enum class TolerancePolicy : std::uint8_t {
   Lower,  ///< every edge moves toward ε_nom at `tolerance_rate_mps`
 };
 
-/// The keep-right rule (docs/composed.md#keep-right): teammates ahead within `range_m` that come
-/// toward the robot turn its u_nom and CLF target to the right, by `gain_rad` per unit of their
-/// summed approach (each its approach speed over v_max, weighted 1 − distance / range), at most
+/// The keep-right rule (docs/composed.md#keep-right): a teammate within `range_m`, not behind the
+/// robot, whose closest approach (at its beacon velocity, against the robot at its own speed along
+/// u_nom) comes within `lookahead_s` and `miss_distance_m` turns the robot's u_nom and CLF target
+/// to the right (for a formation member, only a teammate coming within 60° of head-on), by
+/// `gain_rad` per unit of summed weight, (1 − t/lookahead)(1 − miss/miss_distance) each, at most
 /// `max_turn_rad`; the CLF then aims `horizon_s` of v_max along the turned heading. Not within
 /// `range_m` of the goal, and not while following a path.
 struct KeepRight {
-  bool active = false;        ///< the rule applies this step
-  double range_m = 0.6;       ///< how far ahead teammates count [m], > 0
-  double gain_rad = 2.0;      ///< turn per unit of weighted approach [rad], ≥ 0
-  double max_turn_rad = 1.0;  ///< largest turn [rad], in [0, π/2]
-  double horizon_s = 2.0;     ///< the turned CLF target's distance over v_max [s], > 0
+  bool active = false;           ///< the rule applies this step
+  double range_m = 1.0;          ///< how far teammates count [m], > 0
+  double lookahead_s = 5.0;      ///< how soon a closest approach counts [s], > 0
+  double miss_distance_m = 0.2;  ///< how close a closest approach counts [m], > 0
+  double gain_rad = 2.0;         ///< turn per unit of summed weight [rad], ≥ 0
+  double max_turn_rad = 1.0;     ///< largest turn [rad], in [0, π/2]
+  double horizon_s = 2.0;        ///< the turned CLF target's distance over v_max [s], > 0
 };
 
 /// What the mode actions decide for one step.
