@@ -208,6 +208,39 @@ Vec2 centroid(const std::vector<Vec2>& points) {
   return mean / static_cast<double>(points.size());
 }
 
+/// How far a return may lie from the mean of `count` earlier returns in a memory cell of side
+/// `cell_m` and still be the same stretch of surface: the cell's diagonal plus the noise bound of
+/// their difference [m].
+double consistency_bound_m(double cell_m, double noise_bound_m, int count) {
+  return std::numbers::sqrt2 * cell_m +
+         noise_bound_m * std::sqrt(1.0 + 1.0 / static_cast<double>(count));
+}
+
+/// Two cell means are twins, one stretch of surface on either side of a cell border, only where
+/// their normals agree within 30°: a return at a cluster's end faces the sensor for want of a
+/// normal, and at a grazing view that is far off the surface's, so that a neighbour along the
+/// surface looked like one across it.
+constexpr double kTwinNormalCos = 0.866;
+
+/// The beam of `scan` that points nearest to `point_m` from the sensor, if the point lies within
+/// the scan's field of view.
+std::optional<std::size_t> beam_toward(const Scan& scan, const Vec2& point_m) {
+  const Vec2 offset = point_m - scan.sensor_pose.position_m;
+  const auto beams = static_cast<long>(scan.ranges_m.size());
+  if (beams == 0 || offset.squaredNorm() < 1e-18) return std::nullopt;
+  const double from_first =
+      std::atan2(offset.y(), offset.x()) - scan.sensor_pose.heading_rad - scan.first_angle_rad;
+  long k = std::lround(from_first / scan.angle_step_rad);
+  if (scan.full_circle()) {
+    k = ((k % beams) + beams) % beams;
+  } else {
+    const double wrapped = std::remainder(from_first, 2.0 * std::numbers::pi);
+    k = std::lround(wrapped / scan.angle_step_rad);
+    if (k < 0 || k >= beams) return std::nullopt;
+  }
+  return static_cast<std::size_t>(k);
+}
+
 }  // namespace
 
 void TrackerParams::validate() const {
@@ -580,7 +613,8 @@ void ObstacleTracker::merge_twins(std::vector<Remembered>& memory, std::vector<s
       const Remembered& twin = memory[*other];
       const Remembered& kept = memory[keep_index];
       const Vec2 offset = twin.point_m - kept.point_m;
-      if (std::abs(kept.normal.dot(offset)) > normal_reach_m ||
+      if (std::abs(kept.normal.dot(twin.normal)) < kTwinNormalCos ||
+          std::abs(kept.normal.dot(offset)) > normal_reach_m ||
           std::abs(cross(kept.normal, offset)) > tangent_reach_m) {
         return;
       }
@@ -1064,9 +1098,7 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     // A return consistent with a cell's mean (within the cell's diagonal plus the noise bound of
     // their difference) is averaged in; an inconsistent one starts the cell again.
     const auto consistent = [&](const Remembered& held, const Vec2& point_m) {
-      const double bound = std::numbers::sqrt2 * cell +
-                           noise_bound * std::sqrt(1.0 + 1.0 / static_cast<double>(held.count));
-      return (point_m - held.point_m).norm() <= bound;
+      return (point_m - held.point_m).norm() <= consistency_bound_m(cell, noise_bound, held.count);
     };
     // The range noise moves a return along its beam, so the cell a return falls in, near a cell
     // border across the surface, depends on its noise, and a mean of the returns that fell in one
@@ -1171,6 +1203,21 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
                             cluster_confidence(clusters[c]), t.id});
     }
   }
+  // A remembered point just behind this scan's return of its own track, on the beam toward it, by
+  // no more than a return may lie from a cell's mean, is that stretch of surface seen again from
+  // here, and this scan's pieces cover it. Its older view only reaches past them: drawn toward
+  // where it was seen from, with a cell's margin where it ends a chain, a noisy return that fell
+  // just past a corner (a wall's end at a gap's mouth) stood 2 cm into the gap.
+  std::vector<int> beam_state(scan.ranges_m.size(), -1);
+  for (std::size_t c = 0; c < clusters.size(); ++c) {
+    for (const std::size_t k : clusters[c].beams) beam_state[k] = cluster_state[c];
+  }
+  const auto behind_own_return = [&](const Remembered& r, int s) {
+    const std::optional<std::size_t> k = beam_toward(scan, r.point_m);
+    if (!k || beam_state[*k] != s) return false;
+    const double behind_m = (r.point_m - sensor).norm() - scan.ranges_m[*k];
+    return behind_m >= 0.0 && behind_m <= consistency_bound_m(cell, noise_bound, r.count);
+  };
   for (std::size_t s = 0; s < states_.size(); ++s) {
     TrackState& state = states_[s];
     tracks_.push_back(state.track);
@@ -1181,6 +1228,7 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     std::vector<std::pair<double, const Remembered*>> by_angle;  // (bearing from c, point)
     for (const Remembered& r : state.memory) {
       if (r.seen_s < time_s || !seen_now[s]) {
+        if (seen_now[s] && behind_own_return(r, static_cast<int>(s))) continue;
         by_angle.emplace_back(std::atan2(r.point_m.y() - c.y(), r.point_m.x() - c.x()), &r);
       }
     }

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <limits>
 #include <numbers>
@@ -470,6 +471,50 @@ TEST(Tracker, AFaceOnACellBorderIsAveragedWithoutBias) {
     return sum_m / beams;
   };
   EXPECT_NEAR(mean_front_m(0.42), mean_front_m(0.435), 0.003);
+}
+
+// A 3 cm wall seen from its east side until its east face is remembered, then from its west side
+// (σ = 1 cm). Near the middle the west face's returns lie within a cell's diagonal plus the noise
+// bound of the east face's cell means and are averaged in: the same stretch of surface, seen
+// again. Toward the ends they fall in other cells, and the east face's means there lie behind
+// them on their beams by less than that bound (3 cm / cos 56° = 5.4 cm at the ends, against
+// 7.2–8.5 cm): those are the same surface too, which this scan's pieces (its face pushed 5 cm back)
+// cover, and they are left out. Kept, such remembered returns beyond a corner (the noisy ones a
+// wall end at a gap's mouth leaves) stood up to 2 cm into the gap with a cell's margin on top.
+TEST(Tracker, ARememberedFaceJustBehindTheFaceInViewIsLeftOut) {
+  Rig rig;
+  const geometry::Polygon wall({{0.40, -0.6}, {0.43, -0.6}, {0.43, 0.6}, {0.40, 0.6}});
+  for (int k = 0; k < 30; ++k) rig.observe(Pose2{Vec2(0.83, 0.0), 0.0}, wall, 0.1 * k);
+  rig.observe(Pose2{Vec2(0.0, 0.0), 0.0}, wall, 3.0);
+  ASSERT_EQ(rig.tracker.tracks().size(), 1U);
+  for (const EstimatedObstacle& e : rig.tracker.estimates()) {
+    EXPECT_EQ(e.confidence, 1.0) << "a remembered piece, not this scan's";
+  }
+}
+
+// A robot 2 cm from the long face of a triangular block (campaign scene fast_movers_51), seen
+// at ever more grazing angles toward the face's far end 0.2 m away, σ = 1 cm. The return at the
+// cluster's end has no normal of its own and faces the sensor, 65° off the face's. Taken as
+// twins on that normal, the cell means along the face ran together into one, the face near the
+// robot dropped out of the estimate, and the robot drove into the block. Every point of the
+// face in view stays inside the estimate grown by its margin, scan after scan, over ten seeds.
+TEST(Tracker, AFaceSeenFromCloseByAtAGrazingAngleStaysCovered) {
+  const geometry::Polygon block({{-1.3604, -0.0092}, {-1.3597, -0.2694}, {-0.9812, 0.1122}});
+  const Pose2 sensor{Vec2(-1.17, -0.169), 0.0};
+  const Vec2 far_end(-1.3597, -0.2694);
+  const Vec2 along = (Vec2(-0.9812, 0.1122) - far_end).normalized();
+  int uncovered = 0;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    Rig rig;
+    rig.rng = Rng(seed);
+    for (int k = 0; k < 40; ++k) {
+      rig.observe(sensor, block, 0.1 * k);
+      for (double s = 0.02; s <= 0.3; s += 0.01) {
+        uncovered += cover(rig.tracker.estimates(), far_end + s * along) > 1e-9;
+      }
+    }
+  }
+  EXPECT_EQ(uncovered, 0);
 }
 
 TEST(Tracker, MemoryBuildsUpGeometryAndDecays) {
