@@ -1203,20 +1203,25 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
                             cluster_confidence(clusters[c]), t.id});
     }
   }
-  // A remembered point just behind this scan's return of its own track, on the beam toward it, by
-  // no more than a return may lie from a cell's mean, is that stretch of surface seen again from
-  // here, and this scan's pieces cover it. Its older view only reaches past them: drawn toward
-  // where it was seen from, with a cell's margin where it ends a chain, a noisy return that fell
-  // just past a corner (a wall's end at a gap's mouth) stood 2 cm into the gap.
+  // What this scan says of a remembered point, on the beam toward it, within the bound within
+  // which a return joins a cell's mean: a return of a static track just in front of it is that
+  // stretch of surface seen again, which this scan's pieces cover; a return well beyond it means
+  // the beam went through where it was. Either way its older view, drawn toward where it was seen
+  // from and with a cell's margin where it ends a chain, only reached past what the robot sees
+  // now: noisy returns that fell just past a wall end's corner stood 2 cm into a gap.
   std::vector<int> beam_state(scan.ranges_m.size(), -1);
   for (std::size_t c = 0; c < clusters.size(); ++c) {
     for (const std::size_t k : clusters[c].beams) beam_state[k] = cluster_state[c];
   }
-  const auto behind_own_return = [&](const Remembered& r, int s) {
+  const auto left_out = [&](const Remembered& r) {
     const std::optional<std::size_t> k = beam_toward(scan, r.point_m);
-    if (!k || beam_state[*k] != s) return false;
+    if (!k || !scan.hit(*k)) return false;
+    const double bound_m = consistency_bound_m(cell, noise_bound, r.count);
     const double behind_m = (r.point_m - sensor).norm() - scan.ranges_m[*k];
-    return behind_m >= 0.0 && behind_m <= consistency_bound_m(cell, noise_bound, r.count);
+    const int in_front = beam_state[*k];
+    return behind_m < -bound_m ||
+           (in_front >= 0 && !states_[static_cast<std::size_t>(in_front)].track.moving &&
+            behind_m >= 0.0 && behind_m <= bound_m);
   };
   for (std::size_t s = 0; s < states_.size(); ++s) {
     TrackState& state = states_[s];
@@ -1228,7 +1233,7 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     std::vector<std::pair<double, const Remembered*>> by_angle;  // (bearing from c, point)
     for (const Remembered& r : state.memory) {
       if (r.seen_s < time_s || !seen_now[s]) {
-        if (seen_now[s] && behind_own_return(r, static_cast<int>(s))) continue;
+        if (left_out(r)) continue;
         by_angle.emplace_back(std::atan2(r.point_m.y() - c.y(), r.point_m.x() - c.x()), &r);
       }
     }

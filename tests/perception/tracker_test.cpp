@@ -492,6 +492,33 @@ TEST(Tracker, ARememberedFaceJustBehindTheFaceInViewIsLeftOut) {
   }
 }
 
+// A box in front of a wall, seen until it is remembered (a blind scan shows its remembered pieces),
+// then taken away: the beams toward where its face was now return from the wall behind it, well
+// beyond the remembered means, and those are left out at once instead of standing there for
+// memory_s.
+TEST(Tracker, ARememberedFaceThatTheBeamsNowPassThroughIsLeftOut) {
+  const geometry::Polygon box({{0.0, 0.0}, {0.4, 0.0}, {0.4, 0.4}, {0.0, 0.4}});
+  const geometry::Polygon wall({{0.8, -0.6}, {0.9, -0.6}, {0.9, 1.0}, {0.8, 1.0}});
+  const std::array<geometry::Polygon, 2> both{box, wall};
+  const Pose2 sensor{Vec2(-0.6, 0.2), 0.0};
+  const auto pieces_on_box = [&](const ObstacleTracker& tracker) {
+    int pieces = 0;
+    for (const EstimatedObstacle& e : tracker.estimates()) {
+      pieces += geometry::signed_distance(box, e.polygon.vertices().front()).distance_m < 0.07;
+    }
+    return pieces;
+  };
+  Rig rig;
+  for (int k = 0; k < 15; ++k) rig.observe(sensor, both, {}, 0.1 * k);
+  LidarParams blind;
+  blind.max_range_m = 0.1;
+  Lidar(blind).scan(sensor, both, {}, rig.rng, rig.scan);
+  rig.tracker.update(rig.scan, {}, 1.5);
+  ASSERT_GT(pieces_on_box(rig.tracker), 0);
+  rig.observe(sensor, std::span(&wall, 1), {}, 1.6);
+  EXPECT_EQ(pieces_on_box(rig.tracker), 0);
+}
+
 // A robot 2 cm from the long face of a triangular block (campaign scene fast_movers_51), seen
 // at ever more grazing angles toward the face's far end 0.2 m away, σ = 1 cm. The return at the
 // cluster's end has no normal of its own and faces the sensor, 65° off the face's. Taken as
