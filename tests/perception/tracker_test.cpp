@@ -536,8 +536,8 @@ TEST(Tracker, AFaceSeenFromCloseByAtAGrazingAngleStaysCovered) {
     rig.rng = Rng(seed);
     for (int k = 0; k < 40; ++k) {
       rig.observe(sensor, block, 0.1 * k);
-      for (double s = 0.02; s <= 0.3; s += 0.01) {
-        uncovered += cover(rig.tracker.estimates(), far_end + s * along) > 1e-9;
+      for (int cm = 2; cm <= 30; ++cm) {
+        uncovered += cover(rig.tracker.estimates(), far_end + 0.01 * cm * along) > 1e-9;
       }
     }
   }
