@@ -230,14 +230,13 @@ std::optional<std::size_t> beam_toward(const Scan& scan, const Vec2& point_m) {
   if (beams == 0 || offset.squaredNorm() < 1e-18) return std::nullopt;
   const double from_first =
       std::atan2(offset.y(), offset.x()) - scan.sensor_pose.heading_rad - scan.first_angle_rad;
-  long k = std::lround(from_first / scan.angle_step_rad);
   if (scan.full_circle()) {
-    k = ((k % beams) + beams) % beams;
-  } else {
-    const double wrapped = std::remainder(from_first, 2.0 * std::numbers::pi);
-    k = std::lround(wrapped / scan.angle_step_rad);
-    if (k < 0 || k >= beams) return std::nullopt;
+    const long k = std::lround(from_first / scan.angle_step_rad) % beams;
+    return static_cast<std::size_t>(k < 0 ? k + beams : k);
   }
+  const long k =
+      std::lround(std::remainder(from_first, 2.0 * std::numbers::pi) / scan.angle_step_rad);
+  if (k < 0 || k >= beams) return std::nullopt;
   return static_cast<std::size_t>(k);
 }
 
@@ -1209,7 +1208,8 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
   // the beam went through where it was. Either way its older view, drawn toward where it was seen
   // from and with a cell's margin where it ends a chain, only reached past what the robot sees
   // now: noisy returns that fell just past a wall end's corner stood 2 cm into a gap.
-  std::vector<int> beam_state(scan.ranges_m.size(), -1);
+  std::vector<int>& beam_state = beam_state_scratch_;
+  beam_state.assign(scan.ranges_m.size(), -1);
   for (std::size_t c = 0; c < clusters.size(); ++c) {
     for (const std::size_t k : clusters[c].beams) beam_state[k] = cluster_state[c];
   }

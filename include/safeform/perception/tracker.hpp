@@ -245,6 +245,7 @@ class ObstacleTracker {
   std::vector<std::pair<std::int64_t, std::size_t>> by_cell_scratch_;
   std::vector<std::size_t> survivor_scratch_;
   std::vector<std::size_t> index_scratch_;
+  std::vector<int> beam_state_scratch_;  // the track of each beam's return this scan (−1: none)
   struct Match {  // a return's nearest surfel within the registration gate, if any
     const Surfel* surfel = nullptr;
     Vec2 at = Vec2::Zero();  // the correction it was found at
