@@ -419,7 +419,11 @@ std::vector<geometry::Polygon> cluster_pieces(const Cluster& cluster, const Vec2
 }
 
 double sampling_margin_m(const Cluster& cluster, const Scan& scan) {
-  return 0.5 * cluster.max_range_m * scan.angle_step_rad;
+  return sampling_margin_m(cluster.max_range_m, scan.angle_step_rad);
+}
+
+double sampling_margin_m(double range_m, double beam_spacing_rad) {
+  return 0.5 * range_m * beam_spacing_rad;
 }
 
 double cluster_confidence(const Cluster& cluster) {

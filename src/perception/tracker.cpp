@@ -58,6 +58,11 @@ constexpr double kCornerReachCells = 2.0;
 /// the half cell of margin that a face in view would otherwise keep for it.
 constexpr double kMaxRestoredBoundCells = 0.5;
 
+/// A chain's stretch, which takes the sampling margin of its farthest point, spans at most this
+/// ratio of ranges from where its points were seen: a corridor's wall seen from inside reaches from
+/// beside the robot, 0.14 m, to 2.5 m away, and its far end's margin, 2.2 cm, would close it.
+constexpr double kMaxStretchRangeRatio = 2.0;
+
 /// A silhouette end's footprint along its surface is taken to span at most r·Δθ/kMinFootprintSine
 /// (a surface met within 3° of its beam).
 constexpr double kMinFootprintSine = 0.05;
@@ -238,6 +243,34 @@ std::optional<std::size_t> beam_toward(const Scan& scan, const Vec2& point_m) {
       std::lround(std::remainder(from_first, 2.0 * std::numbers::pi) / scan.angle_step_rad);
   if (k < 0 || k >= beams) return std::nullopt;
   return static_cast<std::size_t>(k);
+}
+
+/// The range [m] at which the ray from the sensor toward `point_m` meets the segment between the
+/// returns of beam k, the beam nearest that ray, and of its neighbour on the point's side, where
+/// both returned from one cluster (`beam_cluster`: the cluster of each beam's return, −1 for none):
+/// the surface this scan sees along that ray, whatever the angle the beams meet it at.
+std::optional<double> interpolated_range_m(const Scan& scan, std::span<const int> beam_cluster,
+                                           std::size_t k, const Vec2& point_m) {
+  const Vec2& sensor = scan.sensor_pose.position_m;
+  const Vec2 toward = (point_m - sensor).normalized();
+  const auto beams = scan.ranges_m.size();
+  const bool counter_clockwise = cross(scan.direction(k), toward) >= 0.0;
+  std::size_t j = 0;
+  if (counter_clockwise) {
+    if (k + 1 == beams && !scan.full_circle()) return std::nullopt;
+    j = (k + 1) % beams;
+  } else {
+    if (k == 0 && !scan.full_circle()) return std::nullopt;
+    j = (k + beams - 1) % beams;
+  }
+  if (!scan.hit(k) || !scan.hit(j) || beam_cluster[k] < 0 || beam_cluster[k] != beam_cluster[j]) {
+    return std::nullopt;
+  }
+  const Vec2 a = scan.point_m(k);
+  const Vec2 along = scan.point_m(j) - a;
+  const double denominator = cross(toward, along);
+  if (std::abs(denominator) < 1e-12) return std::nullopt;
+  return cross(a - sensor, along) / denominator;
 }
 
 }  // namespace
@@ -549,36 +582,55 @@ double ObstacleTracker::averaged_noise_bound(int count) const {
   return params_.clusters.noise_sigmas * range_noise_m_ / std::sqrt(static_cast<double>(count));
 }
 
-void ObstacleTracker::add_chain_pieces(const BoundaryChain& chain, double margin_m,
+void ObstacleTracker::add_chain_pieces(const BoundaryChain& chain, double beam_spacing_rad,
                                        double coarse_margin_m, double confidence, int track) {
   const double cell = params_.memory_cell_m;
   const BoundaryChain restored =
       restore_corners(chain, kCornerReachCells * cell, kMaxRestoredBoundCells * cell);
   const std::size_t n = restored.size();
+  const auto range_m = [&](std::size_t k) {
+    return (restored.points_m[k] - restored.viewpoints_m[k]).norm();
+  };
   const auto add = [&](std::size_t first, std::size_t count, bool coarse) {
     const auto span = [&](const auto& v) { return std::span(v).subspan(first, count); };
+    double farthest_m = 0.0;
+    for (std::size_t k = first; k < first + count; ++k) {
+      farthest_m = std::max(farthest_m, range_m(k));
+    }
+    const double margin_m =
+        sampling_margin_m(farthest_m, beam_spacing_rad) + (coarse ? coarse_margin_m : 0.0);
     for (geometry::Polygon& piece :
          boundary_pieces(span(restored.points_m), span(restored.viewpoints_m),
                          span(restored.noise_bounds_m), params_.clusters)) {
-      estimates_.push_back({std::move(piece), Vec2::Zero(), Vec2::Zero(),
-                            margin_m + (coarse ? coarse_margin_m : 0.0), confidence, track});
+      estimates_.push_back(
+          {std::move(piece), Vec2::Zero(), Vec2::Zero(), margin_m, confidence, track});
     }
   };
   if (n == 1) {
     add(0, 1, restored.coarse[0] != 0);
     return;
   }
-  // Stretches of segments alike in coarseness (a segment is coarse where either end is), each
-  // with its own margin; neighbouring stretches share their end point.
+  // Stretches of segments alike in coarseness (a segment is coarse where either end is) and
+  // within a factor kMaxStretchRangeRatio in range from where their points were seen, each with
+  // its own margin; neighbouring stretches share their end point.
   const auto coarse_segment = [&](std::size_t k) {
     return restored.coarse[k] != 0 || restored.coarse[k + 1] != 0;
   };
   std::size_t first = 0;
+  double nearest_m = std::min(range_m(0), range_m(1));
+  double farthest_m = std::max(range_m(0), range_m(1));
   for (std::size_t k = 1; k + 1 < n; ++k) {
-    if (coarse_segment(k) != coarse_segment(first)) {
+    const double next_m = range_m(k + 1);
+    const bool too_wide =
+        beam_spacing_rad > 0.0 &&
+        std::max(farthest_m, next_m) > kMaxStretchRangeRatio * std::min(nearest_m, next_m);
+    if (coarse_segment(k) != coarse_segment(first) || too_wide) {
       add(first, k - first + 1, coarse_segment(first));
       first = k;
+      nearest_m = farthest_m = range_m(k);
     }
+    nearest_m = std::min(nearest_m, next_m);
+    farthest_m = std::max(farthest_m, next_m);
   }
   add(first, n - first, coarse_segment(first));
 }
@@ -1190,8 +1242,8 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
         extend_end_to_beam(chain, front, sensor, end, noise_bound, reach_m,
                            kMaxRestoredBoundCells * cell);
       }
-      add_chain_pieces(chain, sampling_margin_m(clusters[c], scan), 0.5 * cell,
-                       cluster_confidence(clusters[c]), t.id);
+      add_chain_pieces(chain, scan.angle_step_rad, 0.5 * cell, cluster_confidence(clusters[c]),
+                       t.id);
       continue;
     }
     const double margin = sampling_margin_m(clusters[c], scan);
@@ -1202,23 +1254,35 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
                             cluster_confidence(clusters[c]), t.id});
     }
   }
-  // What this scan says of a remembered point, on the beam toward it, within the bound within
-  // which a return joins a cell's mean: a return of a static track just in front of it is that
-  // stretch of surface seen again, which this scan's pieces cover; a return well beyond it means
-  // the beam went through where it was. Either way its older view, drawn toward where it was seen
-  // from and with a cell's margin where it ends a chain, only reached past what the robot sees
-  // now: noisy returns that fell just past a wall end's corner stood 2 cm into a gap.
-  std::vector<int>& beam_state = beam_state_scratch_;
-  beam_state.assign(scan.ranges_m.size(), -1);
+  // What this scan says of a remembered point of track s, along the ray toward it. Where the beams
+  // either side of that ray returned from one cluster of the same track, its surface there is in
+  // view: a remembered point in front of the surface between their returns was not met by them,
+  // and this scan's pieces cover the stretch. Elsewhere, by the beam nearest the ray, within the
+  // bound within which a return joins a cell's mean: a return of a static track just in front of
+  // it is that stretch of surface seen again, which this scan's pieces cover; a return well beyond
+  // it means the beam went through where it was. Either way its older view, drawn toward where it
+  // was seen from by its own noise bound (3σ for a point seen once) and with a cell's margin where
+  // it ends a chain, only reached past what the robot sees now: noisy returns that fell just past
+  // a wall end's corner stood 2 cm into a gap, and points seen once at a corridor's mouth 3 cm
+  // into the corridor.
+  std::vector<int>& beam_cluster = beam_cluster_scratch_;
+  beam_cluster.assign(scan.ranges_m.size(), -1);
   for (std::size_t c = 0; c < clusters.size(); ++c) {
-    for (const std::size_t k : clusters[c].beams) beam_state[k] = cluster_state[c];
+    for (const std::size_t k : clusters[c].beams) beam_cluster[k] = static_cast<int>(c);
   }
-  const auto left_out = [&](const Remembered& r) {
+  const auto left_out = [&](const Remembered& r, std::size_t s) {
     const std::optional<std::size_t> k = beam_toward(scan, r.point_m);
     if (!k || !scan.hit(*k)) return false;
+    const double range_m = (r.point_m - sensor).norm();
+    const int in_front =
+        beam_cluster[*k] < 0 ? -1 : cluster_state[static_cast<std::size_t>(beam_cluster[*k])];
+    if (in_front == static_cast<int>(s)) {
+      const std::optional<double> surface_m =
+          interpolated_range_m(scan, beam_cluster, *k, r.point_m);
+      if (surface_m && range_m < *surface_m) return true;
+    }
     const double bound_m = consistency_bound_m(cell, noise_bound, r.count);
-    const double behind_m = (r.point_m - sensor).norm() - scan.ranges_m[*k];
-    const int in_front = beam_state[*k];
+    const double behind_m = range_m - scan.ranges_m[*k];
     return behind_m < -bound_m ||
            (in_front >= 0 && !states_[static_cast<std::size_t>(in_front)].track.moving &&
             behind_m >= 0.0 && behind_m <= bound_m);
@@ -1233,7 +1297,7 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     std::vector<std::pair<double, const Remembered*>> by_angle;  // (bearing from c, point)
     for (const Remembered& r : state.memory) {
       if (r.seen_s < time_s || !seen_now[s]) {
-        if (left_out(r)) continue;
+        if (left_out(r, s)) continue;
         by_angle.emplace_back(std::atan2(r.point_m.y() - c.y(), r.point_m.x() - c.x()), &r);
       }
     }

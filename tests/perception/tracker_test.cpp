@@ -431,6 +431,68 @@ TEST(Tracker, AFaceSeenAgainAndAgainStaysWithinItsMargin) {
   EXPECT_LE(largest_margin(), 3.0 * sigma + params.memory_cell_m + 1e-12);
 }
 
+// A corridor's wall seen from inside it, beside the robot 0.14 m away and reaching 2.4 m ahead
+// (campaign scene corridors_17, 0.276 m wide, where 2 × 1.25 cm is all the room there is). Each
+// stretch of its face takes half the beam spacing at its own farthest point, not at its cluster's
+// farthest return (beyond 0.85 m, 7.4 mm or more): the piece beside the robot, within 0.3 m of
+// it, takes at most 2.6 mm, and the densely sampled face (to 0.6 m, 13° from the beams) stays
+// inside the estimate grown by its margin, scan after scan.
+TEST(Tracker, EachStretchOfAFaceTakesTheSamplingMarginAtItsOwnRange) {
+  const geometry::Polygon wall({{-0.1, 0.14}, {2.4, 0.14}, {2.4, 0.3}, {-0.1, 0.3}});
+  const Pose2 sensor{Vec2::Zero(), 0.0};
+  int uncovered = 0;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    Rig rig;
+    rig.rng = Rng(seed);
+    for (int k = 0; k < 30; ++k) {
+      rig.observe(sensor, wall, 0.1 * k);
+      for (double x = 0.0; x <= 0.6; x += 0.02) {
+        uncovered += cover(rig.tracker.estimates(), Vec2(x, 0.14)) > 1e-9;
+      }
+    }
+    const EstimatedObstacle* beside = nullptr;
+    double nearest_m = std::numeric_limits<double>::infinity();
+    for (const EstimatedObstacle& e : rig.tracker.estimates()) {
+      const double d = geometry::signed_distance(e.polygon, Vec2(0.0, 0.14)).distance_m;
+      if (d < nearest_m) {
+        nearest_m = d;
+        beside = &e;
+      }
+    }
+    ASSERT_NE(beside, nullptr);
+    EXPECT_LE(beside->margin_m, sampling_margin_m(0.3, rig.scan.angle_step_rad)) << "seed " << seed;
+  }
+  EXPECT_EQ(uncovered, 0);
+}
+
+// A wall seen head-on from 0.6 m until it is remembered, then from 15 cm in front of its face,
+// looking along it: there this scan's returns fall in some of the face's memory cells and not in
+// others, and each mean they miss became a remembered piece of its own, standing in front of the
+// face by its drawn-in noise bound with a cell's margin (a corridor's mouth, corridors_17). Those
+// that the beams either side of them pass, to meet the face beyond, are left out: over the
+// stretch the beams meet within 0.5 m, in 25 scans (five seeds), at most 4 such pieces stand in
+// front of the face (23 without the rule).
+TEST(Tracker, ARememberedMeanInFrontOfTheFaceTheBeamsMeetIsLeftOut) {
+  const geometry::Polygon wall({{-1.0, 0.3}, {1.0, 0.3}, {1.0, 0.4}, {-1.0, 0.4}});
+  int in_front = 0;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    Rig rig;
+    rig.rng = Rng(seed);
+    for (int k = 0; k < 20; ++k) rig.observe(Pose2{Vec2(0.0, -0.3), 0.0}, wall, 0.1 * k);
+    for (int k = 0; k < 5; ++k) {
+      rig.observe(Pose2{Vec2(-0.9, 0.15), 0.0}, wall, 2.0 + 0.1 * k);
+      for (const EstimatedObstacle& e : rig.tracker.estimates()) {
+        const Vec2& first = e.polygon.vertices().front();
+        if (e.confidence >= 1.0 || first.x() < -0.75 || first.x() > -0.25) continue;
+        double front_y = 1.0;
+        for (const Vec2& v : e.polygon.vertices()) front_y = std::min(front_y, v.y());
+        in_front += front_y < 0.3;
+      }
+    }
+  }
+  EXPECT_LE(in_front, 4);
+}
+
 // A face that lies on a memory cell border (x = 0.42 m, 14 cells of 3 cm): the noise files each
 // return on one side of the border or the other, and a mean of only the returns on one side would
 // sit 0.8σ off the face for good. A return joins the mean of its stretch of surface across the

@@ -143,6 +143,10 @@ bool extend_end_to_beam(BoundaryChain& chain, bool front, const Vec2& sensor_m,
 /// returns can cut a corner by that much). The range noise is in the pieces themselves [m].
 [[nodiscard]] double sampling_margin_m(const Cluster& cluster, const Scan& scan);
 
+/// The same margin for a stretch of surface whose farthest point lies `range_m` [m] from where it
+/// was seen, with beams `beam_spacing_rad` [rad] apart: half their spacing there [m].
+[[nodiscard]] double sampling_margin_m(double range_m, double beam_spacing_rad);
+
 /// Fraction of the beams spanned by the cluster that returned, in (0, 1].
 [[nodiscard]] double cluster_confidence(const Cluster& cluster);
 

@@ -159,9 +159,10 @@ class ObstacleTracker {
   [[nodiscard]] double averaged_noise_bound(int count) const;
   /// Adds static estimates along a chain of averaged points, its convex corners restored
   /// (restore_corners): each point drawn toward its viewpoint by its own noise bound, each piece's
-  /// margin `margin_m`, plus `coarse_margin_m` along the stretches next to a coarse point
-  /// (docs/composed.md#what-the-robot-knows-of-a-wall).
-  void add_chain_pieces(const BoundaryChain& chain, double margin_m, double coarse_margin_m,
+  /// margin the sampling margin at its farthest point for beams `beam_spacing_rad` apart (0: none,
+  /// for points averaged over many views), plus `coarse_margin_m` along the stretches next to a
+  /// coarse point (docs/composed.md#what-the-robot-knows-of-a-wall).
+  void add_chain_pieces(const BoundaryChain& chain, double beam_spacing_rad, double coarse_margin_m,
                         double confidence, int track);
   /// Sets normals_ to the local surface normal of each of the ordered returns (unit; zero at the
   /// ends and where fewer than three returns lie within normal_radius_m).
@@ -245,7 +246,7 @@ class ObstacleTracker {
   std::vector<std::pair<std::int64_t, std::size_t>> by_cell_scratch_;
   std::vector<std::size_t> survivor_scratch_;
   std::vector<std::size_t> index_scratch_;
-  std::vector<int> beam_state_scratch_;  // the track of each beam's return this scan (−1: none)
+  std::vector<int> beam_cluster_scratch_;  // the cluster of each beam's return this scan (−1: none)
   struct Match {  // a return's nearest surfel within the registration gate, if any
     const Surfel* surfel = nullptr;
     Vec2 at = Vec2::Zero();  // the correction it was found at
