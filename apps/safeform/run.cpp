@@ -103,6 +103,9 @@ std::string trace_jsonl(const sim::RunRecord& record, int robot) {
            {"confidence", o.confidence}});
     }
     line["obstacles"] = obstacles;
+    nlohmann::ordered_json path = nlohmann::ordered_json::array();
+    for (const Vec2& v : record.trace[k].path_m) path.push_back({v.x(), v.y()});
+    line["path_m"] = path;
     out += line.dump();
     out += '\n';
   }

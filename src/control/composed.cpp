@@ -76,6 +76,7 @@ void ComposedParams::validate() const {
   require_parameter(gate_upper > 0.0 && gate_upper < 1.0, "composed", "gate_upper", "in (0, 1)");
   require_parameter(progress_m > 0.0, "composed", "progress_m", "> 0");
   require_parameter(detour_time_s > 0.0, "composed", "detour_time_s", "> 0");
+  require_parameter(teammate_detour_after_s >= 0.0, "composed", "teammate_detour_after_s", ">= 0");
   require_parameter(neighbor_timeout_s > 0.0, "composed", "neighbor_timeout_s", "> 0");
   require_parameter(reserved_rows >= 0 && reserved_rows <= kMaxReservedRows, "composed",
                     "reserved_rows", fmt::format("in [0, {}]", kMaxReservedRows));
@@ -943,8 +944,10 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   // its slot and drag its neighbours after it (docs/composed.md, "Deadlock").
   const bool may_detour = decision.detour_allowed && !detour_active_;
   const Primitive* nearest = may_detour ? most_constraining() : nullptr;
-  const bool held_by_teammates_only = nearest != nullptr && nearest->info.robot &&
-                                      !links_.empty() && !obstacle_within_detour_reach(in);
+  const bool held_by_teammates_only =
+      nearest != nullptr && nearest->info.robot && !links_.empty() &&
+      context_.time_without_progress_s < params_.teammate_detour_after_s &&
+      !obstacle_within_detour_reach(in);
   if (may_detour && !held_by_teammates_only) {
     // Blocked by a moving obstacle: follow its tangent on the side the goal leans to (it clears
     // itself, and its sweep changes side as it turns). Blocked by anything still: a waypoint on
@@ -1103,6 +1106,7 @@ void ComposedController::trace(StepTrace& out) const {
   for (const Link& link : links_) {
     value(fmt::format("tolerance_{}_m", link.neighbor), link.tolerance_m);
   }
+  if (context_.decision.follow_path) out.path_m = follower_.path().points_m;
   const auto& multipliers = solver_.result().row_multipliers;
   for (int r = 0; r < row_count_; ++r) {
     const RowInfo& info = row_info_[static_cast<std::size_t>(r)];

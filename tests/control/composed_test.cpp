@@ -838,20 +838,19 @@ TEST(Composed, ATreeWithoutKeepRightKeepsTheStraightLine) {
   EXPECT_GT(straight.x(), 0.1);
 }
 
-// One robot, a square block exactly on the line to its goal: the plain CBF-QP stalls against
-// it (u_nom anti-parallel to ∇h), the composed controller detects the stall and goes round.
-/// Robot 0 of pair_team held at the origin for 4 s by a teammate 0.2 m ahead, between it and its
-/// slot goal (2, 0), and, if given, beside a block: the last step's mode and CLF target.
+/// Robot 0 of pair_team held at the origin for `held_s` by a teammate 0.2 m ahead, between it and
+/// its slot goal (2, 0), and, if given, beside a block: the last step's mode and CLF target.
 struct Stalled {
   std::string mode;
   Vec2 clf_target_m = Vec2::Zero();
 };
-Stalled stalled_behind_a_teammate(const std::vector<ObstacleEstimate>& obstacles) {
+Stalled stalled_behind_a_teammate(const std::vector<ObstacleEstimate>& obstacles,
+                                  double held_s = 4.0) {
   ComposedController c(0, pair_team(), ComposedParams{});
   Step s;
   s.obstacles = obstacles;
   s.sensed = {Vec2(0.4, 0.0), Vec2(0.2, 0.0)};
-  for (int k = 0; k <= 40; ++k) {
+  for (int k = 0; k <= static_cast<int>(std::lround(held_s / 0.1)); ++k) {
     const double t = 0.1 * k;
     s.inbox = {message_from_1(t)};
     EXPECT_NE(s.run(c, t), StepStatus::InvalidInput);
@@ -880,6 +879,17 @@ TEST(Composed, AFormationMemberHeldByTeammatesAloneDoesNotDetour) {
   EXPECT_GT((near.clf_target_m - pair_team().slot_goal(0)).norm(), 0.5);
 }
 
+TEST(Composed, AFormationMemberHeldByTeammatesAloneDetoursOnceStalledForLong) {
+  // A teammate that stays put (parked at its own slot, or jammed itself) holds it for good: after
+  // teammate_detour_after_s (6 s) without progress it detours after all.
+  ASSERT_DOUBLE_EQ(ComposedParams{}.teammate_detour_after_s, 6.0);
+  const Stalled before = stalled_behind_a_teammate({}, 5.5);
+  EXPECT_LT((before.clf_target_m - pair_team().slot_goal(0)).norm(), 1e-9);
+  const Stalled after = stalled_behind_a_teammate({}, 8.0);
+  EXPECT_EQ(after.mode, "connectivity_separation");
+  EXPECT_GT((after.clf_target_m - pair_team().slot_goal(0)).norm(), 0.5);
+}
+
 TEST(Composed, ARobotHeldWithinTheNominalToleranceOfItsSlotIsNotStalled) {
   // Robot 0 held still for 4 s, 3 cm short of its slot (ε_nom = 5 cm) or 8 cm short of it.
   const auto mode_after_4_s = [](double short_m) {
@@ -899,6 +909,8 @@ TEST(Composed, ARobotHeldWithinTheNominalToleranceOfItsSlotIsNotStalled) {
   EXPECT_EQ(mode_after_4_s(0.08), "connectivity_separation");  // stalled: the deadlock branch
 }
 
+// One robot, a square block exactly on the line to its goal: the plain CBF-QP stalls against
+// it (u_nom anti-parallel to ∇h), the composed controller detects the stall and goes round.
 sim::SimulationSpec blocked_spec() {
   sim::SimulationSpec spec;
   spec.name = "blocked";

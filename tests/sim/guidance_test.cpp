@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <span>
 #include <string>
@@ -66,6 +67,24 @@ TEST(Guidance, TheFormationTreeLeavesAUTrapThatTheStraightLineLawCannot) {
   EXPECT_FALSE(straight.reached_goal);
   EXPECT_EQ(straight.stop_reason, "no_progress");
   EXPECT_TRUE(straight.failed());
+}
+
+TEST(Guidance, TheTraceRecordsThePathWhileTheRobotFollowsOne) {
+  SimulationSpec spec = lone_robot();
+  spec.obstacles.emplace_back(u_trap(), Fixed{});
+  spec.trace_robot = 0;
+  const RunRecord record = run_simulation(spec, composed_with_tree("formation.xml"));
+  ASSERT_EQ(record.trace.size() + 1, record.time_s.size());  // no step from the final state
+  // The straight line crosses the U from the first step; the path leaves it round one side.
+  const std::vector<Vec2>& path = record.trace.front().path_m;
+  ASSERT_GE(path.size(), 2U);
+  EXPECT_LT((path.back() - spec.team.goal_m).norm(), 1e-9);
+  const bool round_the_u = std::any_of(path.begin(), path.end(), [](const Vec2& p) {
+    return std::abs(p.y()) > 0.6 && p.x() > -0.4 && p.x() < 0.5;
+  });
+  EXPECT_TRUE(round_the_u);
+  // Past the U, with the goal in sight, it keeps the straight-line law and no path.
+  EXPECT_TRUE(record.trace.back().path_m.empty());
 }
 
 TEST(Guidance, AFormationStalledOnItsWayRoundATrapDetoursAlongThePathNotIntoTheTrap) {

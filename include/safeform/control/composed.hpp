@@ -71,8 +71,11 @@ struct ComposedParams {
   double sigmoid_steepness_per_m = 20.0;  ///< w of eq. 21 [1/m], > 0
   double gate_lower = -0.05;              ///< a_φ of the smoothstep gate, < 0
   double gate_upper = 0.2;                ///< b_φ of the smoothstep gate, > 0
-  double progress_m = 0.01;         ///< goal-distance decrease that counts as progress [m], > 0
-  double detour_time_s = 4.0;       ///< how long a detour lasts once started [s], > 0
+  double progress_m = 0.01;    ///< goal-distance decrease that counts as progress [m], > 0
+  double detour_time_s = 4.0;  ///< how long a detour lasts once started [s], > 0
+  /// A formation member held by teammates alone detours only after this long without progress,
+  /// where others detour after the tree's `detour_after_s` [s], ≥ 0.
+  double teammate_detour_after_s = 6.0;
   double neighbor_timeout_s = 1.0;  ///< links unheard for longer get no H2/H3 rows [s], > 0
   double map_cell_m = 0.04;         ///< cell width of the robot's guidance map [m], > 0
   /// The map covers the box round the robot's first position, its slot goal and the prior map,
@@ -122,6 +125,7 @@ struct ComposedParams {
     v("gate_upper", gate_upper);
     v("progress_m", progress_m);
     v("detour_time_s", detour_time_s);
+    v("teammate_detour_after_s", teammate_detour_after_s);
     v("neighbor_timeout_s", neighbor_timeout_s);
     v("map_cell_m", map_cell_m);
     v("map_padding_m", map_padding_m);

@@ -28,6 +28,7 @@ struct StepTrace {
   std::vector<std::pair<std::string, double>> values;  ///< named scalars (h, slacks, ε, ...)
   std::vector<TracedRow> rows;                         ///< the QP rows
   std::vector<ObstacleEstimate> obstacles;             ///< the obstacles the step was given
+  std::vector<Vec2> path_m;  ///< the path the robot follows, start first (empty: none) [m]
 };
 
 /// One robot's controller. A step reads only its AgentInput and writes a caller-owned
