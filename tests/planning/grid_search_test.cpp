@@ -139,6 +139,30 @@ TEST(GridSearch, PrefersClearanceWhereThereIsRoomAndPassesANarrowGap) {
   EXPECT_LT(path->length_m(), 2.3);
 }
 
+TEST(GridSearch, TakesASeenCorridorOverAGuessRoundTheUnseenEndOfTheWallBesideIt) {
+  // The campaign's corridors_49 as lidar maps it from the mouth: two walls 0.9 m deep with a
+  // corridor 0.33 m wide between them (1.32 times the clearance width), of which the robot has
+  // seen the west faces up to 1.4 m north and 1.9 m south, and the corridor's two faces. The far
+  // ends of the walls are unseen, so free on the map, and the corridor's cells all lie within
+  // the preferred clearance. The map's radii are composed's: r + 0.02 m and r + 0.15 m.
+  const double r = 0.045;
+  OccupancyGrid grid({-2.5, -2.5}, {3.0, 3.0}, 0.04, r + 0.02, r + 0.15);
+  (void)grid.mark_outline(box(-0.44, -0.09, -0.40, 1.4), 1);   // north wall, west face
+  (void)grid.mark_outline(box(-0.44, -0.09, 0.46, -0.05), 1);  // the corridor's north face
+  (void)grid.mark_outline(box(-0.44, -0.46, 0.46, -0.42), 1);  // and its south face
+  (void)grid.mark_outline(box(-0.44, -1.9, -0.40, -0.42), 1);  // south wall, west face
+  const std::optional<GridPath> path = shortest_path(grid, {-0.8, -0.255}, {1.9, 0.1});
+  ASSERT_TRUE(path.has_value());
+  // Through the corridor: it crosses x = 0 between the corridor's faces, never going round the
+  // seen faces' ends (at kNearCellCost = 4 it went round the north end, 1.4 m up).
+  bool through = false;
+  for (const Vec2& p : path->points_m) {
+    EXPECT_LT(std::abs(p.y()), 1.0);
+    through = through || (std::abs(p.x()) < 0.03 && p.y() > -0.42 && p.y() < -0.09);
+  }
+  EXPECT_TRUE(through);
+}
+
 TEST(OccupancyGrid, ClearsWhatIsNoLongerSeenNearbyAndKeepsTheRest) {
   OccupancyGrid grid({-2.0, -2.0}, {2.0, 2.0}, 0.05, 0.05, 0.05);
   (void)grid.mark_outline(box(0.3, -0.2, 0.5, 0.2), 1);    // near, no longer seen

@@ -22,7 +22,7 @@ struct GridPath {
 };
 
 /// How much more a step into a near cell costs than one into a free cell.
-inline constexpr double kNearCellCost = 4.0;
+inline constexpr double kNearCellCost = 2.0;
 
 /// The shortest 8-connected path from `start_m` to `goal_m` through cells that are not blocked,
 /// each step into a near cell counted kNearCellCost times its length (so a path keeps its
