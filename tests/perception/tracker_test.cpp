@@ -431,6 +431,39 @@ TEST(Tracker, AFaceSeenAgainAndAgainStaysWithinItsMargin) {
   EXPECT_LE(largest_margin(), 3.0 * sigma + params.memory_cell_m + 1e-12);
 }
 
+// The same wall: the estimate grown by its margin stands in front of the true face by a
+// single scan's 3σ and sampling margin at first (4.9 cm here), and, once the track is remembered,
+// by less and less as its memory cells average more returns (each mean drawn in by 3σ/√n): 1.5 cm
+// after 20 scans, 1.3 cm after 40. Repeated consistent observations shrink it.
+TEST(Tracker, AFaceSeenAgainAndAgainIsEstimatedEverCloser) {
+  Rig rig;
+  const geometry::Polygon wall({{0.4, -0.6}, {0.5, -0.6}, {0.5, 0.6}, {0.4, 0.6}});
+  const Pose2 sensor{Vec2::Zero(), 0.0};
+  // Mean over the face's middle of how far in front of it the grown estimate begins [m].
+  const auto mean_protrusion = [&] {
+    double sum = 0.0;
+    int n = 0;
+    for (double y = -0.3; y <= 0.3 + 1e-9; y += 0.02, ++n) {
+      double x = 0.25;
+      while (x < 0.4 && cover(rig.tracker.estimates(), Vec2(x, y)) > 0.0) x += 0.0005;
+      sum += 0.4 - x;
+    }
+    return sum / n;
+  };
+  std::vector<double> protrusion;  // after 1, 10, 20, 30 and 40 scans
+  for (int k = 0; k < 40; ++k) {
+    rig.observe(sensor, wall, 0.1 * k);
+    if (k == 0 || k % 10 == 9) protrusion.push_back(mean_protrusion());
+  }
+  const double sigma = rig.lidar_params.range_noise_m;
+  EXPECT_GT(protrusion[0], 3.0 * sigma);  // 3σ drawn in, plus the sampling margin
+  // Single scans until the track is remembered (after about a second), then the cell means.
+  EXPECT_LT(protrusion[2], protrusion[0] - 2.0 * sigma);
+  EXPECT_LE(protrusion[3], protrusion[2]);
+  EXPECT_LE(protrusion[4], protrusion[3]);
+  EXPECT_GE(protrusion[4], 0.0);  // and it still covers the face
+}
+
 // A corridor's wall seen from inside it, beside the robot 0.14 m away and reaching 2.4 m ahead
 // (campaign scene corridors_17, 0.276 m wide, where 2 × 1.25 cm is all the room there is). Each
 // stretch of its face takes half the beam spacing at its own farthest point, not at its cluster's
