@@ -397,6 +397,11 @@ double cover(const std::vector<EstimatedObstacle>& estimates, const Vec2& p) {
   return d;
 }
 
+/// A wall 0.1 m thick whose face, 1.2 m long, lies 0.4 m ahead of a sensor at the origin.
+geometry::Polygon wall_ahead() {
+  return geometry::Polygon({{0.4, -0.6}, {0.5, -0.6}, {0.5, 0.6}, {0.4, 0.6}});
+}
+
 // A wall seen again and again from one place: once the track is remembered its face is given
 // through the means of its memory cells, each drawn in by 3σ/√n, with the margin half the beam
 // spacing, plus half a cell next to a corner or an end that could not be restored
@@ -406,7 +411,7 @@ double cover(const std::vector<EstimatedObstacle>& estimates, const Vec2& p) {
 // single-scan one.)
 TEST(Tracker, AFaceSeenAgainAndAgainStaysWithinItsMargin) {
   Rig rig;
-  const geometry::Polygon wall({{0.4, -0.6}, {0.5, -0.6}, {0.5, 0.6}, {0.4, 0.6}});
+  const geometry::Polygon wall = wall_ahead();
   const Pose2 sensor{Vec2::Zero(), 0.0};
   const auto largest_margin = [&] {
     double m = 0.0;
@@ -437,7 +442,7 @@ TEST(Tracker, AFaceSeenAgainAndAgainStaysWithinItsMargin) {
 // after 20 scans, 1.3 cm after 40. Repeated consistent observations shrink it.
 TEST(Tracker, AFaceSeenAgainAndAgainIsEstimatedEverCloser) {
   Rig rig;
-  const geometry::Polygon wall({{0.4, -0.6}, {0.5, -0.6}, {0.5, 0.6}, {0.4, 0.6}});
+  const geometry::Polygon wall = wall_ahead();
   const Pose2 sensor{Vec2::Zero(), 0.0};
   // Mean over the face's middle of how far in front of it the grown estimate begins [m].
   const auto mean_protrusion = [&] {
