@@ -64,12 +64,17 @@ std::string trajectory_csv(const sim::RunRecord& record) {
   return csv;
 }
 
-// One JSON object per step: time, mode, status, the controller's named values, its QP rows and
-// the obstacles it was given.
+// One JSON object per step: time, mode, status, the controller's named values, its QP rows, the
+// obstacles it was given and the path it follows.
 // Non-finite values (an empty level's +∞) are written as null.
 std::string trace_jsonl(const sim::RunRecord& record, int robot) {
   const auto number = [](double v) {
     return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+  };
+  const auto points = [](const std::vector<Vec2>& points_m) {
+    nlohmann::ordered_json array = nlohmann::ordered_json::array();
+    for (const Vec2& p : points_m) array.push_back({p.x(), p.y()});
+    return array;
   };
   std::string out;
   for (std::size_t k = 0; k < record.trace.size(); ++k) {
@@ -93,19 +98,15 @@ std::string trace_jsonl(const sim::RunRecord& record, int robot) {
     line["rows"] = rows;
     nlohmann::ordered_json obstacles = nlohmann::ordered_json::array();
     for (const control::ObstacleEstimate& o : record.trace[k].obstacles) {
-      nlohmann::ordered_json vertices = nlohmann::ordered_json::array();
-      for (const Vec2& v : o.polygon.vertices()) vertices.push_back({v.x(), v.y()});
       obstacles.push_back(
-          {{"vertices_m", vertices},
+          {{"vertices_m", points(o.polygon.vertices())},
            {"velocity_mps", {o.velocity_mps.x(), o.velocity_mps.y()}},
            {"acceleration_mps2", {o.acceleration_mps2.x(), o.acceleration_mps2.y()}},
            {"margin_m", o.margin_m},
            {"confidence", o.confidence}});
     }
     line["obstacles"] = obstacles;
-    nlohmann::ordered_json path = nlohmann::ordered_json::array();
-    for (const Vec2& v : record.trace[k].path_m) path.push_back({v.x(), v.y()});
-    line["path_m"] = path;
+    line["path_m"] = points(record.trace[k].path_m);
     out += line.dump();
     out += '\n';
   }

@@ -940,8 +940,9 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   (void)tree_.tick_once();
   const ModeDecision& decision = context_.decision;
   // A formation member held by teammates alone, with no obstacle a detour could meet, does not
-  // detour: its formation rows and the CLF sort the team out, and a detour would only take it from
-  // its slot and drag its neighbours after it (docs/composed.md, "Deadlock").
+  // detour until it has stalled for teammate_detour_after_s: its formation rows and the CLF sort
+  // the team out, and a detour would only take it from its slot and drag its neighbours after it;
+  // a teammate parked at its own slot, though, holds it for good (docs/composed.md, "Deadlock").
   const bool may_detour = decision.detour_allowed && !detour_active_;
   const Primitive* nearest = may_detour ? most_constraining() : nullptr;
   const bool held_by_teammates_only =
