@@ -30,7 +30,9 @@ constexpr double kToleranceSnapM = 1e-4;          // ε this close to ε_nom / �
 constexpr double kMinGate = 1e-6;                 // rows gated below this are dropped
 constexpr double kDetourProbeM = 0.3;             // how far ahead a detour heading is probed
 constexpr int kDetourHeadings = 16;               // candidate detour headings
-constexpr double kDetourTangentBias = 1.5;  // tangential / goal-ward ratio round a moving obstacle
+constexpr double kDetourTangentBias = 1.5;   // tangential / goal-ward ratio round a moving obstacle
+constexpr double kTeammateDetourPadM = 0.6;  // how far the plan round teammates may stray [m]
+constexpr double kTeammateDetourCellM = 0.02;  // its cells: fine, as teammates stand close [m]
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 }  // namespace
@@ -181,6 +183,8 @@ void ComposedController::reset() {
   last_time_s_ = -1.0;
   map_ = planning::OccupancyGrid{};
   follower_.clear();
+  detour_grid_ = planning::OccupancyGrid{};
+  detour_follower_.clear();
   map_stamp_ = 0;
   sight_stamp_ = 0;
   planned_version_ = -1;
@@ -387,8 +391,14 @@ void ComposedController::plan_nominal() {
     clf_target_ = position_ + params_.detour_time_s * cap * direction;
     return;
   }
-  // Head for the waypoint chosen when the detour started. The CLF targets it too, since the goal
-  // CLF is what holds a robot in a CBF deadlock.
+  // Head for the waypoint chosen when the detour started, or along the path planned round the
+  // teammates then. The CLF targets it too, since the goal CLF is what holds a robot in a CBF
+  // deadlock.
+  if (detour_follower_.active()) {
+    (void)detour_follower_.update(position_, 2.0 * params_.path_lookahead_m);
+    detour_waypoint_ = detour_follower_.waypoint(detour_grid_, position_, params_.path_lookahead_m,
+                                                 detour_ignore_near_m_);
+  }
   clf_target_ = detour_waypoint_;
   const Vec2 to_waypoint = detour_waypoint_ - position_;
   nominal_ = to_waypoint.norm() > 1e-9 ? Vec2(cap * to_waypoint.normalized()) : Vec2::Zero();
@@ -701,14 +711,73 @@ double ComposedController::nominal_speed_cap_mps() const {
   return std::min(params_.nominal_speed_mps, team_.max_speed_mps);
 }
 
+bool ComposedController::still_obstacle_behind(const AgentInput& in, const Primitive& p) const {
+  // h's gradient points away from the obstacle.
+  return !p.info.robot &&
+         in.obstacles[static_cast<std::size_t>(p.info.index)].velocity_mps.isZero() &&
+         p.value.gradient.dot(bound_for() - position_) > 0.0;
+}
+
 bool ComposedController::obstacle_within_detour_reach(const AgentInput& in) const {
   const double cap = nominal_speed_cap_mps();
   return std::any_of(safety_.begin(), safety_.end(), [&](const Primitive& p) {
-    if (p.info.robot) return false;
+    if (p.info.robot || still_obstacle_behind(in, p)) return false;
     const double speed_mps =
         in.obstacles[static_cast<std::size_t>(p.info.index)].velocity_mps.norm();
     return p.info.h <= params_.detour_time_s * (cap + speed_mps);
   });
+}
+
+double ComposedController::detour_grid_inflation_m() const {
+  return std::max(params_.robot_distance_m, team_.robot_radius_m);
+}
+
+bool ComposedController::plan_round_teammates(const AgentInput& in) {
+  const Vec2 goal = bound_for();
+  const double inflation_m = detour_grid_inflation_m();
+  const geometry::Aabb box = geometry::Aabb::around({position_, goal});
+  const Vec2 pad = Vec2::Constant(inflation_m + kTeammateDetourPadM);
+  try {
+    detour_grid_ = planning::OccupancyGrid(box.min_m - pad, box.max_m + pad, kTeammateDetourCellM,
+                                           inflation_m, inflation_m);
+  } catch (const Error&) {
+    return false;  // too far to plan at this cell width: the freer side instead
+  }
+  // A teammate blocks within its centre distance: a square a cell across marks its centre's cell.
+  const double half_cell_m = 0.5 * kTeammateDetourCellM;
+  for (const Vec2& other : in.sensed_robots_m) {
+    (void)detour_grid_.mark_outline(
+        geometry::Polygon(
+            {other + Vec2(-half_cell_m, -half_cell_m), other + Vec2(half_cell_m, -half_cell_m),
+             other + Vec2(half_cell_m, half_cell_m), other + Vec2(-half_cell_m, half_cell_m)}),
+        0);
+  }
+  for (const ObstacleEstimate& o : in.obstacles) {
+    if (o.velocity_mps.isZero()) (void)detour_grid_.mark_outline(o.polygon, 0);
+  }
+  // A robot already within a teammate's centre distance leaves by the nearest free cell (a path
+  // may otherwise run on through the blocked cells round its start, between the teammates).
+  Vec2 start = position_;
+  if (detour_grid_.blocked_at(start)) {
+    double nearest_m2 = kInfinity;
+    for (int i = 0; i < detour_grid_.columns() * detour_grid_.rows(); ++i) {
+      const Vec2 centre = detour_grid_.centre_of(detour_grid_.cell_at(i));
+      if (!detour_grid_.blocked(i) && (centre - position_).squaredNorm() < nearest_m2) {
+        nearest_m2 = (centre - position_).squaredNorm();
+        start = centre;
+      }
+    }
+  }
+  detour_ignore_near_m_ = (start - position_).norm() + kTeammateDetourCellM;
+  if (detour_grid_.segment_free(position_, goal, detour_ignore_near_m_)) return false;  // no help
+  std::optional<planning::GridPath> plan = planning::shortest_path(detour_grid_, start, goal);
+  if (!plan) return false;
+  detour_follower_.follow(std::move(*plan));
+  return true;
+}
+
+Vec2 ComposedController::bound_for() const {
+  return context_.decision.follow_path ? waypoint_ : team_.slot_goal(robot_);
 }
 
 Vec2 ComposedController::detour_heading(const AgentInput& in) {
@@ -721,7 +790,7 @@ Vec2 ComposedController::detour_heading(const AgentInput& in) {
   // goal.
   collect_sight(in);
   const double cap = nominal_speed_cap_mps();
-  const Vec2 goal = context_.decision.follow_path ? waypoint_ : team_.slot_goal(robot_);
+  const Vec2 goal = bound_for();
   const Vec2 goal_direction =
       (goal - position_).norm() > 1e-9 ? Vec2((goal - position_).normalized()) : Vec2::UnitX();
   Vec2 best = goal_direction;
@@ -926,8 +995,16 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   const double goal_distance =
       context_.path_available ? follower_.remaining_m(position_) : context_.goal_distance_m;
   const double arrived_m = std::max(2.0 * params_.progress_m, params_.tolerance_nominal_m);
-  const bool detour_ended = detour_active_ && in.time_s >= detour_until_s_;
-  if (detour_ended) detour_active_ = false;
+  // A detour along a plan round teammates ends, too, once the goal is in view on that plan's grid.
+  const bool detour_ended =
+      detour_active_ &&
+      (in.time_s >= detour_until_s_ ||
+       (detour_follower_.active() &&
+        detour_grid_.segment_free(position_, bound_for(), detour_ignore_near_m_)));
+  if (detour_ended) {
+    detour_active_ = false;
+    detour_follower_.clear();
+  }
   if (!detour_active_ &&
       (dt == 0.0 || detour_ended || had_path != context_.path_available ||
        goal_distance <= arrived_m || goal_distance < best_goal_distance_m_ - params_.progress_m)) {
@@ -942,19 +1019,21 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   // A formation member held by teammates alone, with no obstacle a detour could meet, does not
   // detour until it has stalled for teammate_detour_after_s: its formation rows and the CLF sort
   // the team out, and a detour would only take it from its slot and drag its neighbours after it;
-  // a teammate parked at its own slot, though, holds it for good (docs/composed.md, "Deadlock").
+  // a teammate parked at its own slot, though, holds it for good, and then it detours along a
+  // path planned round the teammates (docs/composed.md, "Deadlock").
   const bool may_detour = decision.detour_allowed && !detour_active_;
   const Primitive* nearest = may_detour ? most_constraining() : nullptr;
-  const bool held_by_teammates_only =
-      nearest != nullptr && nearest->info.robot && !links_.empty() &&
-      context_.time_without_progress_s < params_.teammate_detour_after_s &&
-      !obstacle_within_detour_reach(in);
-  if (may_detour && !held_by_teammates_only) {
+  const bool held_by_teammates_only = nearest != nullptr && nearest->info.robot &&
+                                      !links_.empty() && !obstacle_within_detour_reach(in);
+  const bool held_for_long =
+      held_by_teammates_only && context_.time_without_progress_s >= params_.teammate_detour_after_s;
+  if (may_detour && (!held_by_teammates_only || held_for_long)) {
     // Blocked by a moving obstacle: follow its tangent on the side the goal leans to (it clears
     // itself, and its sweep changes side as it turns). Blocked by anything still: a waypoint on
     // the freer side.
     // Blocked by a teammate with no formation links to hold: round it on the right, as every
-    // such robot does (a swap's roundabout); a formation member takes the freer side instead.
+    // such robot does (a swap's roundabout); a formation member held by teammates alone for long
+    // follows a plan round the teammates it senses, or takes the freer side where none helps.
     const bool teammate = nearest != nullptr && nearest->info.robot && links_.empty();
     detour_tangent_ =
         nearest != nullptr &&
@@ -971,11 +1050,20 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
       // Head-on, every robot turns the same way (counter-clockwise round the obstacle).
       detour_sign_ =
           std::abs(lean) > 0.1 * normal.norm() * to_goal.norm() && lean < 0.0 ? -1.0 : 1.0;
-    } else {
-      const double cap = nominal_speed_cap_mps();
-      detour_waypoint_ = position_ + params_.detour_time_s * cap * detour_heading(in);
     }
+    const double cap = nominal_speed_cap_mps();
     detour_until_s_ = in.time_s + params_.detour_time_s;
+    if (!detour_tangent_) {
+      if (held_for_long && plan_round_teammates(in)) {
+        // Time to follow the plan at the nominal speed, with half as much again for its turns,
+        // but no more than twice detour_time_s: the teammates it went round move on.
+        detour_until_s_ =
+            in.time_s + std::clamp(1.5 * detour_follower_.path().length_m() / cap,
+                                   params_.detour_time_s, 2.0 * params_.detour_time_s);
+      } else {
+        detour_waypoint_ = position_ + params_.detour_time_s * cap * detour_heading(in);
+      }
+    }
     detour_active_ = true;
   }
 
@@ -1107,7 +1195,12 @@ void ComposedController::trace(StepTrace& out) const {
   for (const Link& link : links_) {
     value(fmt::format("tolerance_{}_m", link.neighbor), link.tolerance_m);
   }
-  if (context_.decision.follow_path) out.path_m = follower_.path().points_m;
+  value("teammate_plan_active", detour_active_ && detour_follower_.active() ? 1.0 : 0.0);
+  if (detour_active_ && detour_follower_.active()) {
+    out.path_m = detour_follower_.path().points_m;
+  } else if (context_.decision.follow_path) {
+    out.path_m = follower_.path().points_m;
+  }
   const auto& multipliers = solver_.result().row_multipliers;
   for (int r = 0; r < row_count_; ++r) {
     const RowInfo& info = row_info_[static_cast<std::size_t>(r)];

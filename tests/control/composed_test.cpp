@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <numbers>
 
 #include "safeform/control/registry.hpp"
@@ -888,6 +889,78 @@ TEST(Composed, AFormationMemberHeldByTeammatesAloneDetoursOnceStalledForLong) {
   const Stalled after = stalled_behind_a_teammate({}, 8.0);
   EXPECT_EQ(after.mode, "connectivity_separation");
   EXPECT_GT((after.clf_target_m - pair_team().slot_goal(0)).norm(), 0.5);
+}
+
+TEST(Composed, AStillObstacleBehindAFormationMemberHeldByTeammatesDoesNotStartItsDetour) {
+  // The same block 0.35 m away, but behind it (west, the goal is east): a detour would not meet
+  // it, so the robot waits for its teammates as in the open.
+  const geometry::Polygon behind({{-0.6, -0.2}, {-0.35, -0.2}, {-0.35, 0.2}, {-0.6, 0.2}});
+  const Stalled held = stalled_behind_a_teammate({{behind, Vec2::Zero(), Vec2::Zero(), 0.0, 1.0}});
+  EXPECT_EQ(held.mode, "connectivity_separation");
+  EXPECT_LT((held.clf_target_m - pair_team().slot_goal(0)).norm(), 1e-9);
+}
+
+// Robot 0 arrives last, behind teammates 1 and 2 parked at their slots 0.3 m apart (closer than
+// 2 d_min: no way between them); its own slot is beyond them. Only robot 0 moves (a single
+// integrator driven by its command), the others stay parked and keep talking.
+struct WedgeRun {
+  bool reached = false;
+  double min_teammate_distance_m = std::numeric_limits<double>::infinity();
+  std::vector<Vec2> plan_m;  // the first plan round the teammates, from the trace
+};
+
+WedgeRun arrive_behind_two_parked_teammates() {
+  TeamSpec team;
+  team.formation_offsets_m = {Vec2(0.3, 0.0), Vec2(0.0, 0.15), Vec2(0.0, -0.15)};
+  team.formation_edges = {{0, 1}, {0, 2}, {1, 2}};
+  team.goal_m = Vec2(1.0, 0.0);
+  team.robot_radius_m = 0.045;
+  team.max_speed_mps = 0.2;
+  team.communication_range_m = 1.2;
+  ComposedParams params;
+  params.robot_distance_m = 0.2;
+  ComposedController c(0, team, params);
+  const std::vector<Vec2> parked = {team.slot_goal(1), team.slot_goal(2)};
+  Vec2 p(0.6, 0.0);
+  WedgeRun run;
+  Step s;
+  s.sensed = parked;
+  const double dt = 0.1;
+  for (int k = 0; k <= 600 && !run.reached; ++k) {
+    const double t = dt * k;
+    s.inbox = {{1, t, parked[0], Vec2::Zero(), {}}, {2, t, parked[1], Vec2::Zero(), {}}};
+    EXPECT_NE(s.run(c, t, p), StepStatus::InvalidInput);
+    p += dt * s.out.command_mps;
+    StepTrace trace;
+    c.trace(trace);
+    for (const auto& [name, value] : trace.values) {
+      if (name == "teammate_plan_active" && value == 1.0 && run.plan_m.empty()) {
+        run.plan_m = trace.path_m;
+      }
+    }
+    for (const Vec2& q : parked) {
+      run.min_teammate_distance_m = std::min(run.min_teammate_distance_m, (p - q).norm());
+    }
+    run.reached = (p - team.slot_goal(0)).norm() < 0.02;
+  }
+  return run;
+}
+
+TEST(Composed, AFormationMemberWedgedBehindParkedTeammatesPlansItsWayRoundThem) {
+  // Heading straight for its slot, the freer-side waypoint it detoured to led it straight back
+  // into the wedge; it now follows a path planned round the teammates it senses.
+  const WedgeRun run = arrive_behind_two_parked_teammates();
+  EXPECT_TRUE(run.reached);
+  // The plan goes round a teammate, never between the two: past its first vertex (the robot's
+  // own position, held closer) every vertex keeps d_min from both, less a 2 cm cell.
+  ASSERT_GE(run.plan_m.size(), 3U);
+  for (std::size_t k = 1; k < run.plan_m.size(); ++k) {
+    for (const Vec2& q : {Vec2(1.0, 0.15), Vec2(1.0, -0.15)}) {
+      EXPECT_GE((run.plan_m[k] - q).norm(), 0.2 - 0.02) << "vertex " << k;
+    }
+  }
+  EXPECT_GT(std::abs(run.plan_m[run.plan_m.size() / 2].y()), 0.15);  // round the side
+  EXPECT_GE(run.min_teammate_distance_m, 0.2 - 0.005);  // d_min, less the discrete step's overshoot
 }
 
 TEST(Composed, ARobotHeldWithinTheNominalToleranceOfItsSlotIsNotStalled) {

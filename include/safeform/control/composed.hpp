@@ -273,8 +273,23 @@ class ComposedController final : public Controller {
   [[nodiscard]] Vec2 detour_heading(const AgentInput& in);
   /// Whether an obstacle (a safety row's) lies within a detour's reach: within what the robot
   /// covers in detour_time_s at its nominal speed plus what the obstacle covers at its estimated
-  /// speed.
+  /// speed. A still obstacle behind the robot (away from where it is bound) does not count.
   [[nodiscard]] bool obstacle_within_detour_reach(const AgentInput& in) const;
+  /// Whether safety primitive `p` is a still obstacle's behind the robot: its gradient (away
+  /// from the obstacle) points toward where the robot is bound.
+  [[nodiscard]] bool still_obstacle_behind(const AgentInput& in, const Primitive& p) const;
+  /// A formation member held by teammates alone for teammate_detour_after_s: plans a detour
+  /// round the sensed teammates and the still obstacles it perceives (each blocking within
+  /// detour_grid_inflation_m of its centre or outline) to where it is bound, on a grid of its
+  /// own. False, and nothing held, where there is no such path or where the straight line is
+  /// already clear on that grid.
+  bool plan_round_teammates(const AgentInput& in);
+  /// How far from a teammate's centre (or an obstacle's outline) the plan round teammates keeps
+  /// the robot: the larger of robot_distance_m and the robot radius [m].
+  [[nodiscard]] double detour_grid_inflation_m() const;
+  /// Where the robot is bound this step: the path's waypoint while it follows one, else its slot
+  /// goal.
+  [[nodiscard]] Vec2 bound_for() const;
   /// u_nom's saturation, and a detour's speed: nominal_speed_mps, at most v_max [m/s].
   [[nodiscard]] double nominal_speed_cap_mps() const;
   [[nodiscard]] bool solve_fallback(AgentOutput& out);
@@ -295,9 +310,12 @@ class ComposedController final : public Controller {
   TeamSpec team_;
   planning::OccupancyGrid map_;
   planning::PathFollower follower_;
-  std::uint32_t map_stamp_ = 0;  // steps since reset: when map cells were last seen
-  long planned_version_ = -1;    // map version of the last plan (−1: none)
-  double planned_at_s_ = 0.0;    // and its time
+  planning::OccupancyGrid detour_grid_;     // the grid of the plan round teammates
+  planning::PathFollower detour_follower_;  // that plan, while a detour follows one
+  double detour_ignore_near_m_ = 0.0;       // from the robot to where that plan starts, + a cell
+  std::uint32_t map_stamp_ = 0;             // steps since reset: when map cells were last seen
+  long planned_version_ = -1;               // map version of the last plan (−1: none)
+  double planned_at_s_ = 0.0;               // and its time
   Vec2 waypoint_ = Vec2::Zero();
   ComposedParams params_;
   ComposedStepContext context_;
