@@ -32,7 +32,9 @@ struct StepTrace {
 };
 
 /// One robot's controller. A step reads only its AgentInput and writes a caller-owned
-/// AgentOutput; once built, steps do not allocate beyond the outbox payload.
+/// AgentOutput; once built, steps do not allocate beyond the outbox payload, except for the
+/// events a controller documents (composed: its guidance map's creation, a replan, a plan round
+/// teammates).
 class Controller {
  public:
   virtual ~Controller() = default;
