@@ -1195,8 +1195,9 @@ void ComposedController::trace(StepTrace& out) const {
   for (const Link& link : links_) {
     value(fmt::format("tolerance_{}_m", link.neighbor), link.tolerance_m);
   }
-  value("teammate_plan_active", detour_active_ && detour_follower_.active() ? 1.0 : 0.0);
-  if (detour_active_ && detour_follower_.active()) {
+  // The plan round teammates is held only while its detour lasts (cleared when the detour ends).
+  value("teammate_plan_active", detour_follower_.active() ? 1.0 : 0.0);
+  if (detour_follower_.active()) {
     out.path_m = detour_follower_.path().points_m;
   } else if (context_.decision.follow_path) {
     out.path_m = follower_.path().points_m;
