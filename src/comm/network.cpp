@@ -69,12 +69,14 @@ void SimulatedNetwork::exchange(int step, std::span<const control::NeighborMessa
                                 std::span<const Vec2> positions_m,
                                 std::span<const std::uint8_t> silent) {
   const auto is_silent = [&](std::size_t robot) { return !silent.empty() && silent[robot] != 0; };
+  // A lossless network draws nothing: its streams feed nothing else, so the run is the same.
+  const bool lossy = params_.drop_probability > 0.0;
   for (std::size_t sender = 0; sender < neighbors_.size(); ++sender) {
     if (is_silent(sender)) continue;
     for (int receiver : neighbors_[sender]) {
       const auto r = static_cast<std::size_t>(receiver);
       const bool in_range = (positions_m[sender] - positions_m[r]).norm() <= params_.range_m;
-      if (!in_range || rng_.bernoulli(params_.drop_probability)) {
+      if (!in_range || (lossy && rng_.bernoulli(params_.drop_probability))) {
         ++lost_;
         continue;
       }
@@ -101,7 +103,9 @@ void SimulatedNetwork::exchange(int step, std::span<const control::NeighborMessa
                                  m.escaping, m.yielding, m.escape_clearance_m};
     if (bounded) grid_.within(positions_m[sender], params_.range_m, hearers_);
     for (const std::size_t receiver : hearers_) {
-      if (receiver == sender || beacon_rng_.bernoulli(params_.drop_probability)) continue;
+      if (receiver == sender || (lossy && beacon_rng_.bernoulli(params_.drop_probability))) {
+        continue;
+      }
       beacons_in_flight_.push_back(
           {step + params_.delay_steps, static_cast<int>(receiver), beacon});
     }

@@ -3,8 +3,9 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
-#include <tuple>
+#include <limits>
 
 #include "safeform/core/error.hpp"
 #include "safeform/geometry/lattice_index.hpp"
@@ -12,88 +13,102 @@
 namespace safeform::geometry {
 namespace {
 
-// The cell table is kept while the occupied box has at most this many cells per point, plus
-// this many.
-constexpr double kDenseCellsPerPoint = 4.0;
-constexpr double kDenseExtraCells = 64.0;
+// The table has at least this many slots per point, so that probes stay short.
+constexpr std::size_t kSlotsPerPoint = 2;
+constexpr std::size_t kMinSlots = 16;
+
+std::size_t cell_hash(std::int64_t column, std::int64_t row) {
+  const auto c = static_cast<std::uint64_t>(column) * 0x9E3779B97F4A7C15ULL;
+  const auto r = static_cast<std::uint64_t>(row) * 0xC2B2AE3D27D4EB4FULL;
+  const std::uint64_t h = c ^ (r + (c >> 29));
+  return static_cast<std::size_t>(h ^ (h >> 32));
+}
+
+// ‖p − c‖ ≤ r, as the norm would decide it, with the square root taken only within round-off
+// of the boundary.
+bool within_radius(const Vec2& p, const Vec2& center, double radius_squared, double radius) {
+  constexpr double kBand = 1e-12;
+  const double d2 = (p - center).squaredNorm();
+  if (d2 < radius_squared * (1.0 - kBand)) return true;
+  if (d2 > radius_squared * (1.0 + kBand)) return false;
+  return std::sqrt(d2) <= radius;
+}
 
 }  // namespace
+
+std::size_t NeighborGrid::slot_of(std::int64_t column, std::int64_t row) const {
+  std::size_t slot = cell_hash(column, row) & slot_mask_;
+  while (slots_[slot].count != 0 && (slots_[slot].column != column || slots_[slot].row != row)) {
+    slot = (slot + 1) & slot_mask_;
+  }
+  return slot;
+}
 
 void NeighborGrid::build(std::span<const Vec2> points_m, double cell_m) {
   if (!(cell_m > 0.0)) {
     throw Error(fmt::format("NeighborGrid: cell size must be > 0 (got {})", cell_m));
   }
+  if (points_m.size() >= std::numeric_limits<std::uint32_t>::max()) {
+    throw Error(fmt::format("NeighborGrid: {} points are more than it indexes", points_m.size()));
+  }
   points_ = points_m;
   cells_per_m_ = 1.0 / cell_m;  // 0 for an infinite cell: every point in one
-  entries_.clear();
-  entries_.reserve(points_m.size());
+  const std::size_t slots = std::bit_ceil(std::max(kMinSlots, kSlotsPerPoint * points_m.size()));
+  slot_mask_ = slots - 1;
+  slots_.assign(slots, Slot{});
+  occupied_cells_ = 0;
+  point_slot_.resize(points_m.size());
   for (std::size_t k = 0; k < points_m.size(); ++k) {
-    entries_.push_back({lattice_index(points_m[k].x(), cells_per_m_),
-                        lattice_index(points_m[k].y(), cells_per_m_), k});
+    const std::int64_t column = lattice_index(points_m[k].x(), cells_per_m_);
+    const std::int64_t row = lattice_index(points_m[k].y(), cells_per_m_);
+    const std::size_t slot = slot_of(column, row);
+    Slot& cell = slots_[slot];
+    if (cell.count == 0) {
+      cell.column = column;
+      cell.row = row;
+      ++occupied_cells_;
+    }
+    ++cell.count;
+    point_slot_[k] = static_cast<std::uint32_t>(slot);
   }
-  std::sort(entries_.begin(), entries_.end(), [](const Entry& a, const Entry& b) {
-    return std::tie(a.column, a.row, a.index) < std::tie(b.column, b.row, b.index);
-  });
-  cell_start_.clear();
-  if (entries_.empty()) return;
-  first_column_ = entries_.front().column;
-  const std::int64_t columns = entries_.back().column - first_column_ + 1;
-  std::int64_t last_row = entries_.front().row;
-  first_row_ = last_row;
-  for (const Entry& e : entries_) {
-    first_row_ = std::min(first_row_, e.row);
-    last_row = std::max(last_row, e.row);
+  std::uint32_t start = 0;
+  for (Slot& cell : slots_) {
+    cell.start = start;
+    start += cell.count;
   }
-  rows_ = last_row - first_row_ + 1;
-  // Column and row spans are at most 2·10¹⁸ (lattice_index clamps): compared as doubles first.
-  const double cells = static_cast<double>(columns) * static_cast<double>(rows_);
-  if (cells > kDenseCellsPerPoint * static_cast<double>(entries_.size()) + kDenseExtraCells) return;
-  // Entries sorted by (column, row) are in the column-major order of the cells.
-  cell_start_.assign(static_cast<std::size_t>(columns * rows_) + 1, 0);
-  for (const Entry& e : entries_) {
-    ++cell_start_[static_cast<std::size_t>((e.column - first_column_) * rows_ + e.row -
-                                           first_row_) +
-                  1];
+  // Points in index order, each at its cell's next place; each start is left one cell on.
+  order_.resize(points_m.size());
+  for (std::size_t k = 0; k < points_m.size(); ++k) {
+    order_[slots_[point_slot_[k]].start++] = static_cast<std::uint32_t>(k);
   }
-  for (std::size_t k = 1; k < cell_start_.size(); ++k) cell_start_[k] += cell_start_[k - 1];
+  for (Slot& cell : slots_) cell.start -= cell.count;
 }
 
 void NeighborGrid::within(const Vec2& center_m, double radius_m,
                           std::vector<std::size_t>& out) const {
   out.clear();
-  if (!(radius_m >= 0.0) || entries_.empty()) return;
-  // Cells that may hold a point within the radius; a radius wider than every point's spread
-  // reads every entry once.
-  constexpr double kWidest = 1e12;  // more columns than any point set spans
-  const double columns = cells_per_m_ == 0.0 ? 0.0 : std::ceil(radius_m * cells_per_m_);
-  const auto reach = static_cast<std::int64_t>(std::min(columns, kWidest));
+  if (!(radius_m >= 0.0) || points_.empty() || center_m.hasNaN()) return;
+  const double radius_squared = radius_m * radius_m;
+  // Cells that may hold a point within the radius; where there are more of them than occupied
+  // cells, every point is tested instead, in index order.
+  const double reach = cells_per_m_ == 0.0 ? 0.0 : std::ceil(radius_m * cells_per_m_);
+  const double window = (2.0 * reach + 1.0) * (2.0 * reach + 1.0);
+  if (window > static_cast<double>(occupied_cells_)) {
+    for (std::size_t k = 0; k < points_.size(); ++k) {
+      if (within_radius(points_[k], center_m, radius_squared, radius_m)) out.push_back(k);
+    }
+    return;
+  }
+  const auto cells = static_cast<std::int64_t>(reach);
   const std::int64_t column = lattice_index(center_m.x(), cells_per_m_);
   const std::int64_t row = lattice_index(center_m.y(), cells_per_m_);
-  const auto first_column = std::max(entries_.front().column, column - reach);
-  const auto last_column = std::min(entries_.back().column, column + reach);
-  const auto keep = [&](const Entry& e) {
-    if ((points_[e.index] - center_m).norm() <= radius_m) out.push_back(e.index);
-  };
-  if (!cell_start_.empty()) {
-    const std::int64_t first_row = std::max(first_row_, row - reach);
-    const std::int64_t last_row = std::min(first_row_ + rows_ - 1, row + reach);
-    for (std::int64_t c = first_column; c <= last_column && first_row <= last_row; ++c) {
-      const std::int64_t base = (c - first_column_) * rows_ - first_row_;
-      const std::size_t end = cell_start_[static_cast<std::size_t>(base + last_row) + 1];
-      for (std::size_t k = cell_start_[static_cast<std::size_t>(base + first_row)]; k < end; ++k) {
-        keep(entries_[k]);
+  for (std::int64_t c = column - cells; c <= column + cells; ++c) {
+    for (std::int64_t r = row - cells; r <= row + cells; ++r) {
+      const Slot& cell = slots_[slot_of(c, r)];
+      const std::uint32_t* first = order_.data() + cell.start;
+      for (const std::uint32_t* k = first; k != first + cell.count; ++k) {
+        if (within_radius(points_[*k], center_m, radius_squared, radius_m)) out.push_back(*k);
       }
-    }
-  } else if (last_column - first_column + 1 > static_cast<std::int64_t>(entries_.size())) {
-    for (const Entry& e : entries_) keep(e);  // fewer entries than columns to search
-  } else {
-    for (std::int64_t c = first_column; c <= last_column; ++c) {
-      auto at =
-          std::lower_bound(entries_.begin(), entries_.end(), std::pair{c, row - reach},
-                           [](const Entry& e, const std::pair<std::int64_t, std::int64_t>& key) {
-                             return std::tie(e.column, e.row) < std::tie(key.first, key.second);
-                           });
-      for (; at != entries_.end() && at->column == c && at->row <= row + reach; ++at) keep(*at);
     }
   }
   std::sort(out.begin(), out.end());

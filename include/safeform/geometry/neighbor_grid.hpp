@@ -17,10 +17,11 @@ namespace safeform::geometry {
 class NeighborGrid {
  public:
   /// Buckets `points_m` (kept by reference: they must outlive the queries and not change) in
-  /// cells of `cell_m`; a query of radius r reads the (2⌈r / cell_m⌉ + 1) columns of cells around
-  /// its position.
+  /// cells of `cell_m`, in a hash table of the occupied cells: no sort, and no allocation once
+  /// the grid has held as many points. A query of radius r reads the (2⌈r / cell_m⌉ + 1)² cells
+  /// around its position, or every point where fewer cells are occupied.
   /// cell_m may be +∞ (one cell holds every point).
-  /// @throws safeform::Error if cell_m is not positive.
+  /// @throws safeform::Error if cell_m is not positive, or for 2³² − 1 points or more.
   void build(std::span<const Vec2> points_m, double cell_m);
 
   /// Sets `out` to the index of every point p with ‖p − center_m‖ ≤ radius_m (the centre's own
@@ -29,21 +30,27 @@ class NeighborGrid {
   void within(const Vec2& center_m, double radius_m, std::vector<std::size_t>& out) const;
 
  private:
-  struct Entry {
-    std::int64_t column;
-    std::int64_t row;
-    std::size_t index;
+  // The slot of cell (column, row) in the hash table, or the empty slot where it would go.
+  [[nodiscard]] std::size_t slot_of(std::int64_t column, std::int64_t row) const;
+
+  // An occupied cell (count > 0) of the hash table: where its points start in order_, and how
+  // many there are.
+  struct Slot {
+    std::int64_t column = 0;
+    std::int64_t row = 0;
+    std::uint32_t start = 0;
+    std::uint32_t count = 0;
   };
+
   std::span<const Vec2> points_;
   double cells_per_m_ = 1.0;
-  std::vector<Entry> entries_;  // sorted by (column, row, index)
-  // Where the occupied cells' bounding box is small (at most a few cells per point): the box's
-  // first column and row, its height in rows, and for each cell (column-major) where its entries
-  // start (cell_start_[k + 1] is where they end); empty otherwise, and a query searches entries_.
-  std::int64_t first_column_ = 0;
-  std::int64_t first_row_ = 0;
-  std::int64_t rows_ = 0;
-  std::vector<std::size_t> cell_start_;
+  // The occupied cells, in an open-addressing table of a power-of-two size, at least twice their
+  // number.
+  std::vector<Slot> slots_;
+  std::size_t slot_mask_ = 0;
+  std::size_t occupied_cells_ = 0;
+  std::vector<std::uint32_t> point_slot_;  // each point's slot
+  std::vector<std::uint32_t> order_;       // point indices by slot, increasing within a cell
 };
 
 }  // namespace safeform::geometry
