@@ -13,7 +13,7 @@ safeform_add_module(geometry
   PRIVATE_DEPS fmt::fmt)
 
 safeform_add_module(qp
-  SOURCES qp/dense_qp.cpp
+  SOURCES qp/dense_qp.cpp qp/planar_qp.cpp
   PUBLIC_DEPS safeform::core
   PRIVATE_DEPS fmt::fmt)
 

@@ -19,7 +19,7 @@ safeform_add_test(geometry_test geometry geometry/polygon_test.cpp geometry/sign
                   geometry/raycast_test.cpp geometry/convex_hull_test.cpp
                   geometry/lattice_index_test.cpp)
 target_link_libraries(geometry_test PRIVATE Boost::headers)
-safeform_add_test(qp_test qp qp/dense_qp_test.cpp qp/brute_force_test.cpp)
+safeform_add_test(qp_test qp qp/dense_qp_test.cpp qp/brute_force_test.cpp qp/planar_qp_test.cpp)
 safeform_add_test(qp_allocation_test qp qp/no_allocation_test.cpp)
 # The test replaces operator new/delete with malloc/free; once inlined, GCC 12 pairs them as a
 # mismatch (a false positive).

@@ -42,24 +42,23 @@ SimulatedNetwork::SimulatedNetwork(int robots, const std::vector<std::pair<int, 
 
 namespace {
 
-// Moves the items of `in_flight` due at `step` into their receivers' lists (cleared first), keeping
-// the rest in order; returns how many were delivered.
-template <class Flight, class Item>
-long deliver(int step, std::vector<Flight>& in_flight, std::vector<std::vector<Item>>& lists,
-             Item Flight::*item) {
-  for (auto& list : lists) list.clear();
+// Appends the items of `in_flight` due at `step` to their receivers' lists, keeping the rest in
+// order; returns how many were delivered.
+template <class InFlightList, class Lists, class Member>
+long deliver(int step, InFlightList& in_flight, Lists& lists, Member item) {
   long delivered = 0;
   std::size_t kept = 0;
-  for (Flight& flight : in_flight) {
+  for (std::size_t k = 0; k < in_flight.size(); ++k) {
+    auto& flight = in_flight[k];
     if (flight.deliver_step <= step) {
-      lists[static_cast<std::size_t>(flight.receiver)].push_back(std::move(flight.*item));
+      lists[static_cast<std::size_t>(flight.receiver)].append() = flight.*item;
       ++delivered;
     } else {
-      if (&in_flight[kept] != &flight) in_flight[kept] = std::move(flight);
+      if (kept != k) std::swap(in_flight[kept], flight);  // swapped, so no storage is lost
       ++kept;
     }
   }
-  in_flight.resize(kept);
+  in_flight.truncate(kept);
   return delivered;
 }
 
@@ -71,6 +70,11 @@ void SimulatedNetwork::exchange(int step, std::span<const control::NeighborMessa
   const auto is_silent = [&](std::size_t robot) { return !silent.empty() && silent[robot] != 0; };
   // A lossless network draws nothing: its streams feed nothing else, so the run is the same.
   const bool lossy = params_.drop_probability > 0.0;
+  // What earlier steps sent arrives first; with no delay, this step's go straight to their
+  // receivers, after it.
+  const bool immediate = params_.delay_steps == 0;
+  for (auto& inbox : inboxes_) inbox.clear();
+  delivered_ += deliver(step, in_flight_, inboxes_, &InFlight::message);
   for (std::size_t sender = 0; sender < neighbors_.size(); ++sender) {
     if (is_silent(sender)) continue;
     for (int receiver : neighbors_[sender]) {
@@ -80,11 +84,20 @@ void SimulatedNetwork::exchange(int step, std::span<const control::NeighborMessa
         ++lost_;
         continue;
       }
-      in_flight_.push_back({step + params_.delay_steps, receiver, messages[sender]});
+      if (immediate) {
+        inboxes_[r].append() = messages[sender];
+        ++delivered_;
+        continue;
+      }
+      InFlight& flight = in_flight_.append();
+      flight.deliver_step = step + params_.delay_steps;
+      flight.receiver = receiver;
+      flight.message = messages[sender];
     }
   }
-  delivered_ += deliver(step, in_flight_, inboxes_, &InFlight::message);
+  for (auto& list : beacon_inboxes_) list.clear();
   if (!params_.beacons) return;
+  (void)deliver(step, beacons_in_flight_, beacon_inboxes_, &BeaconInFlight::beacon);
   const std::size_t robots = neighbors_.size();
   // Who is within range of each sender, from a grid of range-sized cells (every robot where the
   // range is unbounded); each sender's hearers in index order, as a loop over all robots would.
@@ -106,19 +119,22 @@ void SimulatedNetwork::exchange(int step, std::span<const control::NeighborMessa
       if (receiver == sender || (lossy && beacon_rng_.bernoulli(params_.drop_probability))) {
         continue;
       }
-      beacons_in_flight_.push_back(
-          {step + params_.delay_steps, static_cast<int>(receiver), beacon});
+      if (immediate) {
+        beacon_inboxes_[receiver].append() = beacon;
+      } else {
+        beacons_in_flight_.append() = {step + params_.delay_steps, static_cast<int>(receiver),
+                                       beacon};
+      }
     }
   }
-  (void)deliver(step, beacons_in_flight_, beacon_inboxes_, &BeaconInFlight::beacon);
 }
 
 std::span<const control::Beacon> SimulatedNetwork::beacons(int robot) const {
-  return beacon_inboxes_.at(static_cast<std::size_t>(robot));
+  return beacon_inboxes_.at(static_cast<std::size_t>(robot)).view();
 }
 
 std::span<const control::NeighborMessage> SimulatedNetwork::inbox(int robot) const {
-  return inboxes_.at(static_cast<std::size_t>(robot));
+  return inboxes_.at(static_cast<std::size_t>(robot)).view();
 }
 
 }  // namespace safeform::comm

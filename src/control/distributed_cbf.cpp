@@ -7,6 +7,7 @@
 #include "safeform/control/speed_limit.hpp"
 #include "safeform/core/error.hpp"
 #include "safeform/geometry/signed_distance.hpp"
+#include "safeform/qp/planar_qp.hpp"
 
 namespace safeform::control {
 namespace {
@@ -30,11 +31,8 @@ DistributedCbf::DistributedCbf(int robot, TeamSpec team, DistributedCbfParams pa
     : robot_(robot),
       team_(std::move(team)),
       params_(params),
-      solver_(2, params.reserved_rows + kSpeedRows),
       rows_(params.reserved_rows + kSpeedRows, 2),
-      rhs_(params.reserved_rows + kSpeedRows),
-      hessian_(2.0 * Eigen::MatrixXd::Identity(2, 2)),
-      linear_(2) {
+      rhs_(params.reserved_rows + kSpeedRows) {
   params_.validate();
   if (robot < 0 || robot >= team_.size()) {
     throw Error(
@@ -47,7 +45,6 @@ void DistributedCbf::ensure_rows(int rows) {
   if (rows <= rows_.rows()) return;
   rows_.resize(rows, 2);
   rhs_.resize(rows);
-  solver_ = qp::DenseQpSolver(2, rows);
 }
 
 StepStatus DistributedCbf::step(const AgentInput& in, AgentOutput& out) {
@@ -93,18 +90,17 @@ StepStatus DistributedCbf::step(const AgentInput& in, AgentOutput& out) {
     rhs_[m] = face.bound;
     ++m;
   }
-  linear_ = -2.0 * Eigen::Vector2d(nominal_);
-  const Eigen::VectorXd no_bounds;
-  const qp::QpStatus status =
-      solver_.solve({hessian_, linear_, rows_.topRows(m), rhs_.head(m), no_bounds, no_bounds});
-  out.qp_status = status;
-  out.qp_iterations = solver_.result().iterations;
+  // min ‖u − u_nom‖², the nearest point to u_nom in the rows' half-planes.
+  const qp::PlanarQpResult solved =
+      qp::nearest_in_half_planes(nominal_, rows_.topRows(m), rhs_.head(m));
+  out.qp_status = solved.status;
+  out.qp_iterations = solved.projections;
   out.qp_rows = m;
-  if (status != qp::QpStatus::Solved) {
+  if (solved.status != qp::QpStatus::Solved) {
     out.command_mps.setZero();  // documented fallback: stop
     return StepStatus::SafeFallback;
   }
-  out.command_mps = Vec2(solver_.result().x[0], solver_.result().x[1]);
+  out.command_mps = solved.x;
   return StepStatus::Ok;
 }
 

@@ -208,12 +208,20 @@ struct Blocked {
   double depth_m = 0.0;  // how deep it would have gone, deepest of those [m]
 };
 
+// What block_contacts keeps between steps, so that it does not allocate.
+struct ContactScratch {
+  std::vector<Vec2> positions;
+  geometry::NeighborGrid grid;
+  std::vector<std::size_t> near;
+};
+
 // ContactModel::Block on the state just reached at t_next: movers push robots out of them, then
 // static obstacles push robots back to their surface, then overlapping teammates are separated
 // along the line between them (halves each; a halted robot does not give way). One pass each: a
 // robot squeezed between two of them is left in contact (and the metrics count it).
 void block_contacts(const SimulationSpec& spec, double t_next, std::span<const std::uint8_t> halted,
-                    std::vector<Pose2>& poses, std::vector<Blocked>& blocked) {
+                    std::vector<Pose2>& poses, std::vector<Blocked>& blocked,
+                    ContactScratch& scratch) {
   const double radius = spec.team.robot_radius_m;
   blocked.assign(poses.size(), Blocked{});
   const auto push_out = [&](const geometry::Polygon& shape, bool moving) {
@@ -238,11 +246,12 @@ void block_contacts(const SimulationSpec& spec, double t_next, std::span<const s
   // The pass below reads each pair in index order and moves robots as it goes, so that a
   // separation may start an overlap later in the pass: it runs over all pairs, and only when some
   // pair overlaps to begin with (found on a grid; rarely).
-  std::vector<Vec2> positions(poses.size());
+  std::vector<Vec2>& positions = scratch.positions;
+  positions.resize(poses.size());
   for (std::size_t i = 0; i < poses.size(); ++i) positions[i] = poses[i].position_m;
-  geometry::NeighborGrid grid;
+  geometry::NeighborGrid& grid = scratch.grid;
   grid.build(positions, 2.0 * radius);
-  std::vector<std::size_t> near;
+  std::vector<std::size_t>& near = scratch.near;
   bool any_overlap = false;
   for (std::size_t i = 0; i < poses.size() && !any_overlap; ++i) {
     grid.within(positions[i], 2.0 * radius, near);
@@ -418,6 +427,7 @@ struct Simulation::State {
   // robots had moved to before it.
   std::vector<Blocked> blocked;
   std::vector<Pose2> moved_to;
+  ContactScratch contact_scratch;
   std::vector<std::vector<control::ObstacleEstimate>> perceived;
   std::vector<std::vector<Vec2>> sensed_robots;
   // The obstacles at this step's instant.
@@ -680,7 +690,7 @@ void Simulation::State::advance(int k) {
   }
   if (spec.contact == ContactModel::Block) {
     moved_to = poses;
-    block_contacts(spec, (k + 1) * spec.dt_s, halted, poses, blocked);
+    block_contacts(spec, (k + 1) * spec.dt_s, halted, poses, blocked, contact_scratch);
     for (std::size_t i = 0; i < count; ++i) {
       velocities[i] += (poses[i].position_m - moved_to[i].position_m) / spec.dt_s;
     }

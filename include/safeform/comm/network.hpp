@@ -57,6 +57,27 @@ class SimulatedNetwork {
   [[nodiscard]] long lost() const { return lost_; }
 
  private:
+  // A list whose elements outlive clear(), so that refilling it with items of the same sizes (a
+  // message's payload) allocates nothing.
+  template <class T>
+  class ReusedList {
+   public:
+    void clear() { size_ = 0; }
+    // The next element, to be assigned: one left by an earlier clear(), or a new one.
+    T& append() {
+      if (size_ == items_.size()) items_.emplace_back();
+      return items_[size_++];
+    }
+    // Keeps the first `size` items.
+    void truncate(std::size_t size) { size_ = size; }
+    [[nodiscard]] std::size_t size() const { return size_; }
+    [[nodiscard]] T& operator[](std::size_t k) { return items_[k]; }
+    [[nodiscard]] std::span<const T> view() const { return {items_.data(), size_}; }
+
+   private:
+    std::vector<T> items_;
+    std::size_t size_ = 0;
+  };
   struct InFlight {
     int deliver_step = 0;
     int receiver = 0;
@@ -69,10 +90,10 @@ class SimulatedNetwork {
   };
   NetworkParams params_;
   std::vector<std::vector<int>> neighbors_;
-  std::vector<std::vector<control::NeighborMessage>> inboxes_;
-  std::vector<InFlight> in_flight_;
-  std::vector<std::vector<control::Beacon>> beacon_inboxes_;
-  std::vector<BeaconInFlight> beacons_in_flight_;
+  std::vector<ReusedList<control::NeighborMessage>> inboxes_;
+  ReusedList<InFlight> in_flight_;
+  std::vector<ReusedList<control::Beacon>> beacon_inboxes_;
+  ReusedList<BeaconInFlight> beacons_in_flight_;
   geometry::NeighborGrid grid_;       // the positions of this step, for the beacons' range
   std::vector<std::size_t> hearers_;  // the robots within range of one sender
   Rng rng_;

@@ -111,8 +111,9 @@ struct AgentOutput {
                            ///< the controller sets escaping and yielding)
   std::string_view mode = "nominal";              ///< active behaviour, for logs
   qp::QpStatus qp_status = qp::QpStatus::NotRun;  ///< outcome of this step's QP
-  int qp_iterations = 0;                          ///< active-set changes of this step's QP
-  int qp_rows = 0;                                ///< rows in this step's QP
+  /// Active-set changes of this step's QP (distributed_cbf: rows whose line it projected onto).
+  int qp_iterations = 0;
+  int qp_rows = 0;  ///< rows in this step's QP
   /// Largest slack this step's QP put on a safety constraint it softened (0: none) [m].
   double safety_slack_m = 0.0;
 };

@@ -11,14 +11,16 @@
 /// with p_ij = p_i − p_j, r the robot radius, d_o the obstacle margin, m_o the estimate's own
 /// uncertainty margin, and u_nom = K (g_i − p_i) saturated at `nominal_speed_mps`. Obstacles are
 /// treated as fixed at their current pose. Each robot takes half of every pairwise constraint, so
-/// the pair together satisfies ḣ_ij ≥ −γ h_ij³ when both apply it. On an infeasible QP the command
-/// is u = 0 (stop) and the step returns SafeFallback.
+/// the pair together satisfies ḣ_ij ≥ −γ h_ij³ when both apply it. The QP, two inputs and a Hessian
+/// of 2I, is solved as the nearest point to u_nom in the rows' half-planes
+/// (qp::nearest_in_half_planes). On an infeasible QP the command is u = 0 (stop) and the step
+/// returns SafeFallback.
 
 #include <string_view>
 #include <vector>
 
 #include "safeform/control/controller.hpp"
-#include "safeform/qp/dense_qp.hpp"
+#include "safeform/qp/dense_qp.hpp"  // qp::RowMatrix
 
 namespace safeform::control {
 
@@ -72,11 +74,8 @@ class DistributedCbf final : public Controller {
   int robot_;
   TeamSpec team_;
   DistributedCbfParams params_;
-  qp::DenseQpSolver solver_;
   qp::RowMatrix rows_;
   Eigen::VectorXd rhs_;
-  Eigen::MatrixXd hessian_;
-  Eigen::VectorXd linear_;
   Vec2 nominal_ = Vec2::Zero();
 };
 
