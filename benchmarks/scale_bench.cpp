@@ -14,16 +14,26 @@
 // Counters: per_agent_step (CPU time per robot-step, the run's mean), worst_step_per_agent_us (the
 // slowest step's wall time per robot), fallback_share (robot-steps in a fallback).
 //
+// bm_cycle times, on the swap, only what ORCA's doStep does, with safeform's parts: bucket the
+// robots (geometry::NeighborGrid), then for each robot query the teammates within its sensing
+// range, fill its input (their positions, and the beacons of those within R_c, as a lossless
+// network without delay would deliver them) and step its controller, then move every robot by
+// its command. No simulated network, contacts, recording or metrics: the issue's "neighbour
+// query + controller step", side by side with orca_bench's figure.
+//
 //   taskset -c 1 build/release/bin/scale_bench --benchmark_repetitions=3
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <string>
+#include <vector>
 
 #include "safeform/control/registry.hpp"
+#include "safeform/geometry/neighbor_grid.hpp"
 #include "safeform/sim/simulation.hpp"
 
 namespace safeform::bench {
@@ -84,15 +94,20 @@ sim::SimulationSpec grid_scene(int robots) {
   return spec;
 }
 
+control::ControllerConfig scale_config() {
+  control::ControllerConfig config;  // the scripts' d_min: 0.1 m between centres
+  config.composed.robot_distance_m = 0.1;
+  config.distributed_cbf.pair_distance_m = 0.1;
+  return config;
+}
+
 // Each iteration is one step of the whole team; a run that ends (its 300 steps, or a stop) is
 // started again, untimed.
 void bm_step(benchmark::State& state, const std::string& controller,
              sim::SimulationSpec (*scene)(int)) {
   const int robots = static_cast<int>(state.range(0));
   const sim::SimulationSpec spec = scene(robots);
-  control::ControllerConfig config;  // the scripts' d_min: 0.1 m between centres
-  config.composed.robot_distance_m = 0.1;
-  config.distributed_cbf.pair_distance_m = 0.1;
+  const control::ControllerConfig config = scale_config();
   const auto make = [&](int robot, const control::TeamSpec& team) {
     return control::make_controller(controller, robot, team, config);
   };
@@ -124,6 +139,109 @@ void bm_step(benchmark::State& state, const std::string& controller,
       robot_steps > 0 ? static_cast<double>(fallbacks) / static_cast<double>(robot_steps) : 0.0;
 }
 
+// One team of the swap, each robot with its own controller, stepped as ORCA's doStep steps its
+// agents.
+class Cycle {
+ public:
+  Cycle(const sim::SimulationSpec& spec, const std::string& controller)
+      : spec_(spec),
+        outputs_(spec.starts.size()),
+        sent_(spec.starts.size()),
+        velocities_(spec.starts.size(), Vec2::Zero()) {
+    const control::ControllerConfig config = scale_config();
+    for (std::size_t i = 0; i < spec.starts.size(); ++i) {
+      positions_.push_back(spec.starts[i].position_m);
+      controllers_.push_back(
+          control::make_controller(controller, static_cast<int>(i), spec.team, config));
+    }
+  }
+
+  // One step of every robot; returns the robot-steps that fell back.
+  long step() {
+    const double t = steps_ * spec_.dt_s;
+    const double comm_range = spec_.team.communication_range_m;
+    // What each robot broadcasts at t: its state and last step's flags.
+    for (std::size_t j = 0; j < positions_.size(); ++j) {
+      const control::NeighborMessage& said = outputs_[j].outbox;
+      sent_[j] = {
+          static_cast<int>(j),    t, positions_[j], velocities_[j], said.escaping, said.yielding,
+          said.escape_clearance_m};
+    }
+    grid_.build(positions_, spec_.sensing_range_m);
+    long fallbacks = 0;
+    for (std::size_t i = 0; i < positions_.size(); ++i) {
+      grid_.within(positions_[i], spec_.sensing_range_m, near_);
+      sensed_.clear();
+      beacons_.clear();
+      for (const std::size_t j : near_) {
+        if (j == i) continue;
+        sensed_.push_back(positions_[j]);
+        if ((positions_[j] - positions_[i]).norm() <= comm_range) beacons_.push_back(sent_[j]);
+      }
+      control::AgentInput in;
+      in.robot = static_cast<int>(i);
+      in.time_s = t;
+      in.self = {positions_[i], 0.0, velocities_[i]};
+      in.beacons = beacons_;
+      in.sensed_robots_m = sensed_;
+      const control::StepStatus status = controllers_[i]->step(in, outputs_[i]);
+      fallbacks += status == control::StepStatus::SafeFallback ? 1 : 0;
+    }
+    for (std::size_t i = 0; i < positions_.size(); ++i) {
+      Vec2 u = outputs_[i].command_mps;
+      if (const double speed = u.norm(); speed > spec_.team.max_speed_mps) {
+        u *= spec_.team.max_speed_mps / speed;
+      }
+      velocities_[i] = u;
+      positions_[i] += spec_.dt_s * u;
+    }
+    ++steps_;
+    return fallbacks;
+  }
+
+ private:
+  sim::SimulationSpec spec_;
+  std::vector<std::unique_ptr<control::Controller>> controllers_;
+  std::vector<control::AgentOutput> outputs_;
+  std::vector<control::Beacon> sent_;
+  std::vector<Vec2> positions_;
+  std::vector<Vec2> velocities_;
+  geometry::NeighborGrid grid_;
+  std::vector<std::size_t> near_;
+  std::vector<Vec2> sensed_;
+  std::vector<control::Beacon> beacons_;
+  int steps_ = 0;
+};
+
+void bm_cycle(benchmark::State& state, const std::string& controller) {
+  const int robots = static_cast<int>(state.range(0));
+  const sim::SimulationSpec spec = swap_scene(robots);
+  auto cycle = std::make_unique<Cycle>(spec, controller);
+  long fallbacks = 0;
+  long robot_steps = 0;
+  int steps = 0;
+  double worst_step_s = 0.0;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    fallbacks += cycle->step();
+    worst_step_s =
+        std::max(worst_step_s,
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    robot_steps += robots;
+    if (++steps == kSteps) {
+      state.PauseTiming();
+      cycle = std::make_unique<Cycle>(spec, controller);
+      steps = 0;
+      state.ResumeTiming();
+    }
+  }
+  state.counters["per_agent_step"] = benchmark::Counter(
+      static_cast<double>(robot_steps), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["worst_step_per_agent_us"] = 1e6 * worst_step_s / robots;
+  state.counters["fallback_share"] =
+      robot_steps > 0 ? static_cast<double>(fallbacks) / static_cast<double>(robot_steps) : 0.0;
+}
+
 // N = 20, 250 and 1000, one run of kSteps steps each.
 void team_sizes(benchmark::internal::Benchmark* b) {
   b->Arg(20)->Arg(250)->Arg(1000)->Iterations(kSteps)->Unit(benchmark::kMicrosecond);
@@ -134,6 +252,9 @@ BENCHMARK_CAPTURE(bm_step, swap_distributed_cbf, std::string("distributed_cbf"),
 BENCHMARK_CAPTURE(bm_step, swap_composed, std::string("composed"), swap_scene)->Apply(team_sizes);
 BENCHMARK_CAPTURE(bm_step, grid_distributed_cbf, std::string("distributed_cbf"), grid_scene)
     ->Apply(team_sizes);
+BENCHMARK_CAPTURE(bm_cycle, swap_distributed_cbf, std::string("distributed_cbf"))
+    ->Apply(team_sizes);
+BENCHMARK_CAPTURE(bm_cycle, swap_composed, std::string("composed"))->Apply(team_sizes);
 BENCHMARK_CAPTURE(bm_step, grid_composed, std::string("composed"), grid_scene)->Apply(team_sizes);
 
 }  // namespace

@@ -136,9 +136,9 @@ TEST(PlanarQp, DegenerateAndInvalidInputAreStatuses) {
   one << 1.0, 0.0;
   EXPECT_EQ(nearest_in_half_planes(Vec2::Zero(), one, Eigen::VectorXd::Constant(1, kInf)).status,
             QpStatus::Infeasible);
-  EXPECT_EQ(nearest_in_half_planes(Vec2::Zero(), one, Eigen::VectorXd::Constant(1, std::nan("")))
-                .status,
-            QpStatus::InvalidInput);
+  EXPECT_EQ(
+      nearest_in_half_planes(Vec2::Zero(), one, Eigen::VectorXd::Constant(1, std::nan(""))).status,
+      QpStatus::InvalidInput);
   EXPECT_EQ(nearest_in_half_planes(Vec2(std::nan(""), 0.0), one, Eigen::VectorXd::Zero(1)).status,
             QpStatus::InvalidInput);
   one(0, 1) = kInf;
