@@ -42,6 +42,9 @@ target_link_libraries(control_test PRIVATE GTest::gmock)
 safeform_add_test(comm_test comm comm/network_test.cpp)
 safeform_add_test(sim_test sim sim/world_test.cpp sim/simulation_test.cpp sim/guidance_test.cpp)
 target_compile_definitions(sim_test PRIVATE SAFEFORM_TREE_DIR="${PROJECT_SOURCE_DIR}/trees")
+safeform_add_test(sim_allocation_test sim sim/step_allocation_test.cpp)
+set_source_files_properties(sim/step_allocation_test.cpp PROPERTIES COMPILE_OPTIONS
+                            -Wno-mismatched-new-delete)
 safeform_add_test(metrics_test metrics metrics/metrics_test.cpp)
 safeform_add_test(scenario_test scenario scenario/scenario_test.cpp)
 target_compile_definitions(scenario_test PRIVATE

@@ -32,17 +32,28 @@ BarrierValue edge_barrier(const Vec2& a_m, const Vec2& b_m, const Vec2& velocity
 BarrierValue swept_obstacle_barrier(const geometry::Polygon& polygon, const Vec2& velocity_mps,
                                     const Vec2& acceleration_mps2, const Vec2& position_m,
                                     double clearance_m, double lookahead_s) {
+  SweepScratch scratch;
+  return swept_obstacle_barrier(polygon, velocity_mps, acceleration_mps2, position_m, clearance_m,
+                                lookahead_s, scratch);
+}
+
+BarrierValue swept_obstacle_barrier(const geometry::Polygon& polygon, const Vec2& velocity_mps,
+                                    const Vec2& acceleration_mps2, const Vec2& position_m,
+                                    double clearance_m, double lookahead_s, SweepScratch& scratch) {
   const Vec2 sweep = lookahead_s * velocity_mps;
   if (!(sweep.norm() > 1e-6)) {
     return obstacle_barrier(polygon, velocity_mps, position_m, clearance_m);
   }
-  std::vector<Vec2> points = polygon.vertices();
+  std::vector<Vec2>& points = scratch.points_m;
+  points.assign(polygon.vertices().begin(), polygon.vertices().end());
   for (const Vec2& v : polygon.vertices()) points.push_back(v + sweep);
   // The hull is built as a hull, without validating it again. It holds the polygon, whose area is
   // positive, so it is never degenerate; were it, the unswept barrier would stand.
-  const std::optional<geometry::Polygon> swept = geometry::Polygon::hull_of(points);
+  const bool swept = scratch.swept
+                         ? scratch.swept->assign_hull_of(points, scratch.hull_m, scratch.sorted_m)
+                         : (scratch.swept = geometry::Polygon::hull_of(points)).has_value();
   if (!swept) return obstacle_barrier(polygon, velocity_mps, position_m, clearance_m);
-  BarrierValue value = obstacle_barrier(*swept, velocity_mps, position_m, clearance_m);
+  BarrierValue value = obstacle_barrier(*scratch.swept, velocity_mps, position_m, clearance_m);
   value.dh_dt -= lookahead_s * std::max(0.0, value.gradient.dot(acceleration_mps2));
   return value;
 }

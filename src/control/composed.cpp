@@ -314,14 +314,23 @@ void ComposedController::update_map(const AgentInput& in) {
     const Vec2 ray = cell_m - position_;
     const double reach_m = ray.norm() - map_.cell_m();  // up to the cell's near side
     return reach_m <= 0.0 ||
-           !geometry::cast_ray(position_, ray, reach_m, sight_polygons_, sight_discs_);
+           !geometry::ray_blocked(position_, ray, reach_m, sight_polygons_, sight_discs_);
   };
   (void)map_.clear_unseen(position_, params_.map_clear_range_m, map_stamp_, in_view);
 }
 
 void ComposedController::collect_sight(const AgentInput& in) {
-  sight_polygons_.clear();
-  for (const ObstacleEstimate& obstacle : in.obstacles) sight_polygons_.push_back(obstacle.polygon);
+  // Assigned over the last step's polygons, whose vertex storage they reuse.
+  const std::size_t kept = std::min(sight_polygons_.size(), in.obstacles.size());
+  sight_polygons_.erase(sight_polygons_.begin() + static_cast<std::ptrdiff_t>(kept),
+                        sight_polygons_.end());
+  for (std::size_t k = 0; k < in.obstacles.size(); ++k) {
+    if (k < kept) {
+      sight_polygons_[k] = in.obstacles[k].polygon;
+    } else {
+      sight_polygons_.push_back(in.obstacles[k].polygon);
+    }
+  }
   sight_discs_.clear();
   for (const Vec2& other : in.sensed_robots_m) {
     sight_discs_.push_back({other, team_.robot_radius_m});
@@ -893,7 +902,7 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
       add_obstacle(o,
                    barrier::swept_obstacle_barrier(obstacle.polygon, obstacle.velocity_mps,
                                                    obstacle.acceleration_mps2, position_, clearance,
-                                                   params_.dynamic_lookahead_s),
+                                                   params_.dynamic_lookahead_s, sweep_scratch_),
                    gain, true, true);
     }
   }

@@ -15,17 +15,30 @@ bool lexicographically_before(const Vec2& a, const Vec2& b) {
 }  // namespace
 
 std::vector<Vec2> convex_hull(std::span<const Vec2> points_m) {
-  std::vector<Vec2> sorted(points_m.begin(), points_m.end());
+  std::vector<Vec2> hull;
+  std::vector<Vec2> sorted;
+  convex_hull(points_m, hull, sorted);
+  return hull;
+}
+
+void convex_hull(std::span<const Vec2> points_m, std::vector<Vec2>& hull_m,
+                 std::vector<Vec2>& sorted_m) {
+  std::vector<Vec2>& sorted = sorted_m;
+  sorted.assign(points_m.begin(), points_m.end());
   if (!std::all_of(sorted.begin(), sorted.end(), [](const Vec2& p) { return p.allFinite(); })) {
     throw Error("convex_hull: every point must be finite");
   }
   std::sort(sorted.begin(), sorted.end(), lexicographically_before);
   sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
-  if (sorted.size() < 3) return sorted;
+  std::vector<Vec2>& hull = hull_m;
+  if (sorted.size() < 3) {
+    hull.assign(sorted.begin(), sorted.end());
+    return;
+  }
 
   // Andrew's monotone chain: lower hull left to right, then upper hull right to left. A vertex is
   // popped unless the chain turns strictly left there, which drops collinear points.
-  std::vector<Vec2> hull(2 * sorted.size());
+  hull.resize(2 * sorted.size());
   std::size_t k = 0;
   const auto turns_left = [&](const Vec2& p) {
     return cross(hull[k - 1] - hull[k - 2], p - hull[k - 2]) > 0.0;
@@ -40,7 +53,6 @@ std::vector<Vec2> convex_hull(std::span<const Vec2> points_m) {
     hull[k++] = *it;
   }
   hull.resize(k - 1);  // the last point repeats the first
-  return hull;
 }
 
 std::optional<std::vector<Vec2>> convex_hull_of_rays(std::span<const Vec2> near_m,

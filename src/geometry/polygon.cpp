@@ -147,6 +147,18 @@ std::optional<Polygon> Polygon::hull_of(std::span<const Vec2> points_m, double m
   return from_hull(convex_hull(points_m), min_area_m2);
 }
 
+bool Polygon::assign_hull_of(std::span<const Vec2> points_m, std::vector<Vec2>& hull_m,
+                             std::vector<Vec2>& sorted_m, double min_area_m2) {
+  convex_hull(points_m, hull_m, sorted_m);
+  if (hull_m.size() < 3) return false;
+  const double area_m2 = 0.5 * twice_signed_area(hull_m);
+  if (!(area_m2 > min_area_m2)) return false;
+  vertices_.assign(hull_m.begin(), hull_m.end());
+  area_m2_ = area_m2;
+  compute_derived();
+  return true;
+}
+
 std::optional<Polygon> Polygon::from_hull(std::vector<Vec2> hull, double min_area_m2) {
   if (hull.size() < 3) return std::nullopt;
   const double area_m2 = 0.5 * twice_signed_area(hull);
@@ -169,6 +181,14 @@ Polygon Polygon::transformed(const Pose2& X_AB) const {
   std::transform(vertices_.begin(), vertices_.end(), moved.begin(),
                  [&](const Vec2& p_B) { return X_AB.transform(p_B); });
   return {Trusted{}, std::move(moved), area_m2_};
+}
+
+void Polygon::assign_transformed(const Polygon& body_B, const Pose2& X_AB) {
+  vertices_.resize(body_B.vertices_.size());
+  std::transform(body_B.vertices_.begin(), body_B.vertices_.end(), vertices_.begin(),
+                 [&](const Vec2& p_B) { return X_AB.transform(p_B); });
+  area_m2_ = body_B.area_m2_;
+  compute_derived();
 }
 
 bool Polygon::is_convex() const {

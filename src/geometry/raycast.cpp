@@ -42,14 +42,23 @@ double disc_crossing(const Disc& disc, const Vec2& origin, const Vec2& direction
 
 }  // namespace
 
-std::optional<RayHit> cast_ray(const Vec2& origin_m, const Vec2& direction, double max_range_m,
-                               std::span<const Polygon> polygons, std::span<const Disc> discs) {
+namespace {
+
+// The unit direction of a ray, after the checks cast_ray documents.
+Vec2 unit_direction(const Vec2& direction, double max_range_m) {
   const double length = direction.norm();
   if (!(length > 0.0) || !std::isfinite(length)) {
     throw Error("cast_ray: the ray direction must be a finite, non-zero vector");
   }
   if (!(max_range_m >= 0.0)) throw Error("cast_ray: max_range_m must be >= 0");
-  const Vec2 unit = direction / length;
+  return direction / length;
+}
+
+}  // namespace
+
+std::optional<RayHit> cast_ray(const Vec2& origin_m, const Vec2& direction, double max_range_m,
+                               std::span<const Polygon> polygons, std::span<const Disc> discs) {
+  const Vec2 unit = unit_direction(direction, max_range_m);
   const Vec2 inverse(1.0 / unit.x(), 1.0 / unit.y());
 
   std::optional<RayHit> hit;
@@ -72,6 +81,25 @@ std::optional<RayHit> cast_ray(const Vec2& origin_m, const Vec2& direction, doub
     }
   }
   return hit;
+}
+
+bool ray_blocked(const Vec2& origin_m, const Vec2& direction, double max_range_m,
+                 std::span<const Polygon> polygons, std::span<const Disc> discs) {
+  const Vec2 unit = unit_direction(direction, max_range_m);
+  const double limit = std::nextafter(max_range_m, kInf);  // as cast_ray's range
+  for (const Disc& disc : discs) {
+    if (disc_crossing(disc, origin_m, unit) < limit) return true;
+  }
+  const Vec2 inverse(1.0 / unit.x(), 1.0 / unit.y());
+  for (const Polygon& polygon : polygons) {
+    double t_enter = 0.0;
+    double t_exit = 0.0;
+    if (polygon.bounds().ray_overlap(origin_m, inverse, limit, t_enter, t_exit) &&
+        first_edge_crossing(polygon, origin_m, unit, limit) < limit) {
+      return true;
+    }
+  }
+  return false;
 }
 
 }  // namespace safeform::geometry

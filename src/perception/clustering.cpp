@@ -262,18 +262,55 @@ void ClusterParams::validate() const {
   require_parameter(noise_sigmas >= 0.0, "perception", "noise_sigmas", ">= 0");
 }
 
+namespace {
+
+// Marks unusable the returns of `scan` within `margin_m` of teammate disc `d`. Only the beams
+// whose direction can pass within that reach are tested: those within asin(reach / distance) of
+// the disc's bearing, one beam more either side against round-off, a turn either way included
+// (the interval may straddle beam 0); all of them when the sensor is within reach.
+void drop_returns_within(const Scan& scan, const geometry::Disc& d, double margin_m,
+                         std::vector<char>& usable) {
+  const double reach = d.radius_m + margin_m;
+  const auto test = [&](std::size_t k) {
+    if (usable[k] != 0 && (scan.point_m(k) - d.center_m).squaredNorm() <= reach * reach) {
+      usable[k] = 0;
+    }
+  };
+  const auto beams = static_cast<std::ptrdiff_t>(usable.size());
+  const Vec2 to_disc = d.center_m - scan.sensor_pose.position_m;
+  const double distance = to_disc.norm();
+  const double step = scan.angle_step_rad;
+  if (!(distance > reach) || !(step > 0.0) || !std::isfinite(distance)) {
+    for (std::size_t k = 0; k < usable.size(); ++k) test(k);
+    return;
+  }
+  const double half = std::asin(reach / distance);
+  // The bearing from beam 0, in [0, 2π); beams lie in [0, 2π) from it.
+  constexpr double kTurn = 2.0 * std::numbers::pi;
+  double bearing = std::fmod(
+      std::atan2(to_disc.y(), to_disc.x()) - scan.sensor_pose.heading_rad - scan.first_angle_rad,
+      kTurn);
+  if (bearing < 0.0) bearing += kTurn;
+  for (const double turns : {-1.0, 0.0, 1.0}) {
+    const double centre = bearing + turns * kTurn;
+    const auto first = std::max<std::ptrdiff_t>(
+        0, static_cast<std::ptrdiff_t>(std::floor((centre - half) / step)) - 1);
+    const auto last = std::min<std::ptrdiff_t>(
+        beams - 1, static_cast<std::ptrdiff_t>(std::ceil((centre + half) / step)) + 1);
+    for (std::ptrdiff_t k = first; k <= last; ++k) test(static_cast<std::size_t>(k));
+  }
+}
+
+}  // namespace
+
 std::vector<Cluster> cluster_scan(const Scan& scan, std::span<const geometry::Disc> teammates,
                                   double range_noise_m, const ClusterParams& params) {
   const std::size_t beams = scan.ranges_m.size();
   // Which beams carry a usable (non-teammate) return.
   std::vector<char> usable(beams, 0);
-  for (std::size_t k = 0; k < beams; ++k) {
-    if (!scan.hit(k)) continue;
-    const Vec2 p = scan.point_m(k);
-    usable[k] = std::none_of(teammates.begin(), teammates.end(), [&](const geometry::Disc& d) {
-      const double reach = d.radius_m + params.teammate_margin_m;
-      return (p - d.center_m).squaredNorm() <= reach * reach;
-    });
+  for (std::size_t k = 0; k < beams; ++k) usable[k] = scan.hit(k) ? 1 : 0;
+  for (const geometry::Disc& d : teammates) {
+    drop_returns_within(scan, d, params.teammate_margin_m, usable);
   }
   const bool full_circle = scan.full_circle();
   // Whether a return at range r starts a new cluster after one at last_range with `gap` unusable

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "safeform/core/error.hpp"
 
@@ -123,10 +124,17 @@ int OccupancyGrid::clear_unseen(const Vec2& centre_m, double radius_m, std::uint
                 clamped(centre_m.y() + radius_m - origin_m_.y(), rows_)};
   int cleared = 0;
   for (int row = lo.row; row <= hi.row; ++row) {
+    const std::uint8_t* line = occupied_.data() + static_cast<std::size_t>(index_of({0, row}));
     for (int column = lo.column; column <= hi.column; ++column) {
+      // Most cells are free: eight at a time are skipped while they are.
+      constexpr int kWord = sizeof(std::uint64_t);
+      for (std::uint64_t word = 0; column + kWord <= hi.column + 1; column += kWord) {
+        std::memcpy(&word, line + column, kWord);
+        if (word != 0) break;
+      }
+      if (column > hi.column) break;
       const int index = index_of({column, row});
-      if (occupied_[static_cast<std::size_t>(index)] == 0 ||
-          stamp_[static_cast<std::size_t>(index)] == stamp ||
+      if (line[column] == 0 || stamp_[static_cast<std::size_t>(index)] == stamp ||
           (centre_of({column, row}) - centre_m).norm() > radius_m) {
         continue;
       }

@@ -210,6 +210,7 @@ struct Blocked {
 
 // What block_contacts keeps between steps, so that it does not allocate.
 struct ContactScratch {
+  std::vector<geometry::Polygon> mover_shapes;  // at t_next, one per obstacle (statics unused)
   std::vector<Vec2> positions;
   geometry::NeighborGrid grid;
   std::vector<std::size_t> near;
@@ -237,8 +238,15 @@ void block_contacts(const SimulationSpec& spec, double t_next, std::span<const s
       blocked[i].depth_m = std::max(blocked[i].depth_m, depth);
     }
   };
-  for (const MovingObstacle& o : spec.obstacles) {
-    if (!o.is_static()) push_out(o.shape_at(t_next), true);
+  if (scratch.mover_shapes.empty()) {
+    for (const MovingObstacle& o : spec.obstacles) {
+      scratch.mover_shapes.push_back(o.shape_at_start());
+    }
+  }
+  for (std::size_t k = 0; k < spec.obstacles.size(); ++k) {
+    if (spec.obstacles[k].is_static()) continue;
+    spec.obstacles[k].shape_at(t_next, scratch.mover_shapes[k]);
+    push_out(scratch.mover_shapes[k], true);
   }
   for (const MovingObstacle& o : spec.obstacles) {
     if (o.is_static()) push_out(o.shape_at_start(), false);
@@ -427,7 +435,6 @@ struct Simulation::State {
   // robots had moved to before it.
   std::vector<Blocked> blocked;
   std::vector<Pose2> moved_to;
-  ContactScratch contact_scratch;
   std::vector<std::vector<control::ObstacleEstimate>> perceived;
   std::vector<std::vector<Vec2>> sensed_robots;
   // The obstacles at this step's instant.
@@ -443,6 +450,7 @@ struct Simulation::State {
   std::vector<SenseScratch> scratch;  // one per worker
   // The robots near each robot, from grids rebuilt each step: within the lidar's reach of its
   // body (the beams hit nothing farther) and within the sensing range of its controlled point.
+  ContactScratch contact_scratch;
   double lidar_reach_m;
   std::vector<Vec2> body_positions;
   // A robot scans where its perception needs it (lidar) or its controller reads the points.
@@ -542,11 +550,15 @@ void Simulation::State::broadcast(double t) {
 }
 
 void Simulation::State::observe(double t) {
-  shapes.clear();
   obstacle_velocities.clear();
   obstacle_accelerations.clear();
-  for (const MovingObstacle& o : spec.obstacles) {
-    shapes.push_back(o.shape_at(t));
+  for (std::size_t k = 0; k < spec.obstacles.size(); ++k) {
+    const MovingObstacle& o = spec.obstacles[k];
+    if (k < shapes.size()) {
+      o.shape_at(t, shapes[k]);  // in last step's storage
+    } else {
+      shapes.push_back(o.shape_at(t));
+    }
     obstacle_velocities.push_back(o.velocity_mps(t));
     obstacle_accelerations.push_back(o.acceleration_mps2(t));
   }

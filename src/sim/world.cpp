@@ -108,6 +108,10 @@ geometry::Polygon MovingObstacle::shape_at(double t_s) const {
   return shape_.transformed(Pose2{.position_m = offset_m(t_s), .heading_rad = 0.0});
 }
 
+void MovingObstacle::shape_at(double t_s, geometry::Polygon& out) const {
+  out.assign_transformed(shape_, Pose2{.position_m = offset_m(t_s), .heading_rad = 0.0});
+}
+
 Vec2 controlled_point(Dynamics dynamics, const UnicycleParams& unicycle, const Pose2& pose) {
   if (dynamics == Dynamics::SingleIntegrator) return pose.position_m;
   return pose.position_m + unicycle.projection_distance_m *

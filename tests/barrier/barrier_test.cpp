@@ -6,6 +6,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <numbers>
 #include <optional>
 #include <vector>
 
@@ -110,6 +111,30 @@ TEST(Barrier, SweptObstacleMatchesFiniteDifferencesAndContainsTheSweep) {
             obstacle_barrier(square, velocity, ahead, 0.05).h);
   EXPECT_EQ(swept_obstacle_barrier(square, Vec2::Zero(), Vec2::Zero(), ahead, 0.05, 1.0).h,
             obstacle_barrier(square, Vec2::Zero(), ahead, 0.05).h);
+}
+
+// One scratch reused for obstacles of different shapes and sizes gives the value a fresh
+// computation gives.
+TEST(Barrier, SweptObstacleWithScratchEqualsAFreshOne) {
+  SweepScratch scratch;
+  for (int k = 0; k < 12; ++k) {
+    const double r = 0.05 + 0.03 * k;
+    std::vector<Vec2> outline;
+    for (int v = 0; v < 3 + k % 5; ++v) {
+      const double angle = 2.0 * std::numbers::pi * v / (3 + k % 5);
+      outline.emplace_back(r * std::cos(angle), r * std::sin(angle));
+    }
+    const geometry::Polygon shape(outline);
+    const Vec2 velocity(0.1 * std::cos(k), 0.2 * std::sin(k));
+    const Vec2 q(0.4, -0.3 + 0.05 * k);
+    const BarrierValue fresh =
+        swept_obstacle_barrier(shape, velocity, Vec2(0.0, 0.05), q, 0.05, 1.0);
+    const BarrierValue reused =
+        swept_obstacle_barrier(shape, velocity, Vec2(0.0, 0.05), q, 0.05, 1.0, scratch);
+    EXPECT_EQ(fresh.h, reused.h);
+    EXPECT_EQ(fresh.gradient, reused.gradient);
+    EXPECT_EQ(fresh.dh_dt, reused.dh_dt);
+  }
 }
 
 TEST(Barrier, SweptObstacleTimeDerivativeBoundsTheAcceleratingSweep) {

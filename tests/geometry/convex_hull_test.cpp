@@ -30,6 +30,40 @@ TEST(ConvexHull, SquareWithInteriorAndEdgePoints) {
   EXPECT_EQ(hull, expected);
 }
 
+// In place: a polygon made over and over from random point sets and rigid transforms equals a
+// fresh one each time; a degenerate set leaves it as it was.
+TEST(ConvexHull, AssignedInPlaceEqualsBuiltAfresh) {
+  Rng rng(8);
+  Polygon reused({{0, 0}, {1, 0}, {0, 1}});
+  std::vector<Vec2> hull;
+  std::vector<Vec2> sorted;
+  const auto same = [](const Polygon& a, const Polygon& b) {
+    EXPECT_EQ(a.vertices(), b.vertices());
+    EXPECT_EQ(a.area_m2(), b.area_m2());
+    for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) {
+      EXPECT_EQ(a.edge_normal(i), b.edge_normal(i));
+    }
+    EXPECT_EQ(a.bounds().min_m, b.bounds().min_m);
+    EXPECT_EQ(a.bounds().max_m, b.bounds().max_m);
+  };
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<Vec2> points(static_cast<std::size_t>(rng.uniform_int(3, 40)));
+    for (Vec2& p : points) p = Vec2(rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0));
+    const std::optional<Polygon> fresh = Polygon::hull_of(points);
+    ASSERT_TRUE(fresh.has_value());
+    ASSERT_TRUE(reused.assign_hull_of(points, hull, sorted));
+    same(reused, *fresh);
+    const Pose2 pose{Vec2(rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0)), rng.uniform(-4.0, 4.0)};
+    Polygon moved = *fresh;
+    moved.assign_transformed(*fresh, pose);
+    same(moved, fresh->transformed(pose));
+  }
+  const Polygon before = reused;
+  EXPECT_FALSE(reused.assign_hull_of(std::vector<Vec2>{{0, 0}, {1, 1}, {2, 2}}, hull, sorted));
+  EXPECT_FALSE(reused.assign_hull_of(std::vector<Vec2>{{0, 0}, {1, 0}, {0, 1}}, hull, sorted, 1.0));
+  same(reused, before);
+}
+
 TEST(ConvexHull, DegenerateSets) {
   EXPECT_TRUE(convex_hull({}).empty());
   EXPECT_EQ(convex_hull(std::vector<Vec2>{{1, 2}, {1, 2}, {1, 2}}), (std::vector<Vec2>{{1, 2}}));

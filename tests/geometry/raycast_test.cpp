@@ -75,6 +75,8 @@ TEST(RayCast, RejectsBadArguments) {
   EXPECT_THROW((void)cast_ray({0, 0}, {std::nan(""), 1}, 1.0, kSquare, {}), Error);
   EXPECT_THROW((void)cast_ray({0, 0}, {1, 0}, -1.0, kSquare, {}), Error);
   EXPECT_THROW((void)cast_ray({0, 0}, {1, 0}, std::nan(""), kSquare, {}), Error);
+  EXPECT_THROW((void)ray_blocked({0, 0}, {0, 0}, 1.0, kSquare, {}), Error);
+  EXPECT_THROW((void)ray_blocked({0, 0}, {1, 0}, -1.0, kSquare, {}), Error);
 }
 
 // Distance from p to the nearest shape boundary, from the signed-distance kernel.
@@ -110,6 +112,14 @@ TEST(RayCastProperty, AgreesWithSphereTracingOnTheSignedDistance) {
       const Vec2 direction(std::cos(angle), std::sin(angle));
       const double range = 6.0;
       const auto hit = cast_ray(origin, direction, range, polygons, discs);
+      // The line-of-sight test answers whether there is a hit, at this range, at the hit's own
+      // distance (which counts) and just short of it (which does not).
+      EXPECT_EQ(ray_blocked(origin, direction, range, polygons, discs), hit.has_value());
+      if (hit) {
+        EXPECT_TRUE(ray_blocked(origin, direction, hit->distance_m, polygons, discs));
+        EXPECT_FALSE(ray_blocked(origin, direction, std::nextafter(hit->distance_m, 0.0) * 0.999,
+                                 polygons, discs));
+      }
       // Sphere tracing: steps of the scene distance never pass the first boundary crossing.
       double t = 0.0;
       bool traced_hit = false;

@@ -97,6 +97,62 @@ std::vector<Cluster> clusters_on(const std::vector<Cluster>& clusters,
   return on;
 }
 
+// The returns dropped for teammates are exactly those within teammate_margin_m of a disc, as a
+// test of every return against every disc finds them: full rings and partial fields of view,
+// headings far outside [−π, π), discs across beam 0 and discs round the sensor. With
+// min_points = 1 every kept return is in a cluster.
+TEST(Clustering, TeammateReturnsAreThoseABruteForceTestFinds) {
+  Rng rng(31);
+  ClusterParams params;
+  params.min_points = 1;
+  int dropped_in_all = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    Scan scan;
+    const bool ring = trial % 2 == 0;
+    const int beams = ring ? 360 : 271;
+    scan.sensor_pose = {Vec2(rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0)),
+                        rng.uniform(-20.0, 20.0)};
+    scan.first_angle_rad = ring ? rng.uniform(-4.0, 4.0) : -0.75 * std::numbers::pi;
+    scan.angle_step_rad =
+        ring ? 2.0 * std::numbers::pi / beams : 1.5 * std::numbers::pi / (beams - 1);
+    scan.max_range_m = 2.0;
+    for (int k = 0; k < beams; ++k) {
+      const double angle =
+          scan.sensor_pose.heading_rad + scan.first_angle_rad + k * scan.angle_step_rad;
+      scan.directions.emplace_back(std::cos(angle), std::sin(angle));
+      scan.ranges_m.push_back(rng.uniform(0.0, 1.0) < 0.1 ? Scan::kNoReturn
+                                                          : rng.uniform(0.05, 2.0));
+    }
+    std::vector<geometry::Disc> teammates;
+    for (int d = 0; d < 6; ++d) {
+      const auto k = static_cast<std::size_t>(rng.uniform_int(0, beams - 1));
+      const Vec2 near = scan.hit(k) ? scan.point_m(k) : scan.sensor_pose.position_m;
+      teammates.push_back(
+          {near + Vec2(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1)), rng.uniform(0.03, 0.2)});
+    }
+    if (trial % 5 == 0) teammates.push_back({scan.sensor_pose.position_m, 0.05});  // round it
+    std::vector<char> expected(static_cast<std::size_t>(beams), 0);
+    for (std::size_t k = 0; k < expected.size(); ++k) {
+      if (!scan.hit(k)) continue;
+      expected[k] =
+          std::none_of(teammates.begin(), teammates.end(),
+                       [&](const geometry::Disc& d) {
+                         const double reach = d.radius_m + params.teammate_margin_m;
+                         return (scan.point_m(k) - d.center_m).squaredNorm() <= reach * reach;
+                       })
+              ? 1
+              : 0;
+      dropped_in_all += expected[k] == 0 ? 1 : 0;
+    }
+    std::vector<char> kept(static_cast<std::size_t>(beams), 0);
+    for (const Cluster& c : cluster_scan(scan, teammates, 0.0, params)) {
+      for (const std::size_t k : c.beams) kept[k] = 1;
+    }
+    ASSERT_EQ(kept, expected) << "trial " << trial;
+  }
+  EXPECT_GT(dropped_in_all, 1000);  // the discs do cover returns
+}
+
 TEST(Clustering, ADropoutWhereTheRingIsJoinedDoesNotCutAFace) {
   // A wall west of the sensor: its returns run past the last beam into beam 0, which drops out.
   const geometry::Polygon wall({{-1.2, -0.5}, {-1.0, -0.5}, {-1.0, 0.5}, {-1.2, 0.5}});

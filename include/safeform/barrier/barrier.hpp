@@ -7,7 +7,9 @@
 /// position p_i, and ∂h/∂t, which carries obstacle motion and changing tolerances ε_ij(t). The CBF
 /// condition on a primitive is  ∇hᵀu + ∂h/∂t ≥ −γ·h  (cbf_row builds it as a row aᵀu ≥ b).
 
+#include <optional>
 #include <span>
+#include <vector>
 
 #include "safeform/core/types.hpp"
 #include "safeform/geometry/polygon.hpp"
@@ -60,6 +62,22 @@ struct CbfRow {
                                                   const Vec2& acceleration_mps2,
                                                   const Vec2& position_m, double clearance_m,
                                                   double lookahead_s);
+
+/// What swept_obstacle_barrier keeps between calls, so that a controller that holds one makes
+/// no allocation once it has seen its largest obstacle.
+struct SweepScratch {
+  std::vector<Vec2> points_m;              // the polygon and its swept copy
+  std::vector<Vec2> hull_m;                // convex_hull's output
+  std::vector<Vec2> sorted_m;              // convex_hull's sorted points
+  std::optional<geometry::Polygon> swept;  // the last swept region
+};
+
+/// swept_obstacle_barrier with its buffers in `scratch`; the same value.
+[[nodiscard]] BarrierValue swept_obstacle_barrier(const geometry::Polygon& polygon,
+                                                  const Vec2& velocity_mps,
+                                                  const Vec2& acceleration_mps2,
+                                                  const Vec2& position_m, double clearance_m,
+                                                  double lookahead_s, SweepScratch& scratch);
 
 /// Inter-robot barrier (eq. 12): h = ‖p_i − p_j‖² − d_min² (m²). `partner_velocity_mps` is the
 /// velocity assumed for robot j; it enters ∂h/∂t = −2(p_i − p_j)ᵀv_j (zero under split

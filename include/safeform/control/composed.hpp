@@ -326,6 +326,7 @@ class ComposedController final : public Controller {
   std::vector<Primitive> safety_, connectivity_, formation_;
   std::vector<barrier::BarrierValue> scratch_;
   std::vector<geometry::Polygon> sight_polygons_;  // collect_sight's, for the map and the detour
+  barrier::SweepScratch sweep_scratch_;            // the movers' swept regions' buffers
   std::vector<geometry::Disc> sight_discs_;
   std::uint32_t sight_stamp_ = 0;  // the map stamp the map's sight lists were collected at
   qp::DenseQpSolver solver_;

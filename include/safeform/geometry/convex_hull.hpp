@@ -17,6 +17,12 @@ namespace safeform::geometry {
 /// @throws safeform::Error if a point is not finite.
 [[nodiscard]] std::vector<Vec2> convex_hull(std::span<const Vec2> points_m);
 
+/// convex_hull written into `hull_m`, with `sorted_m` for the sorted points: both keep their
+/// storage, so that no allocation is made once they have held as many points.
+/// @throws safeform::Error if a point is not finite.
+void convex_hull(std::span<const Vec2> points_m, std::vector<Vec2>& hull_m,
+                 std::vector<Vec2>& sorted_m);
+
 /// The convex hull of `near_m` and `far_m` seen from `viewpoint_m`, where far_m[i] lies beyond
 /// near_m[i] on the ray from the viewpoint through it (a face and the face pushed away from where
 /// it was seen), and the rays turn strictly counter-clockwise, by less than π in all. The near side

@@ -76,6 +76,13 @@ class Polygon {
   [[nodiscard]] static std::optional<Polygon> hull_of(std::span<const Vec2> points_m,
                                                       double min_area_m2 = 0.0);
 
+  /// Makes this polygon hull_of(points_m, min_area_m2) in its own storage (and `hull_m`'s and
+  /// `sorted_m`'s, as convex_hull uses them), so that no allocation is made once they have held
+  /// as many points. Returns false, and leaves the polygon as it was, where hull_of gives none.
+  /// @throws safeform::Error if a point is not finite.
+  bool assign_hull_of(std::span<const Vec2> points_m, std::vector<Vec2>& hull_m,
+                      std::vector<Vec2>& sorted_m, double min_area_m2 = 0.0);
+
   /// hull_of for vertices that are already a convex hull (strictly convex and counter-clockwise,
   /// as convex_hull gives them); they are not validated.
   [[nodiscard]] static std::optional<Polygon> from_hull(std::vector<Vec2> hull_m,
@@ -84,6 +91,10 @@ class Polygon {
   /// This polygon's vertices, read in body frame B, mapped to the frame A of `X_AB`.
   /// A rigid transform keeps a polygon simple and counter-clockwise, so it is not validated again.
   [[nodiscard]] Polygon transformed(const Pose2& X_AB) const;
+
+  /// Makes this polygon `body_B.transformed(X_AB)` in its own storage (no allocation once it has
+  /// held as many vertices).
+  void assign_transformed(const Polygon& body_B, const Pose2& X_AB);
 
  private:
   struct Trusted {};

@@ -37,4 +37,10 @@ struct RayHit {
                                              double max_range_m, std::span<const Polygon> polygons,
                                              std::span<const Disc> discs);
 
+/// Whether cast_ray would hit anything, answered at the first shape found within range (a line of
+/// sight: no nearest hit is needed).
+/// @throws safeform::Error as cast_ray.
+[[nodiscard]] bool ray_blocked(const Vec2& origin_m, const Vec2& direction, double max_range_m,
+                               std::span<const Polygon> polygons, std::span<const Disc> discs);
+
 }  // namespace safeform::geometry

@@ -78,6 +78,8 @@ class MovingObstacle {
   [[nodiscard]] Vec2 acceleration_mps2(double t_s) const;
   /// Outline at time t [m].
   [[nodiscard]] geometry::Polygon shape_at(double t_s) const;
+  /// Outline at time t, written into `out` in its storage [m].
+  void shape_at(double t_s, geometry::Polygon& out) const;
   /// Outline at t = 0 [m].
   [[nodiscard]] const geometry::Polygon& shape_at_start() const { return shape_; }
   /// True for a Fixed motion.
