@@ -175,6 +175,13 @@ void BoundaryChain::clear() {
 
 BoundaryChain restore_corners(const BoundaryChain& chain, double reach_m,
                               double max_noise_bound_m) {
+  BoundaryChain out;
+  restore_corners(chain, reach_m, max_noise_bound_m, out);
+  return out;
+}
+
+void restore_corners(const BoundaryChain& chain, double reach_m, double max_noise_bound_m,
+                     BoundaryChain& out) {
   const std::size_t m = chain.size();
   const auto& p = chain.points_m;
   const auto& bound = chain.noise_bounds_m;
@@ -185,35 +192,47 @@ BoundaryChain restore_corners(const BoundaryChain& chain, double reach_m,
     const auto i = static_cast<std::size_t>(k);
     return std::abs(outward_offset(chain, p[i], a, b)) <= bound[i] + bound[a] + bound[b];
   };
-  BoundaryChain out;
-  std::vector<std::size_t> placed(m);  // where each point of the chain went in `out`
-  std::vector<char> restored(m, 0);    // a corner was restored at or next to the point
+  out.clear();
+  // One pass: whether a corner was restored at or next to points i − 1, i and i + 1 (a corner at
+  // i marks all three), and where point i − 1 went in `out`. Point i − 1's turn is judged once
+  // the corner at i is decided, the last that can mark it.
+  bool restored_before = false;
+  bool restored_here = false;
+  bool restored_after = false;
+  std::size_t placed_before = 0;
   for (std::size_t i = 0; i < m; ++i) {
-    placed[i] = out.size();
+    const std::size_t placed_here = out.size();
     out.push_back(p[i], chain.viewpoints_m[i], bound[i], chain.coarse[i] != 0);
+    if (i >= 1 && (p[i] - p[i - 1]).norm() > reach_m) {
+      out.coarse[placed_before] = out.coarse[placed_here] = 1;  // both ends of a long segment
+    }
     // The faces on either side, one point away, each a line through two points that a third
     // continues, meet beyond point i (a mean that straddles the corner, or the last before it).
-    if (i < 2 || i + 2 >= m) continue;
-    const auto k = static_cast<std::ptrdiff_t>(i);
-    if (!on_line(k - 3, i - 2, i - 1) || !on_line(k + 3, i + 1, i + 2)) continue;
-    const std::optional<Corner> corner = meet(chain, i - 2, i - 1, i + 1, i + 2);
-    if (corner && corner->noise_bound_m <= max_noise_bound_m &&
-        (corner->point_m - p[i]).norm() <= reach_m &&
-        outward_offset(chain, corner->point_m, i - 1, i + 1) > 0.0) {
-      out.push_back(corner->point_m, chain.viewpoints_m[i], corner->noise_bound_m, false);
-      restored[i - 1] = restored[i] = restored[i + 1] = 1;
+    if (i >= 2 && i + 2 < m) {
+      const auto k = static_cast<std::ptrdiff_t>(i);
+      if (on_line(k - 3, i - 2, i - 1) && on_line(k + 3, i + 1, i + 2)) {
+        const std::optional<Corner> corner = meet(chain, i - 2, i - 1, i + 1, i + 2);
+        if (corner && corner->noise_bound_m <= max_noise_bound_m &&
+            (corner->point_m - p[i]).norm() <= reach_m &&
+            outward_offset(chain, corner->point_m, i - 1, i + 1) > 0.0) {
+          out.push_back(corner->point_m, chain.viewpoints_m[i], corner->noise_bound_m, false);
+          restored_before = restored_here = restored_after = true;
+        }
+      }
     }
-  }
-  for (std::size_t i = 1; i + 1 < m; ++i) {
-    const double turn_m = outward_offset(chain, p[i], i - 1, i + 1);
-    if (turn_m > bound[i - 1] + bound[i] + bound[i + 1] && !restored[i]) {
-      out.coarse[placed[i]] = 1;
+    // A convex turn at point i − 1 left without a restored corner.
+    if (i >= 2) {
+      const std::size_t j = i - 1;
+      const double turn_m = outward_offset(chain, p[j], j - 1, j + 1);
+      if (turn_m > bound[j - 1] + bound[j] + bound[j + 1] && !restored_before) {
+        out.coarse[placed_before] = 1;
+      }
     }
+    restored_before = restored_here;
+    restored_here = restored_after;
+    restored_after = false;
+    placed_before = placed_here;
   }
-  for (std::size_t i = 0; i + 1 < m; ++i) {
-    if ((p[i + 1] - p[i]).norm() > reach_m) out.coarse[placed[i]] = out.coarse[placed[i + 1]] = 1;
-  }
-  return out;
 }
 
 bool extend_end_to_beam(BoundaryChain& chain, bool front, const Vec2& sensor_m,

@@ -585,8 +585,8 @@ double ObstacleTracker::averaged_noise_bound(int count) const {
 void ObstacleTracker::add_chain_pieces(const BoundaryChain& chain, double beam_spacing_rad,
                                        double coarse_margin_m, double confidence, int track) {
   const double cell = params_.memory_cell_m;
-  const BoundaryChain restored =
-      restore_corners(chain, kCornerReachCells * cell, kMaxRestoredBoundCells * cell);
+  BoundaryChain& restored = restored_scratch_;
+  restore_corners(chain, kCornerReachCells * cell, kMaxRestoredBoundCells * cell, restored);
   const std::size_t n = restored.size();
   const auto range_m = [&](std::size_t k) {
     return (restored.points_m[k] - restored.viewpoints_m[k]).norm();
@@ -1230,7 +1230,8 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
       // carried out to the cluster's end beams: between beams the outline can reach out by half
       // their spacing, and where a corner or an end could not be restored a mean can sit half a
       // cell inside it.
-      BoundaryChain chain;
+      BoundaryChain& chain = chain_scratch_;
+      chain.clear();
       const std::size_t n = averaged[c].size();
       for (std::size_t k = 0; k < n; ++k) {
         chain.push_back(averaged[c][k], sensor, averaged_noise_bound(averaged_counts[c][k]),
@@ -1304,7 +1305,8 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     if (by_angle.empty()) continue;
     std::sort(by_angle.begin(), by_angle.end(),
               [](const auto& a, const auto& b) { return a.first < b.first; });
-    BoundaryChain chain;
+    BoundaryChain& chain = chain_scratch_;
+    chain.clear();
     double oldest = time_s;
     const auto flush = [&] {
       if (chain.size() > 0) {

@@ -128,6 +128,10 @@ struct BoundaryChain {
 [[nodiscard]] BoundaryChain restore_corners(const BoundaryChain& chain, double reach_m,
                                             double max_noise_bound_m);
 
+/// restore_corners written into `out` (cleared first), in its storage.
+void restore_corners(const BoundaryChain& chain, double reach_m, double max_noise_bound_m,
+                     BoundaryChain& out);
+
 /// Extends one end of a chain (`front`: its first point, else its last) along its end segment to
 /// where the end's beam, from `sensor_m` through `return_m`, meets that segment's line, and
 /// clears the end's coarse mark, when the beam meets the line at 20° or more within the return's

@@ -247,6 +247,8 @@ class ObstacleTracker {
   std::vector<std::size_t> survivor_scratch_;
   std::vector<std::size_t> index_scratch_;
   std::vector<int> beam_cluster_scratch_;  // the cluster of each beam's return this scan (−1: none)
+  BoundaryChain chain_scratch_;            // a face's or a memory run's chain, before its corners
+  BoundaryChain restored_scratch_;         // add_chain_pieces' chain with its corners restored
   struct Match {  // a return's nearest surfel within the registration gate, if any
     const Surfel* surfel = nullptr;
     Vec2 at = Vec2::Zero();  // the correction it was found at
