@@ -101,6 +101,16 @@ control::ControllerConfig scale_config() {
   return config;
 }
 
+// The counters of the header comment, for a benchmark of `robots` robots.
+void publish(benchmark::State& state, int robots, long robot_steps, long fallbacks,
+             double worst_step_s) {
+  state.counters["per_agent_step"] = benchmark::Counter(
+      static_cast<double>(robot_steps), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["worst_step_per_agent_us"] = 1e6 * worst_step_s / robots;
+  state.counters["fallback_share"] =
+      robot_steps > 0 ? static_cast<double>(fallbacks) / static_cast<double>(robot_steps) : 0.0;
+}
+
 // Each iteration is one step of the whole team; a run that ends (its 300 steps, or a stop) is
 // started again, untimed.
 void bm_step(benchmark::State& state, const std::string& controller,
@@ -132,11 +142,7 @@ void bm_step(benchmark::State& state, const std::string& controller,
       state.ResumeTiming();
     }
   }
-  state.counters["per_agent_step"] = benchmark::Counter(
-      static_cast<double>(robot_steps), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["worst_step_per_agent_us"] = 1e6 * worst_step_s / robots;
-  state.counters["fallback_share"] =
-      robot_steps > 0 ? static_cast<double>(fallbacks) / static_cast<double>(robot_steps) : 0.0;
+  publish(state, robots, robot_steps, fallbacks, worst_step_s);
 }
 
 // One team of the swap, each robot with its own controller, stepped as ORCA's doStep steps its
@@ -235,11 +241,7 @@ void bm_cycle(benchmark::State& state, const std::string& controller) {
       state.ResumeTiming();
     }
   }
-  state.counters["per_agent_step"] = benchmark::Counter(
-      static_cast<double>(robot_steps), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["worst_step_per_agent_us"] = 1e6 * worst_step_s / robots;
-  state.counters["fallback_share"] =
-      robot_steps > 0 ? static_cast<double>(fallbacks) / static_cast<double>(robot_steps) : 0.0;
+  publish(state, robots, robot_steps, fallbacks, worst_step_s);
 }
 
 // N = 20, 250 and 1000, one run of kSteps steps each.

@@ -20,10 +20,10 @@ safeform_add_test(geometry_test geometry geometry/polygon_test.cpp geometry/sign
                   geometry/lattice_index_test.cpp)
 target_link_libraries(geometry_test PRIVATE Boost::headers)
 safeform_add_test(qp_test qp qp/dense_qp_test.cpp qp/brute_force_test.cpp qp/planar_qp_test.cpp)
-safeform_add_test(qp_allocation_test qp qp/no_allocation_test.cpp)
-# The test replaces operator new/delete with malloc/free; once inlined, GCC 12 pairs them as a
-# mismatch (a false positive).
-set_source_files_properties(qp/no_allocation_test.cpp PROPERTIES COMPILE_OPTIONS
+safeform_add_test(qp_allocation_test qp qp/no_allocation_test.cpp support/counting_new.cpp)
+# support/counting_new.cpp replaces operator new/delete with malloc/free; once inlined, GCC 12
+# pairs them as a mismatch (a false positive).
+set_source_files_properties(support/counting_new.cpp PROPERTIES COMPILE_OPTIONS
                             -Wno-mismatched-new-delete)
 
 safeform_add_test(barrier_test barrier barrier/barrier_test.cpp)
@@ -42,9 +42,7 @@ target_link_libraries(control_test PRIVATE GTest::gmock)
 safeform_add_test(comm_test comm comm/network_test.cpp)
 safeform_add_test(sim_test sim sim/world_test.cpp sim/simulation_test.cpp sim/guidance_test.cpp)
 target_compile_definitions(sim_test PRIVATE SAFEFORM_TREE_DIR="${PROJECT_SOURCE_DIR}/trees")
-safeform_add_test(sim_allocation_test sim sim/step_allocation_test.cpp)
-set_source_files_properties(sim/step_allocation_test.cpp PROPERTIES COMPILE_OPTIONS
-                            -Wno-mismatched-new-delete)
+safeform_add_test(sim_allocation_test sim sim/step_allocation_test.cpp support/counting_new.cpp)
 safeform_add_test(metrics_test metrics metrics/metrics_test.cpp)
 safeform_add_test(scenario_test scenario scenario/scenario_test.cpp)
 target_compile_definitions(scenario_test PRIVATE

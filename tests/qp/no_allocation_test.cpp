@@ -1,30 +1,11 @@
-// solve() must not allocate once the solver is sized. This binary replaces the global operator
-// new to count allocations (std::vector and every other standard container allocate through it).
+// solve() must not allocate once the solver is sized. This binary counts allocations through the
+// global operator new (support/counting_new.cpp), which std::vector and every other standard
+// container use.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
 #include "safeform/qp/dense_qp.hpp"
+#include "support/counting_new.hpp"
 #include "support/random_problems.hpp"
-
-namespace {
-std::atomic<bool> counting{false};
-std::atomic<long> allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  if (counting.load()) allocations.fetch_add(1);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t /*size*/) noexcept {
-  std::free(p);
-}
 
 namespace safeform::qp {
 namespace {
@@ -44,14 +25,14 @@ TEST(DenseQpAllocation, SolveDoesNotAllocateOnceSized) {
   std::vector<QpConstraint> warm;
   warm.reserve(8);
   int solved = 0;
-  counting = true;
+  test::start_counting_allocations();
   for (const QpProblemView& view : views) {
     solved += solver.solve(view) == QpStatus::Solved ? 1 : 0;
     warm.assign(solver.result().active_set.begin(), solver.result().active_set.end());
     solved += solver.solve(view, warm) == QpStatus::Solved ? 1 : 0;
   }
-  counting = false;
-  EXPECT_EQ(allocations.load(), 0);
+  const long allocations = test::stop_counting_allocations();
+  EXPECT_EQ(allocations, 0);
   EXPECT_EQ(solved, 400);
 }
 

@@ -1,32 +1,13 @@
 // The simulation loop allocates only what it records once a run has warmed up: each step, the
-// vector of its robots' samples. This binary replaces the global operator new to count
-// allocations (std::vector and every other standard container allocate through it).
+// vector of its robots' samples. This binary counts allocations through the global operator new
+// (support/counting_new.cpp), which std::vector and every other standard container use.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <string>
 
 #include "safeform/control/registry.hpp"
 #include "safeform/sim/simulation.hpp"
-
-namespace {
-std::atomic<bool> counting{false};
-std::atomic<long> allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  if (counting.load()) allocations.fetch_add(1);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t /*size*/) noexcept {
-  std::free(p);
-}
+#include "support/counting_new.hpp"
 
 namespace safeform::sim {
 namespace {
@@ -62,11 +43,9 @@ long allocations_in_steps(const std::string& controller, int warm_up, int steps)
     return control::make_controller(controller, robot, team);
   });
   for (int k = 0; k < warm_up; ++k) EXPECT_TRUE(simulation.step());
-  allocations = 0;
-  counting = true;
+  test::start_counting_allocations();
   for (int k = 0; k < steps; ++k) (void)simulation.step();
-  counting = false;
-  return allocations.load();
+  return test::stop_counting_allocations();
 }
 
 // One allocation a step, the vector of its samples in the record; before 2026-12-25 `composed`
