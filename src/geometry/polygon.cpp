@@ -12,6 +12,15 @@
 namespace safeform::geometry {
 namespace {
 
+// The area of a convex hull's vertices as a polygon, or nothing for fewer than three vertices or
+// an area of at most `min_area_m2` [m²].
+std::optional<double> hull_area_m2(const std::vector<Vec2>& hull, double min_area_m2) {
+  if (hull.size() < 3) return std::nullopt;
+  const double area_m2 = 0.5 * twice_signed_area(hull);
+  if (!(area_m2 > min_area_m2)) return std::nullopt;
+  return area_m2;
+}
+
 // Distance from a line, relative to the polygon's size, below which vertices count as collinear.
 constexpr double kRelativeCollinearity = 1e-12;
 
@@ -150,20 +159,18 @@ std::optional<Polygon> Polygon::hull_of(std::span<const Vec2> points_m, double m
 bool Polygon::assign_hull_of(std::span<const Vec2> points_m, std::vector<Vec2>& hull_m,
                              std::vector<Vec2>& sorted_m, double min_area_m2) {
   convex_hull(points_m, hull_m, sorted_m);
-  if (hull_m.size() < 3) return false;
-  const double area_m2 = 0.5 * twice_signed_area(hull_m);
-  if (!(area_m2 > min_area_m2)) return false;
+  const std::optional<double> area_m2 = hull_area_m2(hull_m, min_area_m2);
+  if (!area_m2) return false;
   vertices_.assign(hull_m.begin(), hull_m.end());
-  area_m2_ = area_m2;
+  area_m2_ = *area_m2;
   compute_derived();
   return true;
 }
 
 std::optional<Polygon> Polygon::from_hull(std::vector<Vec2> hull, double min_area_m2) {
-  if (hull.size() < 3) return std::nullopt;
-  const double area_m2 = 0.5 * twice_signed_area(hull);
-  if (!(area_m2 > min_area_m2)) return std::nullopt;
-  return Polygon(Trusted{}, std::move(hull), area_m2);
+  const std::optional<double> area_m2 = hull_area_m2(hull, min_area_m2);
+  if (!area_m2) return std::nullopt;
+  return Polygon(Trusted{}, std::move(hull), *area_m2);
 }
 
 void Polygon::compute_derived() {

@@ -78,10 +78,7 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
   std::vector<Vec2> positions(static_cast<std::size_t>(spec.team.size()));
   geometry::NeighborGrid grid;
   std::vector<std::size_t> near;
-  std::vector<geometry::Polygon> shapes;  // each obstacle at the instant, in reused storage
-  for (const sim::MovingObstacle& obstacle : spec.obstacles) {
-    shapes.push_back(obstacle.shape_at_start());
-  }
+  std::vector<geometry::Polygon> shapes;              // each obstacle at the instant
   std::pair<std::size_t, std::size_t> closest{0, 1};  // the closest pair of the last instant
   double closest_d = kInf;
   for (std::size_t k = 0; k < record.samples.size(); ++k) {
@@ -97,9 +94,9 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
     if (m.reached_goal && !m.time_to_settle_s && sim::settled_at_goal(spec, robots)) {
       m.time_to_settle_s = t;
     }
+    sim::shapes_at(spec.obstacles, t, shapes);
     for (std::size_t o = 0; o < spec.obstacles.size(); ++o) {
       const sim::MovingObstacle& obstacle = spec.obstacles[o];
-      obstacle.shape_at(t, shapes[o]);
       const geometry::Polygon& shape = shapes[o];
       for (const sim::RobotSample& r : robots) {
         // A robot whose clearance to the shape's box exceeds the least clearance seen so far (and

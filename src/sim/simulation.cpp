@@ -210,7 +210,6 @@ struct Blocked {
 
 // What block_contacts keeps between steps, so that it does not allocate.
 struct ContactScratch {
-  std::vector<geometry::Polygon> mover_shapes;  // at t_next, one per obstacle (statics unused)
   std::vector<Vec2> positions;
   geometry::NeighborGrid grid;
   std::vector<std::size_t> near;
@@ -220,9 +219,9 @@ struct ContactScratch {
 // static obstacles push robots back to their surface, then overlapping teammates are separated
 // along the line between them (halves each; a halted robot does not give way). One pass each: a
 // robot squeezed between two of them is left in contact (and the metrics count it).
-void block_contacts(const SimulationSpec& spec, double t_next, std::span<const std::uint8_t> halted,
-                    std::vector<Pose2>& poses, std::vector<Blocked>& blocked,
-                    ContactScratch& scratch) {
+void block_contacts(const SimulationSpec& spec, std::span<const geometry::Polygon> shapes_next,
+                    std::span<const std::uint8_t> halted, std::vector<Pose2>& poses,
+                    std::vector<Blocked>& blocked, ContactScratch& scratch) {
   const double radius = spec.team.robot_radius_m;
   blocked.assign(poses.size(), Blocked{});
   const auto push_out = [&](const geometry::Polygon& shape, bool moving) {
@@ -238,15 +237,8 @@ void block_contacts(const SimulationSpec& spec, double t_next, std::span<const s
       blocked[i].depth_m = std::max(blocked[i].depth_m, depth);
     }
   };
-  if (scratch.mover_shapes.empty()) {
-    for (const MovingObstacle& o : spec.obstacles) {
-      scratch.mover_shapes.push_back(o.shape_at_start());
-    }
-  }
   for (std::size_t k = 0; k < spec.obstacles.size(); ++k) {
-    if (spec.obstacles[k].is_static()) continue;
-    spec.obstacles[k].shape_at(t_next, scratch.mover_shapes[k]);
-    push_out(scratch.mover_shapes[k], true);
+    if (!spec.obstacles[k].is_static()) push_out(shapes_next[k], true);
   }
   for (const MovingObstacle& o : spec.obstacles) {
     if (o.is_static()) push_out(o.shape_at_start(), false);
@@ -437,8 +429,11 @@ struct Simulation::State {
   std::vector<Pose2> moved_to;
   std::vector<std::vector<control::ObstacleEstimate>> perceived;
   std::vector<std::vector<Vec2>> sensed_robots;
-  // The obstacles at this step's instant.
+  // The obstacles at this step's instant, and at the next one's where the contact pass placed
+  // them (next_shapes_at_s: that instant, NaN before) for the next step to take.
   std::vector<geometry::Polygon> shapes;
+  std::vector<geometry::Polygon> next_shapes;
+  double next_shapes_at_s = std::numeric_limits<double>::quiet_NaN();
   std::vector<Vec2> obstacle_velocities;
   std::vector<Vec2> obstacle_accelerations;
   // Lidar perception: one sensor model, and per robot its own noise stream and tracker.
@@ -550,15 +545,14 @@ void Simulation::State::broadcast(double t) {
 }
 
 void Simulation::State::observe(double t) {
+  if (next_shapes_at_s == t) {
+    std::swap(shapes, next_shapes);  // the contact pass already placed them
+  } else {
+    shapes_at(spec.obstacles, t, shapes);
+  }
   obstacle_velocities.clear();
   obstacle_accelerations.clear();
-  for (std::size_t k = 0; k < spec.obstacles.size(); ++k) {
-    const MovingObstacle& o = spec.obstacles[k];
-    if (k < shapes.size()) {
-      o.shape_at(t, shapes[k]);  // in last step's storage
-    } else {
-      shapes.push_back(o.shape_at(t));
-    }
+  for (const MovingObstacle& o : spec.obstacles) {
     obstacle_velocities.push_back(o.velocity_mps(t));
     obstacle_accelerations.push_back(o.acceleration_mps2(t));
   }
@@ -702,7 +696,9 @@ void Simulation::State::advance(int k) {
   }
   if (spec.contact == ContactModel::Block) {
     moved_to = poses;
-    block_contacts(spec, (k + 1) * spec.dt_s, halted, poses, blocked, contact_scratch);
+    next_shapes_at_s = (k + 1) * spec.dt_s;
+    shapes_at(spec.obstacles, next_shapes_at_s, next_shapes);
+    block_contacts(spec, next_shapes, halted, poses, blocked, contact_scratch);
     for (std::size_t i = 0; i < count; ++i) {
       velocities[i] += (poses[i].position_m - moved_to[i].position_m) / spec.dt_s;
     }

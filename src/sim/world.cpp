@@ -112,6 +112,15 @@ void MovingObstacle::shape_at(double t_s, geometry::Polygon& out) const {
   out.assign_transformed(shape_, Pose2{.position_m = offset_m(t_s), .heading_rad = 0.0});
 }
 
+void shapes_at(std::span<const MovingObstacle> obstacles, double t_s,
+               std::vector<geometry::Polygon>& out) {
+  if (out.size() != obstacles.size()) {
+    out.clear();
+    for (const MovingObstacle& o : obstacles) out.push_back(o.shape_at_start());
+  }
+  for (std::size_t k = 0; k < obstacles.size(); ++k) obstacles[k].shape_at(t_s, out[k]);
+}
+
 Vec2 controlled_point(Dynamics dynamics, const UnicycleParams& unicycle, const Pose2& pose) {
   if (dynamics == Dynamics::SingleIntegrator) return pose.position_m;
   return pose.position_m + unicycle.projection_distance_m *

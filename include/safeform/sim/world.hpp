@@ -2,6 +2,7 @@
 /// @file
 /// Ground truth of the simulator: moving polygonal obstacles and robot dynamics.
 
+#include <span>
 #include <variant>
 #include <vector>
 
@@ -109,6 +110,11 @@ enum class Dynamics { SingleIntegrator, Unicycle };
 /// @returns the velocity the controlled point actually moved with, averaged over the step [m/s].
 Vec2 advance(Dynamics dynamics, const UnicycleParams& unicycle, double dt_s,
              const Vec2& command_mps, Pose2& pose);
+
+/// Every obstacle's outline at time t into `out`, one per obstacle in order, in its storage: no
+/// allocation after the first call, which sizes it [m].
+void shapes_at(std::span<const MovingObstacle> obstacles, double t_s,
+               std::vector<geometry::Polygon>& out);
 
 /// The point a controller steers: the position, or for a unicycle the look-ahead point.
 [[nodiscard]] Vec2 controlled_point(Dynamics dynamics, const UnicycleParams& unicycle,
