@@ -3,14 +3,17 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 
 #include "safeform/core/error.hpp"
+#include "safeform/core/parallel.hpp"
 #include "safeform/core/random.hpp"
 #include "safeform/metrics/metrics.hpp"
 #include "safeform/scenario/scenario.hpp"
@@ -51,16 +54,29 @@ constexpr long long kMaxThreads = 1024;  // --threads: more than any machine thi
 /// Random stream of --start-jitter (apart from the simulator's streams of the same seed).
 constexpr std::uint64_t kStartJitterStream = 0x6A6974;
 
-std::string trajectory_csv(const sim::RunRecord& record) {
-  std::string csv = "t_s,robot,x_m,y_m,theta_rad,ux_mps,uy_mps,mode\n";
-  for (std::size_t k = 0; k < record.samples.size(); ++k) {
-    for (std::size_t i = 0; i < record.samples[k].size(); ++i) {
-      const sim::RobotSample& r = record.samples[k][i];
-      csv += fmt::format("{:.3f},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{}\n", record.time_s[k], i,
-                         r.pose.position_m.x(), r.pose.position_m.y(), r.pose.heading_rad,
-                         r.command_mps.x(), r.command_mps.y(), r.mode.empty() ? "final" : r.mode);
+// trajectory.csv, its rows formatted in blocks of steps on `threads` threads (the same text for
+// any number).
+std::string trajectory_csv(const sim::RunRecord& record, int threads) {
+  constexpr std::size_t kStepsPerBlock = 50;
+  const std::size_t steps = record.samples.size();
+  std::vector<std::string> blocks((steps + kStepsPerBlock - 1) / kStepsPerBlock);
+  parallel_for(blocks.size(), threads, [&](std::size_t b) {
+    std::string& csv = blocks[b];
+    for (std::size_t k = b * kStepsPerBlock; k < std::min(steps, (b + 1) * kStepsPerBlock); ++k) {
+      for (std::size_t i = 0; i < record.samples[k].size(); ++i) {
+        const sim::RobotSample& r = record.samples[k][i];
+        fmt::format_to(std::back_inserter(csv), "{:.3f},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{}\n",
+                       record.time_s[k], i, r.pose.position_m.x(), r.pose.position_m.y(),
+                       r.pose.heading_rad, r.command_mps.x(), r.command_mps.y(),
+                       r.mode.empty() ? "final" : r.mode);
+      }
     }
-  }
+  });
+  std::string csv = "t_s,robot,x_m,y_m,theta_rad,ux_mps,uy_mps,mode\n";
+  std::size_t size = csv.size();
+  for (const std::string& block : blocks) size += block.size();
+  csv.reserve(size);
+  for (const std::string& block : blocks) csv += block;
   return csv;
 }
 
@@ -207,7 +223,7 @@ int run_scenario(const RunOptions& options) {
     out.write(trace_file, trace_jsonl(record, static_cast<int>(*options.trace_robot)));
     written = fmt::format("metrics.json, trajectory.csv, trajectory.svg and {}", trace_file);
   }
-  out.write("trajectory.csv", trajectory_csv(record));
+  out.write("trajectory.csv", trajectory_csv(record, s.simulation.threads));
   out.write("trajectory.svg",
             trajectory_svg(s.simulation, record, fmt::format("{} / {}", m.scenario, m.controller)));
   out.write("metrics.json", metrics::to_json(m));

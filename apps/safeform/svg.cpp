@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <iterator>
 #include <string_view>
 #include <utility>
 
@@ -58,7 +59,7 @@ struct Frame {
 std::string polygon_points(const Frame& f, const geometry::Polygon& p) {
   std::string points;
   for (const Vec2& v : p.vertices()) {
-    points += fmt::format("{:.1f},{:.1f} ", f.x(v.x()), f.y(v.y()));
+    fmt::format_to(std::back_inserter(points), "{:.1f},{:.1f} ", f.x(v.x()), f.y(v.y()));
   }
   return points;
 }
@@ -96,14 +97,16 @@ std::string trajectory_svg(const sim::SimulationSpec& spec, const sim::RunRecord
   // Obstacles: static ones once, moving ones at each snapshot, fading from early to late.
   for (const sim::MovingObstacle& o : spec.obstacles) {
     if (o.is_static()) {
-      svg += fmt::format("<polygon points=\"{}\" fill=\"#555\" fill-opacity=\"0.7\"/>\n",
-                         polygon_points(f, o.shape_at_start()));
+      fmt::format_to(std::back_inserter(svg),
+                     "<polygon points=\"{}\" fill=\"#555\" fill-opacity=\"0.7\"/>\n",
+                     polygon_points(f, o.shape_at_start()));
       continue;
     }
     for (std::size_t s = 0; s < snapshots.size(); ++s) {
       const double opacity =
           0.15 + 0.5 * static_cast<double>(s) / static_cast<double>(snapshots.size() - 1);
-      svg += fmt::format(
+      fmt::format_to(
+          std::back_inserter(svg),
           "<polygon points=\"{}\" fill=\"#e6a000\" fill-opacity=\"{:.2f}\" stroke=\"#b07800\"/>\n",
           polygon_points(f, o.shape_at(record.time_s[snapshots[s]])), opacity);
     }
@@ -113,7 +116,8 @@ std::string trajectory_svg(const sim::SimulationSpec& spec, const sim::RunRecord
     for (const auto& [a, b] : spec.team.formation_edges) {
       const Vec2& p = record.samples[k][static_cast<std::size_t>(a)].pose.position_m;
       const Vec2& q = record.samples[k][static_cast<std::size_t>(b)].pose.position_m;
-      svg += fmt::format(
+      fmt::format_to(
+          std::back_inserter(svg),
           "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#888\" "
           "stroke-dasharray=\"3,2\"/>\n",
           f.x(p.x()), f.y(p.y()), f.x(q.x()), f.y(q.y()));
@@ -133,37 +137,42 @@ std::string trajectory_svg(const sim::SimulationSpec& spec, const sim::RunRecord
       std::string path;
       std::size_t end = k;
       while (end + 1 < record.samples.size() && (end == k || record.samples[end][i].mode == mode)) {
-        path += fmt::format("{:.1f},{:.1f} ", f.x(record.samples[end][i].pose.position_m.x()),
-                            f.y(record.samples[end][i].pose.position_m.y()));
+        fmt::format_to(std::back_inserter(path), "{:.1f},{:.1f} ",
+                       f.x(record.samples[end][i].pose.position_m.x()),
+                       f.y(record.samples[end][i].pose.position_m.y()));
         ++end;
       }
-      path += fmt::format("{:.1f},{:.1f} ", f.x(record.samples[end][i].pose.position_m.x()),
-                          f.y(record.samples[end][i].pose.position_m.y()));
-      svg += fmt::format(
-          "<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\"/>\n", path,
-          stroke != nullptr ? stroke : colour);
+      fmt::format_to(std::back_inserter(path), "{:.1f},{:.1f} ",
+                     f.x(record.samples[end][i].pose.position_m.x()),
+                     f.y(record.samples[end][i].pose.position_m.y()));
+      fmt::format_to(std::back_inserter(svg),
+                     "<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\"/>\n",
+                     path, stroke != nullptr ? stroke : colour);
       k = end;
     }
     const Vec2& start = record.samples.front()[i].pose.position_m;
     const Vec2& end = record.samples.back()[i].pose.position_m;
-    svg += fmt::format(
+    fmt::format_to(
+        std::back_inserter(svg),
         "<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"{:.1f}\" fill=\"none\" stroke=\"{}\"/>\n"
         "<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"{:.1f}\" fill=\"{}\"/>\n",
         f.x(start.x()), f.y(start.y()), radius_px, colour, f.x(end.x()), f.y(end.y()), radius_px,
         colour);
   }
   const Vec2& goal = spec.team.goal_m;
-  svg += fmt::format(
-      "<path d=\"M{0:.1f},{1:.1f} m-6,-6 l12,12 m0,-12 l-12,12\" stroke=\"black\" "
-      "stroke-width=\"2\"/>\n",
-      f.x(goal.x()), f.y(goal.y()));
+  fmt::format_to(std::back_inserter(svg),
+                 "<path d=\"M{0:.1f},{1:.1f} m-6,-6 l12,12 m0,-12 l-12,12\" stroke=\"black\" "
+                 "stroke-width=\"2\"/>\n",
+                 f.x(goal.x()), f.y(goal.y()));
   // Scale bar and a two-line legend along the bottom.
   const double base = f.height() - 60;
-  svg += fmt::format(
+  fmt::format_to(
+      std::back_inserter(svg),
       "<line x1=\"{0:.0f}\" y1=\"{1:.0f}\" x2=\"{2:.0f}\" y2=\"{1:.0f}\" stroke=\"black\" "
       "stroke-width=\"3\"/>\n<text x=\"{0:.0f}\" y=\"{3:.0f}\">0.5 m</text>\n",
       kMarginPx, base, kMarginPx + 0.5 * kPixelsPerMetre, base - 6);
-  svg += fmt::format(
+  fmt::format_to(
+      std::back_inserter(svg),
       "<text x=\"{0:.0f}\" y=\"{1:.0f}\">grey: static obstacle · orange: moving obstacle at {2} "
       "instants (fainter = earlier)</text>\n<text x=\"{0:.0f}\" y=\"{3:.0f}\">dashed: formation "
       "at the same instants · open / filled circle: start / end · ×: goal</text>\n",
@@ -174,8 +183,9 @@ std::string trajectory_svg(const sim::SimulationSpec& spec, const sim::RunRecord
         fmt::format("<text x=\"{:.0f}\" y=\"{:.0f}\">path colour = mode:</text>\n", x, base + 52);
     x += 130;
     for (const auto& [name, stroke] : kModeColours) {
-      svg += fmt::format("<text x=\"{:.0f}\" y=\"{:.0f}\" fill=\"{}\">{}</text>\n", x, base + 52,
-                         stroke, name);
+      fmt::format_to(std::back_inserter(svg),
+                     "<text x=\"{:.0f}\" y=\"{:.0f}\" fill=\"{}\">{}</text>\n", x, base + 52,
+                     stroke, name);
       x += 7.0 * static_cast<double>(name.size()) + 12.0;
     }
   }

@@ -66,7 +66,7 @@ long deliver(int step, InFlightList& in_flight, Lists& lists, Member item) {
 
 void SimulatedNetwork::exchange(int step, std::span<const control::NeighborMessage> messages,
                                 std::span<const Vec2> positions_m,
-                                std::span<const std::uint8_t> silent) {
+                                std::span<const std::uint8_t> silent, WorkerPool* pool) {
   const auto is_silent = [&](std::size_t robot) { return !silent.empty() && silent[robot] != 0; };
   // A lossless network draws nothing: its streams feed nothing else, so the run is the same.
   const bool lossy = params_.drop_probability > 0.0;
@@ -99,26 +99,55 @@ void SimulatedNetwork::exchange(int step, std::span<const control::NeighborMessa
   if (!params_.beacons) return;
   (void)deliver(step, beacons_in_flight_, beacon_inboxes_, &BeaconInFlight::beacon);
   const std::size_t robots = neighbors_.size();
-  // Who is within range of each sender, from a grid of range-sized cells (every robot where the
-  // range is unbounded); each sender's hearers in index order, as a loop over all robots would.
+  const auto beacon_of = [&](std::size_t sender) {
+    const control::NeighborMessage& m = messages[sender];
+    return control::Beacon{m.sender,   m.stamp_s,  m.position_m,        m.velocity_mps,
+                           m.escaping, m.yielding, m.escape_clearance_m};
+  };
+  // Who is within range of each robot, from a grid of range-sized cells (every robot where the
+  // range is unbounded), in index order.
   const bool bounded = std::isfinite(params_.range_m) && params_.range_m > 0.0;
-  if (bounded) {
-    grid_.build(positions_m.first(robots), params_.range_m);
-  } else {
-    hearers_.resize(robots);
-    for (std::size_t r = 0; r < robots; ++r) hearers_[r] = r;
+  if (bounded) grid_.build(positions_m.first(robots), params_.range_m);
+  in_range_.resize(robots);
+  // On the pool, each job takes a block of consecutive robots, so that two threads seldom write
+  // to the same cache line of the lists.
+  const auto for_each_robot = [&](const auto& body) {
+    if (pool == nullptr) {
+      for (std::size_t i = 0; i < robots; ++i) body(i);
+      return;
+    }
+    constexpr std::size_t kBlock = 32;
+    pool->run((robots + kBlock - 1) / kBlock, [&](std::size_t block, std::size_t) {
+      for (std::size_t i = block * kBlock; i < std::min(robots, (block + 1) * kBlock); ++i) body(i);
+    });
+  };
+  for_each_robot([&](std::size_t i) {
+    std::vector<std::size_t>& near = in_range_[i];
+    if (bounded) {
+      grid_.within(positions_m[i], params_.range_m, near);
+    } else {
+      near.resize(robots);
+      for (std::size_t r = 0; r < robots; ++r) near[r] = r;
+    }
+    std::erase(near, i);
+  });
+  for (std::size_t sender = 0; sender < robots; ++sender)
+    beacons_sent_ += is_silent(sender) ? 0 : 1;
+  if (!lossy && immediate) {
+    // Nothing is drawn or queued, so each receiver gathers its own, senders in index order as
+    // the loop below would deliver them.
+    for_each_robot([&](std::size_t receiver) {
+      for (const std::size_t sender : in_range_[receiver]) {
+        if (!is_silent(sender)) beacon_inboxes_[receiver].append() = beacon_of(sender);
+      }
+    });
+    return;
   }
   for (std::size_t sender = 0; sender < robots; ++sender) {
     if (is_silent(sender)) continue;
-    ++beacons_sent_;
-    const control::NeighborMessage& m = messages[sender];
-    const control::Beacon beacon{m.sender,   m.stamp_s,  m.position_m,        m.velocity_mps,
-                                 m.escaping, m.yielding, m.escape_clearance_m};
-    if (bounded) grid_.within(positions_m[sender], params_.range_m, hearers_);
-    for (const std::size_t receiver : hearers_) {
-      if (receiver == sender || (lossy && beacon_rng_.bernoulli(params_.drop_probability))) {
-        continue;
-      }
+    const control::Beacon beacon = beacon_of(sender);
+    for (const std::size_t receiver : in_range_[sender]) {
+      if (lossy && beacon_rng_.bernoulli(params_.drop_probability)) continue;
       if (immediate) {
         beacon_inboxes_[receiver].append() = beacon;
       } else {

@@ -28,12 +28,8 @@ WorkerPool::~WorkerPool() {
 
 void WorkerPool::work(std::size_t worker) {
   for (;;) {
-    std::size_t i = 0;
-    {
-      const std::lock_guard lock(mutex_);
-      if (next_ >= count_) return;
-      i = next_++;
-    }
+    const std::size_t i = next_.fetch_add(1, std::memory_order_relaxed);
+    if (i >= count_) return;
     try {
       (*body_)(i, worker);
     } catch (...) {

@@ -782,7 +782,7 @@ bool Simulation::step() {
   const int k = s.steps_done;
   const double t = k * s.spec.dt_s;
   s.broadcast(t);
-  s.net.exchange(k, s.messages, s.points, s.halted);
+  s.net.exchange(k, s.messages, s.points, s.halted, &s.pool);
   s.observe(t);
   s.sense_and_control(t);
   s.advance(k);

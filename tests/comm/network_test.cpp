@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "safeform/core/error.hpp"
+#include "safeform/core/random.hpp"
 
 namespace safeform::comm {
 namespace {
@@ -98,6 +99,55 @@ TEST(SimulatedNetwork, DropsAtTheGivenRateDeterministically) {
   EXPECT_EQ(delivered + lost, 10000);
   EXPECT_NEAR(static_cast<double>(lost) / 10000.0, 0.3, 0.02);
   EXPECT_EQ(run(9), std::pair(delivered, lost));
+}
+
+// Beacons on a pool of three threads arrive as on none, and as a check of every pair gives when
+// nothing is dropped or delayed: each receiver hears every other robot within range that is not
+// silent, senders in index order.
+TEST(SimulatedNetwork, BeaconsOnAPoolArriveAsWithoutOne) {
+  constexpr int kRobots = 60;
+  constexpr double kRangeM = 1.0;
+  const NetworkParams settings[] = {{.range_m = kRangeM},
+                                    {.range_m = kRangeM, .drop_probability = 0.3},
+                                    {.range_m = kRangeM, .delay_steps = 2},
+                                    {}};
+  WorkerPool pool(kRobots, 3);
+  for (const NetworkParams& params : settings) {
+    SimulatedNetwork alone(kRobots, {{0, 1}}, params, 5);
+    SimulatedNetwork shared(kRobots, {{0, 1}}, params, 5);
+    Rng rng(11);
+    for (int step = 0; step < 20; ++step) {
+      std::vector<control::NeighborMessage> sent = messages(kRobots, step);
+      std::vector<Vec2> positions;
+      std::vector<std::uint8_t> silent;
+      for (int i = 0; i < kRobots; ++i) {
+        positions.emplace_back(rng.uniform(0.0, 4.0), rng.uniform(0.0, 4.0));
+        sent[static_cast<std::size_t>(i)].position_m = positions.back();
+        silent.push_back(rng.bernoulli(0.1) ? 1 : 0);
+      }
+      alone.exchange(step, sent, positions, silent);
+      shared.exchange(step, sent, positions, silent, &pool);
+      for (int r = 0; r < kRobots; ++r) {
+        std::vector<int> heard;
+        for (const control::Beacon& b : shared.beacons(r)) heard.push_back(b.sender);
+        std::vector<int> heard_alone;
+        for (const control::Beacon& b : alone.beacons(r)) heard_alone.push_back(b.sender);
+        ASSERT_EQ(heard, heard_alone) << "receiver " << r << " at step " << step;
+        if (params.drop_probability > 0.0 || params.delay_steps > 0) continue;
+        std::vector<int> in_range;
+        for (int s = 0; s < kRobots; ++s) {
+          const auto k = static_cast<std::size_t>(s);
+          if (s != r && silent[k] == 0 &&
+              (positions[k] - positions[static_cast<std::size_t>(r)]).norm() <= params.range_m) {
+            in_range.push_back(s);
+          }
+        }
+        ASSERT_EQ(heard, in_range) << "receiver " << r << " at step " << step;
+      }
+    }
+    EXPECT_EQ(shared.beacons_sent(), alone.beacons_sent());
+    EXPECT_GT(shared.beacons_sent(), 0);
+  }
 }
 
 TEST(SimulatedNetwork, RejectsBadConfiguration) {

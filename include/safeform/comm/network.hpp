@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "safeform/control/agent_io.hpp"
+#include "safeform/core/parallel.hpp"
 #include "safeform/core/random.hpp"
 #include "safeform/geometry/neighbor_grid.hpp"
 
@@ -40,9 +41,12 @@ class SimulatedNetwork {
   /// Sends every robot's message of step `step` (messages[i] from robot i, at positions[i]), and
   /// its beacon (the message's sender, stamp, position and velocity) when beacons are on, and
   /// fills each robot's inbox and beacon list with what arrives at this step. Robots with
-  /// `silent[i] != 0` (a halted robot; the span may be empty) send nothing.
+  /// `silent[i] != 0` (a halted robot; the span may be empty) send nothing. With a `pool`, each
+  /// robot's range query for the beacons runs on it, and so does their delivery when nothing is
+  /// dropped or delayed; what arrives is the same with or without one.
   void exchange(int step, std::span<const control::NeighborMessage> messages,
-                std::span<const Vec2> positions_m, std::span<const std::uint8_t> silent = {});
+                std::span<const Vec2> positions_m, std::span<const std::uint8_t> silent = {},
+                WorkerPool* pool = nullptr);
 
   /// Messages robot i received in the last exchange.
   [[nodiscard]] std::span<const control::NeighborMessage> inbox(int robot) const;
@@ -94,8 +98,10 @@ class SimulatedNetwork {
   ReusedList<InFlight> in_flight_;
   std::vector<ReusedList<control::Beacon>> beacon_inboxes_;
   ReusedList<BeaconInFlight> beacons_in_flight_;
-  geometry::NeighborGrid grid_;       // the positions of this step, for the beacons' range
-  std::vector<std::size_t> hearers_;  // the robots within range of one sender
+  geometry::NeighborGrid grid_;  // the positions of this step, for the beacons' range
+  // in_range_[i]: the other robots within range of robot i this step, in index order. Range is
+  // symmetric, so these are both the robots that hear i and those that i hears.
+  std::vector<std::vector<std::size_t>> in_range_;
   Rng rng_;
   Rng beacon_rng_;  // its own stream, so beacons leave the messages' drops unchanged
   long beacons_sent_ = 0;

@@ -3,6 +3,7 @@
 /// Work sharing for independent jobs: whole runs of table1 and campaign, and the robots of one
 /// simulation step (on a WorkerPool kept for the whole run).
 
+#include <atomic>
 #include <condition_variable>
 #include <cstddef>
 #include <exception>
@@ -52,7 +53,9 @@ class WorkerPool {
   std::condition_variable done_;  // a thread finished its part of the round
   const Body* body_ = nullptr;    // the current round's body
   std::size_t count_ = 0;         // and its job count
-  std::size_t next_ = 0;          // its next unclaimed index (under mutex_)
+  // Its next unclaimed index: claimed without the mutex, reset by run() while no worker is in
+  // work().
+  std::atomic<std::size_t> next_ = 0;
   std::size_t round_ = 0;         // rounds started
   std::size_t busy_ = 0;          // pool threads still in the current round
   std::exception_ptr failure_;    // the round's exception of the lowest index, if any
