@@ -54,13 +54,32 @@ constexpr long long kMaxThreads = 1024;  // --threads: more than any machine thi
 /// Random stream of --start-jitter (apart from the simulator's streams of the same seed).
 constexpr std::uint64_t kStartJitterStream = 0x6A6974;
 
-// trajectory.csv, its rows formatted in blocks of steps on `threads` threads (the same text for
-// any number).
-std::string trajectory_csv(const sim::RunRecord& record, int threads) {
+// A run's metrics, trajectory.svg and trajectory.csv.
+struct RunFiles {
+  metrics::RunMetrics metrics;
+  std::string svg;
+  std::string csv;
+};
+
+// The run's files, computed together on `threads` threads: the SVG, the metrics and the CSV's
+// rows in blocks of steps, one job each (the same text for any number of threads).
+RunFiles run_files(const scenario::Scenario& s, const sim::RunRecord& record, int threads) {
   constexpr std::size_t kStepsPerBlock = 50;
   const std::size_t steps = record.samples.size();
   std::vector<std::string> blocks((steps + kStepsPerBlock - 1) / kStepsPerBlock);
-  parallel_for(blocks.size(), threads, [&](std::size_t b) {
+  RunFiles files;
+  // The longest jobs first, so that no thread is left with one at the end.
+  parallel_for(blocks.size() + 2, threads, [&](std::size_t job) {
+    if (job == 0) {
+      files.svg = trajectory_svg(s.simulation, record,
+                                 fmt::format("{} / {}", s.simulation.name, s.controller));
+      return;
+    }
+    if (job == 1) {
+      files.metrics = metrics::compute_metrics(s.simulation, record, s.controller);
+      return;
+    }
+    const std::size_t b = job - 2;
     std::string& csv = blocks[b];
     for (std::size_t k = b * kStepsPerBlock; k < std::min(steps, (b + 1) * kStepsPerBlock); ++k) {
       for (std::size_t i = 0; i < record.samples[k].size(); ++i) {
@@ -72,12 +91,12 @@ std::string trajectory_csv(const sim::RunRecord& record, int threads) {
       }
     }
   });
-  std::string csv = "t_s,robot,x_m,y_m,theta_rad,ux_mps,uy_mps,mode\n";
-  std::size_t size = csv.size();
+  files.csv = "t_s,robot,x_m,y_m,theta_rad,ux_mps,uy_mps,mode\n";
+  std::size_t size = files.csv.size();
   for (const std::string& block : blocks) size += block.size();
-  csv.reserve(size);
-  for (const std::string& block : blocks) csv += block;
-  return csv;
+  files.csv.reserve(size);
+  for (const std::string& block : blocks) files.csv += block;
+  return files;
 }
 
 // One JSON object per step: time, mode, status, the controller's named values, its QP rows, the
@@ -214,7 +233,8 @@ int run_scenario(const RunOptions& options) {
   };
   const sim::RunRecord record = sim::run_simulation(s.simulation, make, progress);
   if (terminal) fmt::print(stderr, "\r\033[K");
-  const metrics::RunMetrics m = metrics::compute_metrics(s.simulation, record, s.controller);
+  const RunFiles files = run_files(s, record, s.simulation.threads);
+  const metrics::RunMetrics& m = files.metrics;
 
   // metrics.json goes last: once it is new, so is everything beside it.
   std::string written = "metrics.json, trajectory.csv and trajectory.svg";
@@ -223,9 +243,8 @@ int run_scenario(const RunOptions& options) {
     out.write(trace_file, trace_jsonl(record, static_cast<int>(*options.trace_robot)));
     written = fmt::format("metrics.json, trajectory.csv, trajectory.svg and {}", trace_file);
   }
-  out.write("trajectory.csv", trajectory_csv(record, s.simulation.threads));
-  out.write("trajectory.svg",
-            trajectory_svg(s.simulation, record, fmt::format("{} / {}", m.scenario, m.controller)));
+  out.write("trajectory.csv", files.csv);
+  out.write("trajectory.svg", files.svg);
   out.write("metrics.json", metrics::to_json(m));
   out.commit();
   print_summary(m);

@@ -505,8 +505,11 @@ Simulation::State::State(const SimulationSpec& spec_in, const ControllerFactory&
   if (spec.dynamics == Dynamics::Unicycle) {
     steered.robot_radius_m += spec.unicycle.projection_distance_m;
   }
-  controllers.reserve(count);
-  for (int i = 0; i < spec.team.size(); ++i) controllers.push_back(make(i, steered));
+  // A factory's exception is rethrown here, the lowest robot index's (WorkerPool::run).
+  controllers.resize(count);
+  pool.run(count, [&](std::size_t i, std::size_t) {
+    controllers[i] = make(static_cast<int>(i), steered);
+  });
   for (std::size_t i = 0; i < count; ++i) {
     points[i] = controlled_point(spec.dynamics, spec.unicycle, poses[i]);
   }

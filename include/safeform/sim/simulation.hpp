@@ -160,7 +160,8 @@ struct RunRecord {
   double max_velocity_error_mps = 0.0;
 };
 
-/// Builds one robot's controller: (robot index, team) → controller.
+/// Builds one robot's controller: (robot index, team) → controller. With SimulationSpec::threads
+/// > 1, a Simulation calls it for different robots concurrently.
 using ControllerFactory =
     std::function<std::unique_ptr<control::Controller>(int robot, const control::TeamSpec& team)>;
 
@@ -190,7 +191,8 @@ using StepObserver = std::function<void(const RobotStepView&)>;
 /// A run in progress, one step at a time (run_simulation steps one to its end). Each step goes
 /// through the loop's stages in order, each on its own:
 ///   1. broadcast: every running robot sends its message (and the bytes are counted);
-///   2. exchange: the network delivers messages and beacons;
+///   2. exchange: the network delivers messages and beacons (the beacons' range queries on the
+///      run's threads);
 ///   3. observe: the obstacles' shapes and motion at this instant;
 ///   4. sense and control: each robot scans and estimates (or is given the true obstacles),
 ///      finds its nearby teammates and steps its controller, on SimulationSpec::threads threads
