@@ -8,6 +8,7 @@ option(SAFEFORM_BUILD_BENCHMARKS "Build the Google Benchmark binaries (needs ALG
 option(SAFEFORM_BUILD_APPS "Build the safeform command-line tool" ${PROJECT_IS_TOP_LEVEL})
 option(SAFEFORM_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang; the fuzz preset)" OFF)
 option(SAFEFORM_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+option(SAFEFORM_BUILD_PYTHON "Build the safeform Python package (pybind11; python/)" OFF)
 
 if(PROJECT_IS_TOP_LEVEL)
   set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
@@ -33,6 +34,17 @@ endif()
 
 if(SAFEFORM_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
+endif()
+
+if(SAFEFORM_BUILD_PYTHON)
+  # Debian's interpreter, where python3-numpy and python3-pytest are installed (not one that a
+  # version manager puts first on PATH); -DPython_EXECUTABLE=... picks another.
+  if(NOT Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  add_subdirectory(python)
 endif()
 
 if(SAFEFORM_BUILD_FUZZERS)

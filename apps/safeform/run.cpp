@@ -49,7 +49,6 @@ namespace {
 
 /// The largest --start-jitter: far beyond any arena, short of positions that lose precision [m].
 constexpr double kMaxStartJitterM = 1000.0;
-constexpr long long kMaxThreads = 1024;  // --threads: more than any machine this runs on
 
 /// Random stream of --start-jitter (apart from the simulator's streams of the same seed).
 constexpr std::uint64_t kStartJitterStream = 0x6A6974;
@@ -173,19 +172,13 @@ void print_summary(const metrics::RunMetrics& m) {
 
 int run_scenario(const RunOptions& options) {
   scenario::Scenario s = scenario::load_scenario(options.scenario_path);
-  if (options.controller) s.controller = *options.controller;
-  if (options.steps) {
-    if (*options.steps <= 0 || *options.steps > scenario::kMaxSteps) {
-      throw Error(
-          fmt::format("--steps must be in [1, {}] (got {})", scenario::kMaxSteps, *options.steps));
-    }
-    if (const std::optional<std::string> problem =
-            scenario::recording_problem(s.simulation.starts.size(), *options.steps)) {
-      throw Error(fmt::format("--steps {}: {}", *options.steps, *problem));
-    }
-    s.simulation.steps = static_cast<int>(*options.steps);
-  }
-  if (options.seed) s.simulation.seed = static_cast<std::uint64_t>(*options.seed);
+  scenario::apply_overrides(s,
+                            {.controller = options.controller,
+                             .perception = options.perception,
+                             .seed = options.seed,
+                             .steps = options.steps,
+                             .threads = options.threads},
+                            "--");
   if (options.start_jitter_m) {
     if (!(*options.start_jitter_m >= 0.0) || !(*options.start_jitter_m <= kMaxStartJitterM)) {
       throw Error(fmt::format("--start-jitter must be a distance in [0, {}] m (got {})",
@@ -209,14 +202,6 @@ int run_scenario(const RunOptions& options) {
                               *options.trace_robot, robots - 1));
     }
     s.simulation.trace_robot = static_cast<int>(*options.trace_robot);
-  }
-  if (options.perception) s.simulation.perception = perception_option(*options.perception);
-  if (options.threads) {
-    if (*options.threads < 0 || *options.threads > kMaxThreads) {
-      throw Error(
-          fmt::format("--threads must be in [0, {}] (got {})", kMaxThreads, *options.threads));
-    }
-    s.simulation.threads = static_cast<int>(*options.threads);
   }
   s.simulation.validate();
   const sim::ControllerFactory make = scenario::controller_factory(s);

@@ -131,8 +131,9 @@ void SimulatedNetwork::exchange(int step, std::span<const control::NeighborMessa
     }
     std::erase(near, i);
   });
-  for (std::size_t sender = 0; sender < robots; ++sender)
-    beacons_sent_ += is_silent(sender) ? 0 : 1;
+  for (std::size_t sender = 0; sender < robots; ++sender) {
+    if (!is_silent(sender)) ++beacons_sent_;
+  }
   if (!lossy && immediate) {
     // Nothing is drawn or queued, so each receiver gathers its own, senders in index order as
     // the loop below would deliver them.

@@ -638,6 +638,44 @@ std::string controller_name(const Scenario& scenario, std::string_view override_
 
 }  // namespace
 
+void apply_overrides(Scenario& scenario, const RunOverrides& overrides,
+                     std::string_view option_prefix) {
+  sim::SimulationSpec& sim = scenario.simulation;
+  if (overrides.controller) scenario.controller = *overrides.controller;
+  if (overrides.steps) {
+    const long long steps = *overrides.steps;
+    if (steps <= 0 || steps > kMaxSteps) {
+      throw Error(
+          fmt::format("{}steps must be in [1, {}] (got {})", option_prefix, kMaxSteps, steps));
+    }
+    if (const std::optional<std::string> problem = recording_problem(sim.starts.size(), steps)) {
+      throw Error(fmt::format("{}steps {}: {}", option_prefix, steps, *problem));
+    }
+    sim.steps = static_cast<int>(steps);
+  }
+  if (overrides.seed) {
+    if (*overrides.seed < 0) {
+      throw Error(fmt::format("{}seed must be >= 0 (got {})", option_prefix, *overrides.seed));
+    }
+    sim.seed = static_cast<std::uint64_t>(*overrides.seed);
+  }
+  if (overrides.perception) {
+    const std::optional<sim::Perception> perception = sim::parse_perception(*overrides.perception);
+    if (!perception) {
+      throw Error(fmt::format("{}perception: unknown mode '{}' (allowed: oracle, lidar)",
+                              option_prefix, *overrides.perception));
+    }
+    sim.perception = *perception;
+  }
+  if (overrides.threads) {
+    if (*overrides.threads < 0 || *overrides.threads > kMaxThreads) {
+      throw Error(fmt::format("{}threads must be in [0, {}] (got {})", option_prefix, kMaxThreads,
+                              *overrides.threads));
+    }
+    sim.threads = static_cast<int>(*overrides.threads);
+  }
+}
+
 sim::ControllerFactory controller_factory(const Scenario& scenario,
                                           std::string_view override_name) {
   const std::string name = controller_name(scenario, override_name);

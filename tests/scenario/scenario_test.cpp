@@ -230,6 +230,44 @@ TEST(Scenario, EveryShippedScenarioLoadsAndRunsToCompletion) {
   EXPECT_GE(count, 6);
 }
 
+// A run's overrides change only what they name, and a value out of range is an error naming the
+// option with the caller's prefix.
+TEST(Scenario, OverridesChangeWhatTheyNameAndRejectValuesOutOfRange) {
+  const Scenario loaded =
+      load_scenario(std::filesystem::path(SAFEFORM_SCENARIO_DIR) / "table1_o2_n8.yaml");
+  Scenario s = loaded;
+  apply_overrides(s,
+                  {.controller = "distributed_cbf",
+                   .perception = "oracle",
+                   .seed = 9,
+                   .steps = 40,
+                   .threads = 2},
+                  "--");
+  EXPECT_EQ(s.controller, "distributed_cbf");
+  EXPECT_EQ(s.simulation.perception, sim::Perception::Oracle);
+  EXPECT_EQ(s.simulation.seed, 9U);
+  EXPECT_EQ(s.simulation.steps, 40);
+  EXPECT_EQ(s.simulation.threads, 2);
+  Scenario unchanged = loaded;
+  apply_overrides(unchanged, {}, "--");
+  EXPECT_EQ(unchanged.simulation.steps, loaded.simulation.steps);
+  EXPECT_EQ(unchanged.simulation.seed, loaded.simulation.seed);
+  const auto error = [&](const RunOverrides& overrides) {
+    Scenario copy = loaded;
+    try {
+      apply_overrides(copy, overrides, "--");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_THAT(error({.steps = 0}), HasSubstr("--steps must be in [1, 1000000] (got 0)"));
+  EXPECT_THAT(error({.steps = kMaxSteps}), HasSubstr("--steps 1000000: 8 robots"));
+  EXPECT_THAT(error({.seed = -1}), HasSubstr("--seed must be >= 0 (got -1)"));
+  EXPECT_THAT(error({.perception = "sonar"}), HasSubstr("--perception: unknown mode 'sonar'"));
+  EXPECT_THAT(error({.threads = kMaxThreads + 1}), HasSubstr("--threads must be in [0, 1024]"));
+}
+
 // The scale scenes (scenarios/scale/, not in the loop above: a whole run of N = 1000 with lidar
 // takes minutes) load, and a short stretch of each runs without a contact, on two threads.
 TEST(Scenario, ShippedScaleScenesLoadAndRun) {

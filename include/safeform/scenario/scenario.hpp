@@ -59,6 +59,27 @@ struct StartProblem {
 /// nullopt. Scenario files are checked with it, and so is `safeform run --steps`.
 [[nodiscard]] std::optional<std::string> recording_problem(std::size_t robots, long long steps);
 
+/// The most threads a run may ask for: more than any machine this runs on.
+inline constexpr long long kMaxThreads = 1024;
+
+/// What a run may change of a loaded scenario: the options of `safeform run` and the arguments
+/// of the Python package's `simulate`.
+struct RunOverrides {
+  std::optional<std::string> controller = std::nullopt;  ///< a controller name (checked later)
+  std::optional<std::string> perception = std::nullopt;  ///< "oracle" or "lidar"
+  std::optional<long long> seed = std::nullopt;          ///< random seed, ≥ 0
+  /// step limit, in [1, kMaxSteps] and within kMaxRobotSteps recorded robot-steps
+  std::optional<long long> steps = std::nullopt;
+  /// threads of a step (sim::SimulationSpec::threads), in [0, kMaxThreads]; 0: one per core
+  std::optional<long long> threads = std::nullopt;
+};
+
+/// Applies `overrides` to `scenario`. Errors name each option as `option_prefix` and its name
+/// ("--steps" from the CLI, "steps" from Python).
+/// @throws safeform::Error for a value out of its range or an unknown perception mode.
+void apply_overrides(Scenario& scenario, const RunOverrides& overrides,
+                     std::string_view option_prefix);
+
 /// Builds the scenario's controller (its `controller`, or `override_name` when not empty) for
 /// each robot, with the scenario's parameter blocks.
 /// @throws safeform::Error for an unknown controller name, before any run starts.
