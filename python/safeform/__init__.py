@@ -6,6 +6,12 @@ simulator), from Python. SI units throughout: metres, seconds, radians, m/s.
     result = safeform.simulate(scenario, perception="oracle")
     result.positions.shape  # (T, N, 2)
     result.metrics["collisions"]
+
+A loop of your own (or a robot) calls one robot's controller directly:
+
+    controller = safeform.Controller.create("composed", 0, scenario.team, scenario.controller_params)
+    out = controller.step(safeform.AgentInput(robot=0, time_s=0.0, position_m=[-1.5, -0.2]))
+    out.command_mps, out.status, out.mode
 """
 
 from __future__ import annotations
@@ -17,9 +23,37 @@ from typing import Any, Optional
 import numpy as np
 
 from . import _safeform, geometry, qp
-from ._safeform import Error, Scenario, ScenarioError
+from ._safeform import (
+    AgentInput,
+    Beacon,
+    Controller,
+    ControllerParams,
+    Error,
+    NeighborMessage,
+    ObstacleEstimate,
+    Scenario,
+    ScenarioError,
+    StepResult,
+    Team,
+)
 
-__all__ = ["Error", "Scenario", "ScenarioError", "SimulationResult", "simulate", "geometry", "qp"]
+__all__ = [
+    "AgentInput",
+    "Beacon",
+    "Controller",
+    "ControllerParams",
+    "Error",
+    "NeighborMessage",
+    "ObstacleEstimate",
+    "Scenario",
+    "ScenarioError",
+    "SimulationResult",
+    "StepResult",
+    "Team",
+    "geometry",
+    "qp",
+    "simulate",
+]
 
 
 @dataclass(frozen=True)

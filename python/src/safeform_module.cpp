@@ -11,6 +11,8 @@
 #include <utility>
 #include <vector>
 
+#include "safeform/control/controller.hpp"
+#include "safeform/control/registry.hpp"
 #include "safeform/core/error.hpp"
 #include "safeform/geometry/polygon.hpp"
 #include "safeform/geometry/signed_distance.hpp"
@@ -162,6 +164,73 @@ py::dict solve_qp(const Eigen::MatrixXd& hessian, const Eigen::VectorXd& linear,
   return out;
 }
 
+// An AgentInput that owns what it refers to, for callers that build one in Python.
+struct OwnedAgentInput {
+  int robot = 0;
+  double time_s = 0.0;
+  Vec2 position_m = Vec2::Zero();
+  double heading_rad = 0.0;
+  Vec2 velocity_mps = Vec2::Zero();
+  std::vector<control::ObstacleEstimate> obstacles;
+  std::vector<control::NeighborMessage> inbox;
+  std::vector<control::Beacon> beacons;
+  std::vector<Vec2> sensed_robots_m;
+  std::vector<Vec2> scan_points_m;
+};
+
+// What one controller step returned.
+struct StepResult {
+  Vec2 command_mps = Vec2::Zero();
+  std::string status;
+  std::string mode;
+  control::NeighborMessage outbox;
+  std::string qp_status;
+  int qp_rows = 0;
+  double safety_slack_m = 0.0;
+};
+
+// One robot's controller, as the simulator steps it.
+class PyController {
+ public:
+  PyController(const std::string& name, int robot, const control::TeamSpec& team,
+               const control::ControllerConfig& params)
+      : robot_(robot), controller_(control::make_controller(name, robot, team, params)) {}
+
+  StepResult step(const OwnedAgentInput& owned) {
+    if (owned.robot != robot_) {
+      throw Error("this controller is robot " + std::to_string(robot_) + "'s; the input is robot " +
+                  std::to_string(owned.robot) + "'s");
+    }
+    control::AgentInput in;
+    in.robot = owned.robot;
+    in.time_s = owned.time_s;
+    in.self = {owned.position_m, owned.heading_rad, owned.velocity_mps};
+    in.obstacles = owned.obstacles;
+    in.inbox = owned.inbox;
+    in.beacons = owned.beacons;
+    in.sensed_robots_m = owned.sensed_robots_m;
+    in.scan_points_m = owned.scan_points_m;
+    const control::StepStatus status = controller_->step(in, out_);
+    StepResult result;
+    result.command_mps = out_.command_mps;
+    result.status = std::string(control::to_string(status));
+    result.mode = std::string(out_.mode);
+    result.outbox = out_.outbox;
+    result.qp_status = std::string(qp::to_string(out_.qp_status));
+    result.qp_rows = out_.qp_rows;
+    result.safety_slack_m = out_.safety_slack_m;
+    return result;
+  }
+  void reset() { controller_->reset(); }
+  [[nodiscard]] std::string name() const { return std::string(controller_->name()); }
+  [[nodiscard]] int robot() const { return robot_; }
+
+ private:
+  int robot_;
+  std::unique_ptr<control::Controller> controller_;
+  control::AgentOutput out_;
+};
+
 }  // namespace
 }  // namespace safeform::python
 
@@ -229,7 +298,148 @@ PYBIND11_MODULE(_safeform, m) {
       .def_property_readonly(
           "formation_edges",
           [](const scenario::Scenario& s) { return s.simulation.team.formation_edges; },
-          "The formation graph's edges (i, j).");
+          "The formation graph's edges (i, j).")
+      .def_property_readonly(
+          "team", [](const scenario::Scenario& s) { return s.simulation.team; },
+          "The team every controller is built for.")
+      .def_property_readonly(
+          "controller_params", [](const scenario::Scenario& s) { return s.controllers; },
+          "The scenario's controller parameter blocks.")
+      .def_property_readonly(
+          "sensing_range_m",
+          [](const scenario::Scenario& s) { return s.simulation.sensing_range_m; },
+          "Range within which a robot senses obstacles and teammates [m].");
+
+  py::class_<control::TeamSpec>(m, "Team", "What every robot of a team knows: slots, graph, goal.")
+      .def(py::init([](const RowArray& offsets_m, std::vector<std::pair<int, int>> edges,
+                       const Vec2& goal_m, double robot_radius_m, double max_speed_mps,
+                       double communication_range_m) {
+             control::TeamSpec team;
+             team.formation_offsets_m = points_of(offsets_m, "formation_offsets_m");
+             team.formation_edges = std::move(edges);
+             team.goal_m = goal_m;
+             team.robot_radius_m = robot_radius_m;
+             team.max_speed_mps = max_speed_mps;
+             team.communication_range_m = communication_range_m;
+             return team;
+           }),
+           py::arg("formation_offsets_m"), py::arg("formation_edges"), py::arg("goal_m"),
+           py::arg("robot_radius_m") = 0.05, py::arg("max_speed_mps") = 0.2,
+           py::arg("communication_range_m") = 1.0)
+      .def_readonly("formation_edges", &control::TeamSpec::formation_edges)
+      .def_readonly("goal_m", &control::TeamSpec::goal_m)
+      .def_readonly("robot_radius_m", &control::TeamSpec::robot_radius_m)
+      .def_readonly("max_speed_mps", &control::TeamSpec::max_speed_mps)
+      .def_readonly("communication_range_m", &control::TeamSpec::communication_range_m)
+      .def_property_readonly("size", &control::TeamSpec::size, "Number of robots.");
+
+  py::class_<control::ControllerConfig>(m, "ControllerParams",
+                                        "Every controller's parameter block (defaults, or a "
+                                        "scenario's `controllers:`).")
+      .def(py::init<>());
+
+  py::class_<control::ObstacleEstimate>(m, "ObstacleEstimate",
+                                        "An obstacle as a robot perceives it (world frame).")
+      .def(py::init([](const RowArray& polygon_m, const Vec2& velocity_mps,
+                       const Vec2& acceleration_mps2, double margin_m, double confidence) {
+             return control::ObstacleEstimate{geometry::Polygon(points_of(polygon_m, "polygon_m")),
+                                              velocity_mps, acceleration_mps2, margin_m,
+                                              confidence};
+           }),
+           py::arg("polygon_m"), py::arg("velocity_mps") = Vec2::Zero(),
+           py::arg("acceleration_mps2") = Vec2::Zero(), py::arg("margin_m") = 0.0,
+           py::arg("confidence") = 1.0)
+      .def_property_readonly(
+          "polygon_m", [](const control::ObstacleEstimate& e) { return e.polygon.vertices(); })
+      .def_readonly("velocity_mps", &control::ObstacleEstimate::velocity_mps)
+      .def_readonly("acceleration_mps2", &control::ObstacleEstimate::acceleration_mps2)
+      .def_readonly("margin_m", &control::ObstacleEstimate::margin_m)
+      .def_readonly("confidence", &control::ObstacleEstimate::confidence);
+
+  py::class_<control::NeighborMessage>(m, "NeighborMessage",
+                                       "What a robot sends its graph neighbours each step.")
+      .def(py::init<>())
+      .def_readwrite("sender", &control::NeighborMessage::sender)
+      .def_readwrite("stamp_s", &control::NeighborMessage::stamp_s)
+      .def_readwrite("position_m", &control::NeighborMessage::position_m)
+      .def_readwrite("velocity_mps", &control::NeighborMessage::velocity_mps)
+      .def_readwrite("payload", &control::NeighborMessage::payload)
+      .def_readwrite("escaping", &control::NeighborMessage::escaping)
+      .def_readwrite("yielding", &control::NeighborMessage::yielding)
+      .def_readwrite("escape_clearance_m", &control::NeighborMessage::escape_clearance_m);
+
+  py::class_<control::Beacon>(m, "Beacon", "What a robot sends every teammate in range each step.")
+      .def(py::init<>())
+      .def_static(
+          "of",
+          [](const control::NeighborMessage& msg) {
+            return control::Beacon{
+                msg.sender,   msg.stamp_s,  msg.position_m,        msg.velocity_mps,
+                msg.escaping, msg.yielding, msg.escape_clearance_m};
+          },
+          py::arg("message"), "The beacon that goes with a message (its sender, stamp, state).")
+      .def_readwrite("sender", &control::Beacon::sender)
+      .def_readwrite("stamp_s", &control::Beacon::stamp_s)
+      .def_readwrite("position_m", &control::Beacon::position_m)
+      .def_readwrite("velocity_mps", &control::Beacon::velocity_mps)
+      .def_readwrite("escaping", &control::Beacon::escaping)
+      .def_readwrite("yielding", &control::Beacon::yielding)
+      .def_readwrite("escape_clearance_m", &control::Beacon::escape_clearance_m);
+
+  py::class_<OwnedAgentInput>(m, "AgentInput", "Everything one controller step may read.")
+      .def(py::init([](int robot, double time_s, const Vec2& position_m, double heading_rad,
+                       const Vec2& velocity_mps, std::vector<control::ObstacleEstimate> obstacles,
+                       std::vector<control::NeighborMessage> inbox,
+                       std::vector<control::Beacon> beacons,
+                       const std::optional<RowArray>& sensed_robots_m,
+                       const std::optional<RowArray>& scan_points_m) {
+             OwnedAgentInput in;
+             in.robot = robot;
+             in.time_s = time_s;
+             in.position_m = position_m;
+             in.heading_rad = heading_rad;
+             in.velocity_mps = velocity_mps;
+             in.obstacles = std::move(obstacles);
+             in.inbox = std::move(inbox);
+             in.beacons = std::move(beacons);
+             if (sensed_robots_m)
+               in.sensed_robots_m = points_of(*sensed_robots_m, "sensed_robots_m");
+             if (scan_points_m) in.scan_points_m = points_of(*scan_points_m, "scan_points_m");
+             return in;
+           }),
+           py::arg("robot"), py::arg("time_s"), py::arg("position_m"), py::arg("heading_rad") = 0.0,
+           py::arg("velocity_mps") = Vec2::Zero(),
+           py::arg("obstacles") = std::vector<control::ObstacleEstimate>{},
+           py::arg("inbox") = std::vector<control::NeighborMessage>{},
+           py::arg("beacons") = std::vector<control::Beacon>{},
+           py::arg("sensed_robots_m") = std::nullopt, py::arg("scan_points_m") = std::nullopt);
+
+  py::class_<StepResult>(m, "StepResult", "What one controller step returned.")
+      .def_readonly("command_mps", &StepResult::command_mps, "Velocity command u_i [m/s].")
+      .def_readonly("status", &StepResult::status, "'ok', 'safe_fallback' or 'invalid_input'.")
+      .def_readonly("mode", &StepResult::mode, "The active behaviour.")
+      .def_readonly("outbox", &StepResult::outbox,
+                    "The message to send (sender, stamp, position and velocity are the caller's).")
+      .def_readonly("qp_status", &StepResult::qp_status, "This step's QP outcome.")
+      .def_readonly("qp_rows", &StepResult::qp_rows, "Rows in this step's QP.")
+      .def_readonly("safety_slack_m", &StepResult::safety_slack_m,
+                    "Largest slack put on a safety constraint [m] (0: none).");
+
+  py::class_<PyController>(m, "Controller", "One robot's controller.")
+      .def_static(
+          "create",
+          [](const std::string& name, int robot, const control::TeamSpec& team,
+             const std::optional<control::ControllerConfig>& params) {
+            return PyController(name, robot, team, params.value_or(control::ControllerConfig{}));
+          },
+          py::arg("name"), py::arg("robot"), py::arg("team"), py::arg("params") = std::nullopt,
+          "Builds `name` ('composed', 'distributed_cbf', 'distributed_mpc', 'rigid_elastic') for "
+          "robot `robot` of `team`, with `params` (defaults when None).")
+      .def("step", &PyController::step, py::arg("input"),
+           "One control step. Infeasibility is a status, never an exception.")
+      .def("reset", &PyController::reset, "Forgets every past step.")
+      .def_property_readonly("name", &PyController::name)
+      .def_property_readonly("robot", &PyController::robot);
 
   py::class_<SimulationResult>(m, "_RunArrays")
       .def_readonly("t", &SimulationResult::t_s)

@@ -1,0 +1,32 @@
+"""examples/python/ runs as its headers say, and writes what it says it writes."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "python"
+
+
+def run(example: str, *args: str, cwd: Path) -> str:
+    done = subprocess.run([sys.executable, str(EXAMPLES / example), *args], cwd=cwd, env=os.environ,
+                          check=True, capture_output=True, text=True)
+    return done.stdout
+
+
+def test_run_and_plot_writes_its_figure(tmp_path: Path):
+    figure = tmp_path / "paths.png"
+    out = run("01_run_and_plot.py", str(figure), cwd=tmp_path)
+    assert "narrow_passage: 4 robots" in out
+    assert "collisions 0" in out
+    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_custom_loop_reaches_the_goal_clear_of_the_block(tmp_path: Path):
+    out = run("02_custom_loop.py", cwd=tmp_path)
+    closest = float(out.split("closest approach to the block's surface ")[1].split(" m")[0])
+    assert closest > 0.05  # the robot's radius: it never touched the block
+    steps = int(out.split("after ")[1].split(" steps")[0])
+    assert steps < 400  # it stopped at the goal, not at the step limit
