@@ -22,7 +22,7 @@ from typing import Any, Optional
 
 import numpy as np
 
-from . import _safeform, geometry, qp
+from . import _safeform, geometry, qp, robotarium
 from ._safeform import (
     AgentInput,
     Beacon,
@@ -52,6 +52,7 @@ __all__ = [
     "Team",
     "geometry",
     "qp",
+    "robotarium",
     "simulate",
 ]
 

@@ -34,7 +34,14 @@ class Team:
 class ControllerParams:
     """Every controller's parameter block: the defaults, or a scenario's `controllers:`."""
 
-    def __init__(self) -> None: ...
+    def __init__(
+        self,
+        composed: dict = ...,
+        distributed_cbf: dict = ...,
+        distributed_mpc: dict = ...,
+        rigid_elastic: dict = ...,
+    ) -> None: ...
+    def of(self, controller: str) -> dict: ...
 
 class ObstacleEstimate:
     """An obstacle as a robot perceives it (world frame)."""
@@ -93,6 +100,7 @@ class AgentInput:
         beacons: list[Beacon] = ...,
         sensed_robots_m: Optional[np.ndarray] = None,
         scan_points_m: Optional[np.ndarray] = None,
+        nominal_mps: Optional[Vector] = None,
     ) -> None: ...
 
 class StepResult:
@@ -117,6 +125,7 @@ class Controller:
     def reset(self) -> None: ...
     name: str
     robot: int
+    takes_nominal: bool
 
 class Scenario:
     """A scenario: robots, formation, obstacles, sensing and controllers."""

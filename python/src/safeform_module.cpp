@@ -8,6 +8,8 @@
 #include <cstddef>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -164,6 +166,41 @@ py::dict solve_qp(const Eigen::MatrixXd& hessian, const Eigen::VectorXd& linear,
   return out;
 }
 
+// Sets the fields of one controller's parameter block named by `values` (scenario files' names
+// and types), then checks the block.
+template <class Params>
+void set_parameters(Params& params, const std::string& controller, const py::dict& values) {
+  for (const auto& [key, value] : values) {
+    const auto name = py::cast<std::string>(key);
+    bool found = false;
+    params.visit([&](std::string_view field, auto& member) {
+      if (field != name) return;
+      found = true;
+      using Field = std::decay_t<decltype(member)>;
+      try {
+        member = py::cast<Field>(value);
+      } catch (const py::cast_error&) {
+        throw Error(controller + " parameter " + name + ": expected " +
+                    (std::is_same_v<Field, bool>       ? "a bool"
+                     : std::is_integral_v<Field>       ? "an integer"
+                     : std::is_floating_point_v<Field> ? "a number"
+                                                       : "a string") +
+                    ", got " + std::string(py::str(py::type::of(value).attr("__name__"))));
+      }
+    });
+    if (!found) throw Error(controller + ": unknown parameter '" + name + "'");
+  }
+  params.validate();
+}
+
+// One controller's parameter block as a dict of its fields.
+template <class Params>
+py::dict parameters_of(Params params) {
+  py::dict out;
+  params.visit([&](std::string_view field, const auto& member) { out[py::str(field)] = member; });
+  return out;
+}
+
 // An AgentInput that owns what it refers to, for callers that build one in Python.
 struct OwnedAgentInput {
   int robot = 0;
@@ -176,6 +213,7 @@ struct OwnedAgentInput {
   std::vector<control::Beacon> beacons;
   std::vector<Vec2> sensed_robots_m;
   std::vector<Vec2> scan_points_m;
+  std::optional<Vec2> nominal_mps;
 };
 
 // What one controller step returned.
@@ -210,6 +248,7 @@ class PyController {
     in.beacons = owned.beacons;
     in.sensed_robots_m = owned.sensed_robots_m;
     in.scan_points_m = owned.scan_points_m;
+    in.nominal_mps = owned.nominal_mps;
     const control::StepStatus status = controller_->step(in, out_);
     StepResult result;
     result.command_mps = out_.command_mps;
@@ -224,6 +263,7 @@ class PyController {
   void reset() { controller_->reset(); }
   [[nodiscard]] std::string name() const { return std::string(controller_->name()); }
   [[nodiscard]] int robot() const { return robot_; }
+  [[nodiscard]] bool takes_nominal() const { return controller_->takes_nominal(); }
 
  private:
   int robot_;
@@ -336,7 +376,29 @@ PYBIND11_MODULE(_safeform, m) {
   py::class_<control::ControllerConfig>(m, "ControllerParams",
                                         "Every controller's parameter block (defaults, or a "
                                         "scenario's `controllers:`).")
-      .def(py::init<>());
+      .def(py::init([](const py::dict& composed, const py::dict& distributed_cbf,
+                       const py::dict& distributed_mpc, const py::dict& rigid_elastic) {
+             control::ControllerConfig config;
+             set_parameters(config.composed, "composed", composed);
+             set_parameters(config.distributed_cbf, "distributed_cbf", distributed_cbf);
+             set_parameters(config.distributed_mpc, "distributed_mpc", distributed_mpc);
+             set_parameters(config.rigid_elastic, "rigid_elastic", rigid_elastic);
+             return config;
+           }),
+           py::arg("composed") = py::dict(), py::arg("distributed_cbf") = py::dict(),
+           py::arg("distributed_mpc") = py::dict(), py::arg("rigid_elastic") = py::dict(),
+           "The defaults, with the fields each dict names changed (the names and units of "
+           "docs/scenario-format.md); raises Error for an unknown name or a value out of range.")
+      .def(
+          "of",
+          [](const control::ControllerConfig& config, const std::string& controller) {
+            if (controller == "composed") return parameters_of(config.composed);
+            if (controller == "distributed_cbf") return parameters_of(config.distributed_cbf);
+            if (controller == "distributed_mpc") return parameters_of(config.distributed_mpc);
+            if (controller == "rigid_elastic") return parameters_of(config.rigid_elastic);
+            throw Error("unknown controller '" + controller + "'");
+          },
+          py::arg("controller"), "One controller's block as a dict of its fields.");
 
   py::class_<control::ObstacleEstimate>(m, "ObstacleEstimate",
                                         "An obstacle as a robot perceives it (world frame).")
@@ -392,7 +454,8 @@ PYBIND11_MODULE(_safeform, m) {
                        std::vector<control::NeighborMessage> inbox,
                        std::vector<control::Beacon> beacons,
                        const std::optional<RowArray>& sensed_robots_m,
-                       const std::optional<RowArray>& scan_points_m) {
+                       const std::optional<RowArray>& scan_points_m,
+                       const std::optional<Vec2>& nominal_mps) {
              OwnedAgentInput in;
              in.robot = robot;
              in.time_s = time_s;
@@ -405,6 +468,7 @@ PYBIND11_MODULE(_safeform, m) {
              if (sensed_robots_m)
                in.sensed_robots_m = points_of(*sensed_robots_m, "sensed_robots_m");
              if (scan_points_m) in.scan_points_m = points_of(*scan_points_m, "scan_points_m");
+             in.nominal_mps = nominal_mps;
              return in;
            }),
            py::arg("robot"), py::arg("time_s"), py::arg("position_m"), py::arg("heading_rad") = 0.0,
@@ -412,7 +476,8 @@ PYBIND11_MODULE(_safeform, m) {
            py::arg("obstacles") = std::vector<control::ObstacleEstimate>{},
            py::arg("inbox") = std::vector<control::NeighborMessage>{},
            py::arg("beacons") = std::vector<control::Beacon>{},
-           py::arg("sensed_robots_m") = std::nullopt, py::arg("scan_points_m") = std::nullopt);
+           py::arg("sensed_robots_m") = std::nullopt, py::arg("scan_points_m") = std::nullopt,
+           py::arg("nominal_mps") = std::nullopt);
 
   py::class_<StepResult>(m, "StepResult", "What one controller step returned.")
       .def_readonly("command_mps", &StepResult::command_mps, "Velocity command u_i [m/s].")
@@ -439,7 +504,10 @@ PYBIND11_MODULE(_safeform, m) {
            "One control step. Infeasibility is a status, never an exception.")
       .def("reset", &PyController::reset, "Forgets every past step.")
       .def_property_readonly("name", &PyController::name)
-      .def_property_readonly("robot", &PyController::robot);
+      .def_property_readonly("robot", &PyController::robot)
+      .def_property_readonly("takes_nominal", &PyController::takes_nominal,
+                             "Whether step() accepts AgentInput's nominal_mps (a velocity to "
+                             "filter).");
 
   py::class_<SimulationResult>(m, "_RunArrays")
       .def_readonly("t", &SimulationResult::t_s)

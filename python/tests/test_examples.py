@@ -7,12 +7,17 @@ import subprocess
 import sys
 from pathlib import Path
 
+import safeform
+
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "python"
 
 
 def run(example: str, *args: str, cwd: Path) -> str:
-    done = subprocess.run([sys.executable, str(EXAMPLES / example), *args], cwd=cwd, env=os.environ,
-                          check=True, capture_output=True, text=True)
+    # The package this suite imports, wherever the example runs from.
+    env = dict(os.environ, PYTHONPATH=str(Path(safeform.__file__).resolve().parents[1]))
+    done = subprocess.run([sys.executable, str(EXAMPLES / example), *args], cwd=cwd, env=env,
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
     return done.stdout
 
 

@@ -835,7 +835,8 @@ Vec2 ComposedController::detour_heading(const AgentInput& in) {
 StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   out.outbox.payload.clear();
   position_ = in.self.position_m;
-  if (!position_.allFinite() || !std::isfinite(in.time_s)) {
+  // A caller's nominal velocity is not taken (takes_nominal() is false).
+  if (!position_.allFinite() || !std::isfinite(in.time_s) || in.nominal_mps) {
     out.command_mps.setZero();
     out.mode = to_string(context_.decision.mode);
     out.qp_status = qp::QpStatus::InvalidInput;

@@ -51,14 +51,18 @@ StepStatus DistributedCbf::step(const AgentInput& in, AgentOutput& out) {
   out.mode = "distributed_cbf";
   out.outbox.payload.clear();
   const Vec2& p = in.self.position_m;
-  if (!p.allFinite()) {
+  if (!p.allFinite() || (in.nominal_mps && !in.nominal_mps->allFinite())) {
     out.command_mps.setZero();
     out.qp_status = qp::QpStatus::InvalidInput;
     return StepStatus::InvalidInput;
   }
-  // Nominal: proportional to the slot goal, saturated, and never above the speed limit.
-  nominal_ = params_.nominal_gain * (team_.slot_goal(robot_) - p);
-  const double nominal_cap = std::min(params_.nominal_speed_mps, team_.max_speed_mps);
+  // Nominal: the caller's, or proportional to the slot goal and saturated; never above the speed
+  // limit.
+  nominal_ =
+      in.nominal_mps ? *in.nominal_mps : params_.nominal_gain * (team_.slot_goal(robot_) - p);
+  const double nominal_cap = in.nominal_mps
+                                 ? team_.max_speed_mps
+                                 : std::min(params_.nominal_speed_mps, team_.max_speed_mps);
   if (const double speed = nominal_.norm(); speed > nominal_cap) nominal_ *= nominal_cap / speed;
 
   ensure_rows(static_cast<int>(in.sensed_robots_m.size() + in.obstacles.size()) + kSpeedRows);

@@ -119,7 +119,8 @@ void DistributedMpc::add_position_row(Eigen::Index k, const Vec2& a, double b, E
 StepStatus DistributedMpc::step(const AgentInput& in, AgentOutput& out) {
   out.mode = "distributed_mpc";
   const Vec2& p0 = in.self.position_m;
-  if (!p0.allFinite() || !std::isfinite(in.time_s)) {
+  // A caller's nominal velocity is not taken (takes_nominal() is false).
+  if (!p0.allFinite() || !std::isfinite(in.time_s) || in.nominal_mps) {
     out.command_mps.setZero();
     out.outbox.payload.clear();
     out.qp_status = qp::QpStatus::InvalidInput;

@@ -84,7 +84,8 @@ void RigidElastic::ensure_capacity(int rows) {
 StepStatus RigidElastic::step(const AgentInput& in, AgentOutput& out) {
   out.mode = params_.elastic ? "elastic" : "rigid";
   const Vec2& p = in.self.position_m;
-  if (!p.allFinite() || !std::isfinite(in.time_s)) {
+  // A caller's nominal velocity is not taken (takes_nominal() is false).
+  if (!p.allFinite() || !std::isfinite(in.time_s) || in.nominal_mps) {
     out.command_mps.setZero();
     out.outbox.payload.clear();
     out.qp_status = qp::QpStatus::InvalidInput;

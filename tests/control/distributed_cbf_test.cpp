@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <numbers>
 
 #include "safeform/control/registry.hpp"
@@ -110,6 +111,45 @@ TEST(DistributedCbf, RejectsBadConfigurationAndInput) {
   in.self.position_m = Vec2(std::nan(""), 0.0);
   AgentOutput out;
   EXPECT_EQ(controller.step(in, out), StepStatus::InvalidInput);
+}
+
+// A caller's nominal velocity (the Robotarium's dxi) replaces the slot-goal one, saturated at
+// v_max rather than at nominal_speed_mps; a teammate's row still filters it. The controllers
+// that do not take one refuse it.
+TEST(DistributedCbf, FiltersACallersNominalVelocity) {
+  DistributedCbf controller(0, two_robots());
+  EXPECT_TRUE(controller.takes_nominal());
+  AgentInput in;
+  in.robot = 0;
+  in.self.position_m = Vec2(0.0, 0.0);
+  in.nominal_mps = Vec2(0.0, 0.18);  // away from the goal, above nominal_speed_mps
+  AgentOutput out;
+  ASSERT_EQ(controller.step(in, out), StepStatus::Ok);
+  EXPECT_TRUE(controller.nominal_mps().isApprox(Vec2(0.0, 0.18)));
+  EXPECT_TRUE(out.command_mps.isApprox(Vec2(0.0, 0.18), 1e-12));
+  in.nominal_mps = Vec2(0.0, 0.5);  // above v_max: saturated there, then inside the octagon
+  ASSERT_EQ(controller.step(in, out), StepStatus::Ok);
+  EXPECT_TRUE(controller.nominal_mps().isApprox(Vec2(0.0, 0.2)));
+  EXPECT_LE(out.command_mps.norm(), 0.2 + 1e-12);
+  // Toward a teammate 0.16 m away: its row 2p_ijᵀu ≥ −50 h³ binds.
+  const std::vector<Vec2> sensed{{0.16, 0.0}};
+  in.sensed_robots_m = sensed;
+  in.nominal_mps = Vec2(0.15, 0.0);
+  ASSERT_EQ(controller.step(in, out), StepStatus::Ok);
+  const double h = 0.16 * 0.16 - 0.15 * 0.15;
+  EXPECT_NEAR(-0.32 * out.command_mps.x(), -50.0 * h * h * h, 1e-12);
+  in.nominal_mps = Vec2(std::nan(""), 0.0);
+  EXPECT_EQ(controller.step(in, out), StepStatus::InvalidInput);
+  for (const char* name : {"composed", "rigid_elastic", "distributed_mpc"}) {
+    const std::unique_ptr<Controller> other = make_controller(name, 0, two_robots(), {});
+    EXPECT_FALSE(other->takes_nominal()) << name;
+    AgentInput wanted;
+    wanted.robot = 0;
+    wanted.self.position_m = Vec2(-0.2, 0.0);
+    wanted.nominal_mps = Vec2(0.1, 0.0);
+    EXPECT_EQ(other->step(wanted, out), StepStatus::InvalidInput) << name;
+    EXPECT_EQ(out.command_mps, Vec2::Zero()) << name;
+  }
 }
 
 TEST(ControllerRegistry, BuildsByNameAndListsValidNames) {

@@ -5,6 +5,7 @@
 /// includes sim/.
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string_view>
 #include <vector>
@@ -102,6 +103,11 @@ struct AgentInput {
   /// frame) [m]: the raw points for controllers that work on them (rigid_elastic). Filled in both
   /// perception modes.
   std::span<const Vec2> scan_points_m;
+  /// A nominal velocity from the caller [m/s], in place of the controller's own goal-seeking one:
+  /// the controller is then a safety filter of it (a Robotarium script's dxi). Only controllers
+  /// whose takes_nominal() is true accept one; the others return InvalidInput. The simulator
+  /// leaves it unset.
+  std::optional<Vec2> nominal_mps;
 };
 
 /// What a controller step returns besides its status.

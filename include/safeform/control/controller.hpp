@@ -49,6 +49,8 @@ class Controller {
   /// Whether step() reads AgentInput::scan_points_m. A simulator scans for a controller that does,
   /// whatever the perception; for one that does not, only where perception needs the scan.
   [[nodiscard]] virtual bool reads_scan_points() const { return false; }
+  /// Whether step() accepts AgentInput::nominal_mps (a caller's nominal velocity to filter).
+  [[nodiscard]] virtual bool takes_nominal() const { return false; }
 };
 
 }  // namespace safeform::control

@@ -58,6 +58,9 @@ class DistributedCbf final : public Controller {
   DistributedCbf(int robot, TeamSpec team, DistributedCbfParams params = {});
 
   [[nodiscard]] StepStatus step(const AgentInput& in, AgentOutput& out) override;
+  /// True: a caller's AgentInput::nominal_mps replaces u_nom (saturated at v_max), which makes
+  /// this the Robotarium's single-integrator barrier certificate, decentralised.
+  [[nodiscard]] bool takes_nominal() const override { return true; }
   void reset() override {}
   [[nodiscard]] std::string_view name() const override { return "distributed_cbf"; }
 
