@@ -136,6 +136,9 @@ class Scenario:
     @staticmethod
     def parse(text: str, source: str = "<string>") -> Scenario:
         """Parses scenario YAML text; errors name `source` as the file."""
+    @staticmethod
+    def from_dict(fields: dict, source: str = "<dict>") -> Scenario:
+        """A scenario built in code: a dict with the file format's keys; raises ScenarioError."""
     @property
     def name(self) -> str: ...
     @property

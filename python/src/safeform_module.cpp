@@ -298,6 +298,19 @@ PYBIND11_MODULE(_safeform, m) {
                   "FILE:LINE: FIELD.")
       .def_static("parse", &parse, py::arg("text"), py::arg("source") = "<string>",
                   "Parses scenario YAML text; errors name `source` as the file.")
+      .def_static(
+          "from_dict",
+          [](const py::dict& fields, const std::string& source) {
+            // The file format's keys and values as a dict (numpy arrays as lists), written as
+            // JSON, which YAML reads; errors name `source`, a line of that text and the field.
+            const py::object to_list =
+                py::cpp_function([](const py::handle& value) { return value.attr("tolist")(); });
+            const auto text = py::cast<std::string>(py::module_::import("json").attr("dumps")(
+                fields, py::arg("indent") = 1, py::arg("default") = to_list));
+            return parse(text, source);
+          },
+          py::arg("fields"), py::arg("source") = "<dict>",
+          "A scenario built in code: a dict with the file format's keys (docs/scenario-format.md).")
       .def_property_readonly(
           "name", [](const scenario::Scenario& s) { return s.simulation.name; }, "Its name.")
       .def_property_readonly(

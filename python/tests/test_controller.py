@@ -126,3 +126,35 @@ def test_team_built_in_code():
     out = controller.step(safeform.AgentInput(robot=0, time_s=0.0, position_m=[0.0, 0.0]))
     assert out.status == "ok"
     assert out.command_mps[0] > 0.0  # toward its slot goal at (1, 0)
+
+
+def scene_as_dict() -> dict:
+    """SCENE above, built in code."""
+    return {
+        "name": "python_loop", "dt_s": 0.1, "steps": 300, "seed": 1, "goal_m": [1.2, 0.0],
+        "sensing_range_m": 1.5,
+        "robots": {"radius_m": 0.045, "max_speed_mps": 0.2, "dynamics": "single_integrator",
+                   "starts": np.array([[-1.2, -0.2], [-0.9, -0.2], [-1.05, 0.15]])},
+        "formation": {"offsets_m": [[-0.15, -0.1], [0.15, -0.1], [0.0, 0.15]],
+                      "edges": [[0, 1], [1, 2], [2, 0]]},
+        "communication": {"range_m": 1.2},
+        "obstacles": [
+            {"name": "block_north", "vertices_m": [[-0.2, 0.35], [0.2, 0.35], [0.2, 0.6], [-0.2, 0.6]]},
+            {"name": "block_south", "vertices_m": [[0.3, -0.65], [0.6, -0.65], [0.6, -0.35], [0.3, -0.35]]},
+        ],
+        "perception": "oracle", "controller": "composed",
+    }
+
+
+def test_a_scenario_built_in_code_runs_as_its_file_does():
+    from_text = safeform.simulate(safeform.Scenario.parse(SCENE, "python_loop.yaml"), steps=100)
+    from_dict = safeform.simulate(safeform.Scenario.from_dict(scene_as_dict()), steps=100)
+    np.testing.assert_array_equal(from_text.positions, from_dict.positions)
+    fields = scene_as_dict()
+    fields["robots"]["radius_m"] = -0.045
+    with pytest.raises(safeform.ScenarioError, match=r"^<dict>:\d+: robots.radius_m"):
+        safeform.Scenario.from_dict(fields)
+    fields = scene_as_dict()
+    fields["robots"]["wheels"] = 3
+    with pytest.raises(safeform.ScenarioError, match="wheels"):
+        safeform.Scenario.from_dict(fields)
