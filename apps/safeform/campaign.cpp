@@ -9,6 +9,7 @@
 #include "run.hpp"
 #include "safeform/campaign/campaign.hpp"
 #include "safeform/core/error.hpp"
+#include "safeform/scenario/scenario.hpp"
 
 namespace safeform::app {
 namespace {
@@ -41,7 +42,9 @@ int run_campaign_cli(const CampaignCliOptions& options) {
   c.seed = static_cast<std::uint64_t>(options.seed);
   c.classes = options.classes;
   if (!options.controllers.empty()) c.controllers = options.controllers;
-  if (!options.perception.empty()) c.perception = perception_option(options.perception);
+  if (!options.perception.empty()) {
+    c.perception = scenario::perception_named(options.perception, "--perception");
+  }
   c.jobs = options.jobs;
   c.out_dir = options.out_dir;
   if (!options.shard.empty()) c.shard = campaign::Shard::parse(options.shard);

@@ -37,14 +37,6 @@ void create_folder(const std::filesystem::path& path) {
   }
 }
 
-sim::Perception perception_option(const std::string& name) {
-  const std::optional<sim::Perception> perception = sim::parse_perception(name);
-  if (!perception) {
-    throw Error(fmt::format("--perception: unknown mode '{}' (allowed: oracle, lidar)", name));
-  }
-  return *perception;
-}
-
 namespace {
 
 /// The largest --start-jitter: far beyond any arena, short of positions that lose precision [m].
@@ -85,8 +77,7 @@ RunFiles run_files(const scenario::Scenario& s, const sim::RunRecord& record, in
         const sim::RobotSample& r = record.samples[k][i];
         fmt::format_to(std::back_inserter(csv), "{:.3f},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{}\n",
                        record.time_s[k], i, r.pose.position_m.x(), r.pose.position_m.y(),
-                       r.pose.heading_rad, r.command_mps.x(), r.command_mps.y(),
-                       r.mode.empty() ? "final" : r.mode);
+                       r.pose.heading_rad, r.command_mps.x(), r.command_mps.y(), r.mode_label());
       }
     }
   });

@@ -32,10 +32,6 @@ void write_file(const std::filesystem::path& path, const std::string& text);
 /// Creates `path` and its parents. @throws safeform::Error naming the folder on failure.
 void create_folder(const std::filesystem::path& path);
 
-/// The perception mode a `--perception` option names.
-/// @throws safeform::Error for any name but oracle and lidar.
-[[nodiscard]] sim::Perception perception_option(const std::string& name);
-
 /// Runs a scenario, prints the Table I summary and writes metrics.json, trajectory.csv and
 /// trajectory.svg (and trace_robot<N>.jsonl with a trace robot).
 /// @returns the process exit code (0).

@@ -138,7 +138,9 @@ int run_table1(const Table1Options& options) {
   std::sort(chosen.begin(), chosen.end());
   if (options.jobs < 0) throw Error("--jobs must be >= 0");
   std::optional<sim::Perception> perception;
-  if (!options.perception.empty()) perception = perception_option(options.perception);
+  if (!options.perception.empty()) {
+    perception = scenario::perception_named(options.perception, "--perception");
+  }
 
   // Scenarios, loaded up front so that a bad file fails before any run.
   std::vector<scenario::Scenario> scenarios;

@@ -96,7 +96,7 @@ SimulationResult simulate(scenario::Scenario s, const scenario::RunOverrides& ov
       headings(k, i) = r.pose.heading_rad;
       commands(k, i, 0) = r.command_mps.x();
       commands(k, i, 1) = r.command_mps.y();
-      result.modes[static_cast<std::size_t>(k)].emplace_back(r.mode.empty() ? "final" : r.mode);
+      result.modes[static_cast<std::size_t>(k)].emplace_back(r.mode_label());
     }
   }
   result.metrics_json = std::move(metrics_json);
@@ -445,14 +445,8 @@ PYBIND11_MODULE(_safeform, m) {
 
   py::class_<control::Beacon>(m, "Beacon", "What a robot sends every teammate in range each step.")
       .def(py::init<>())
-      .def_static(
-          "of",
-          [](const control::NeighborMessage& msg) {
-            return control::Beacon{
-                msg.sender,   msg.stamp_s,  msg.position_m,        msg.velocity_mps,
-                msg.escaping, msg.yielding, msg.escape_clearance_m};
-          },
-          py::arg("message"), "The beacon that goes with a message (its sender, stamp, state).")
+      .def_static("of", &control::Beacon::of, py::arg("message"),
+                  "The beacon that goes with a message (its sender, stamp, state).")
       .def_readwrite("sender", &control::Beacon::sender)
       .def_readwrite("stamp_s", &control::Beacon::stamp_s)
       .def_readwrite("position_m", &control::Beacon::position_m)

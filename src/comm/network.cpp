@@ -99,11 +99,6 @@ void SimulatedNetwork::exchange(int step, std::span<const control::NeighborMessa
   if (!params_.beacons) return;
   (void)deliver(step, beacons_in_flight_, beacon_inboxes_, &BeaconInFlight::beacon);
   const std::size_t robots = neighbors_.size();
-  const auto beacon_of = [&](std::size_t sender) {
-    const control::NeighborMessage& m = messages[sender];
-    return control::Beacon{m.sender,   m.stamp_s,  m.position_m,        m.velocity_mps,
-                           m.escaping, m.yielding, m.escape_clearance_m};
-  };
   // Who is within range of each robot, from a grid of range-sized cells (every robot where the
   // range is unbounded), in index order.
   const bool bounded = std::isfinite(params_.range_m) && params_.range_m > 0.0;
@@ -139,14 +134,16 @@ void SimulatedNetwork::exchange(int step, std::span<const control::NeighborMessa
     // the loop below would deliver them.
     for_each_robot([&](std::size_t receiver) {
       for (const std::size_t sender : in_range_[receiver]) {
-        if (!is_silent(sender)) beacon_inboxes_[receiver].append() = beacon_of(sender);
+        if (!is_silent(sender)) {
+          beacon_inboxes_[receiver].append() = control::Beacon::of(messages[sender]);
+        }
       }
     });
     return;
   }
   for (std::size_t sender = 0; sender < robots; ++sender) {
     if (is_silent(sender)) continue;
-    const control::Beacon beacon = beacon_of(sender);
+    const control::Beacon beacon = control::Beacon::of(messages[sender]);
     for (const std::size_t receiver : in_range_[sender]) {
       if (lossy && beacon_rng_.bernoulli(params_.drop_probability)) continue;
       if (immediate) {

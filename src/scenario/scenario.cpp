@@ -638,6 +638,14 @@ std::string controller_name(const Scenario& scenario, std::string_view override_
 
 }  // namespace
 
+sim::Perception perception_named(std::string_view name, std::string_view option) {
+  const std::optional<sim::Perception> perception = sim::parse_perception(name);
+  if (!perception) {
+    throw Error(fmt::format("{}: unknown mode '{}' (allowed: oracle, lidar)", option, name));
+  }
+  return *perception;
+}
+
 void apply_overrides(Scenario& scenario, const RunOverrides& overrides,
                      std::string_view option_prefix) {
   sim::SimulationSpec& sim = scenario.simulation;
@@ -660,12 +668,8 @@ void apply_overrides(Scenario& scenario, const RunOverrides& overrides,
     sim.seed = static_cast<std::uint64_t>(*overrides.seed);
   }
   if (overrides.perception) {
-    const std::optional<sim::Perception> perception = sim::parse_perception(*overrides.perception);
-    if (!perception) {
-      throw Error(fmt::format("{}perception: unknown mode '{}' (allowed: oracle, lidar)",
-                              option_prefix, *overrides.perception));
-    }
-    sim.perception = *perception;
+    sim.perception =
+        perception_named(*overrides.perception, fmt::format("{}perception", option_prefix));
   }
   if (overrides.threads) {
     if (*overrides.threads < 0 || *overrides.threads > kMaxThreads) {

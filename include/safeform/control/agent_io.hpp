@@ -52,6 +52,11 @@ struct Beacon {
   /// escaping teammates, the one with the smaller value has the right of way.
   double escape_clearance_m = 0.0;
 
+  /// The beacon that goes with `message`: its sender, stamp, state and flags.
+  [[nodiscard]] static Beacon of(const NeighborMessage& message) {
+    return {message.sender,   message.stamp_s,  message.position_m,        message.velocity_mps,
+            message.escaping, message.yielding, message.escape_clearance_m};
+  }
   /// The sender's position extrapolated with its velocity to `time_s` [m].
   [[nodiscard]] Vec2 position_at(double time_s) const {
     return position_m + (time_s - stamp_s) * velocity_mps;

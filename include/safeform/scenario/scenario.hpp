@@ -59,6 +59,11 @@ struct StartProblem {
 /// nullopt. Scenario files are checked with it, and so is `safeform run --steps`.
 [[nodiscard]] std::optional<std::string> recording_problem(std::size_t robots, long long steps);
 
+/// The perception mode `name` names ("oracle" or "lidar"), given as option `option`
+/// ("--perception" from the CLI).
+/// @throws safeform::Error naming the option, the name and the modes allowed.
+[[nodiscard]] sim::Perception perception_named(std::string_view name, std::string_view option);
+
 /// The most threads a run may ask for: more than any machine this runs on.
 inline constexpr long long kMaxThreads = 1024;
 

@@ -134,6 +134,9 @@ struct RobotSample {
   bool pushed_by_mover = false;   ///< see blocked_by_static
   bool blocked_by_robot = false;  ///< see blocked_by_static
   double blocked_depth_m = 0.0;   ///< how deep the step would have taken it, deepest of those [m]
+
+  /// The mode as trajectory.csv writes it: "final" at the final state, which has none.
+  [[nodiscard]] std::string_view mode_label() const { return mode.empty() ? "final" : mode; }
 };
 
 /// The recorded run: samples[k][i] is robot i at time_s[k]. The last instant is the final state,
