@@ -21,6 +21,13 @@ find_package(fmt REQUIRED)
 
 include(cmake/SafeformModule.cmake)
 
+# Debian's interpreter, where python3-numpy, python3-matplotlib and python3-pytest are installed
+# (not one that a version manager puts first on PATH): the Python package is built for it, and
+# `safeform plot` and `safeform replay` run it. -DPython_EXECUTABLE=... picks another.
+if(NOT Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3)
+endif()
+
 add_subdirectory(src)
 
 if(SAFEFORM_BUILD_APPS)
@@ -37,11 +44,6 @@ if(SAFEFORM_BUILD_BENCHMARKS)
 endif()
 
 if(SAFEFORM_BUILD_PYTHON)
-  # Debian's interpreter, where python3-numpy and python3-pytest are installed (not one that a
-  # version manager puts first on PATH); -DPython_EXECUTABLE=... picks another.
-  if(NOT Python_EXECUTABLE AND EXISTS /usr/bin/python3)
-    set(Python_EXECUTABLE /usr/bin/python3)
-  endif()
   set(PYBIND11_FINDPYTHON ON)
   find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
   add_subdirectory(python)

@@ -8,7 +8,8 @@ target_link_libraries(_safeform PRIVATE safeform::safeform safeform_warnings)
 set_target_properties(_safeform PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/safeform")
 
-set(SAFEFORM_PYTHON_FILES __init__.py geometry.py qp.py robotarium.py _safeform.pyi py.typed)
+set(SAFEFORM_PYTHON_FILES __init__.py geometry.py plot.py qp.py replay.py robotarium.py run_folder.py
+                          _safeform.pyi py.typed)
 foreach(file IN LISTS SAFEFORM_PYTHON_FILES)
   configure_file(safeform/${file} "${CMAKE_CURRENT_BINARY_DIR}/safeform/${file}" COPYONLY)
 endforeach()

@@ -6,9 +6,11 @@
 #include <exception>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "campaign.hpp"
 #include "demo.hpp"
+#include "python_tools.hpp"
 #include "run.hpp"
 #include "safeform/core/error.hpp"
 #include "table1.hpp"
@@ -66,6 +68,12 @@ int run_cli(int argc, char** argv) {
   run_cmd->add_option("--threads", run.threads,
                       "Threads the robots of each step run on, 0: one per core (default 1; the "
                       "run is the same for any count)");
+  run_cmd
+      ->add_option("--estimates-every", run.estimates_every,
+                   "With lidar, record every robot's obstacle estimates into estimates.csv every "
+                   "this many steps (0: not at all)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   run_cmd->add_option("--trace", run.trace_robot,
                       "Write this robot's per-step controller internals to trace_robot<N>.jsonl");
 
@@ -82,6 +90,9 @@ int run_cli(int argc, char** argv) {
                          "Perception mode, oracle or lidar (default: as each file sets it, lidar)");
   table1_cmd->add_option("--scenarios", table1.scenario_dir,
                          "Folder with the table1_*.yaml files (default scenarios)");
+  table1_cmd->add_flag("--plots", table1.plots,
+                       "Add each run's figures and a comparison figure per scenario (safeform "
+                       "plot)");
 
   safeform::app::CampaignCliOptions campaign;
   CLI::App* campaign_cmd = app.add_subcommand(
@@ -117,6 +128,24 @@ int run_cli(int argc, char** argv) {
   merge_cmd->add_flag("--fail-on-contact", merge.fail_on_contact,
                       "Exit 1 on any contact (or error) but with movers faster than the robots");
 
+  std::string plot_dir;
+  std::string plot_out;
+  std::string plot_formats;
+  CLI::App* plot_cmd = app.add_subcommand(
+      "plot", "The paper's figures (paths, distances, timing, modes) of a run folder, matplotlib");
+  plot_cmd->add_option("run_dir", plot_dir, "Run folder (safeform run --out, or a table1 run)")
+      ->required();
+  plot_cmd->add_option("--out", plot_out, "Folder for the figures (default: the run folder)");
+  plot_cmd->add_option("--formats", plot_formats, "Comma-separated file formats (default png,svg)");
+
+  std::string replay_dir;
+  std::string replay_out;
+  CLI::App* replay_cmd = app.add_subcommand(
+      "replay", "A self-contained replay.html that plays a run folder back in the browser");
+  replay_cmd->add_option("run_dir", replay_dir, "Run folder (safeform run --out, or a table1 run)")
+      ->required();
+  replay_cmd->add_option("--out", replay_out, "Page to write (default RUN_DIR/replay.html)");
+
   std::string validate_path;
   CLI::App* validate_cmd =
       app.add_subcommand("validate", "Check a scenario file without running it");
@@ -143,6 +172,17 @@ int run_cli(int argc, char** argv) {
   if (merge_cmd->parsed()) return safeform::app::merge_campaigns_cli(merge);
   if (campaign_cmd->parsed()) return safeform::app::run_campaign_cli(campaign);
   if (validate_cmd->parsed()) return safeform::app::validate_scenario(validate_path);
+  if (plot_cmd->parsed()) {
+    std::vector<std::string> args{plot_dir};
+    if (!plot_out.empty()) args.insert(args.end(), {"--out", plot_out});
+    if (!plot_formats.empty()) args.insert(args.end(), {"--formats", plot_formats});
+    return safeform::app::run_python_tool("plot", args);
+  }
+  if (replay_cmd->parsed()) {
+    std::vector<std::string> args{replay_dir};
+    if (!replay_out.empty()) args.insert(args.end(), {"--out", replay_out});
+    return safeform::app::run_python_tool("replay", args);
+  }
   if (tree_cmd->parsed()) {
     return tree_models ? safeform::app::print_tree_models() : safeform::app::check_tree(tree_path);
   }

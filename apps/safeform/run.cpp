@@ -1,6 +1,7 @@
 #include "run.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -12,13 +13,13 @@
 #include <iterator>
 #include <nlohmann/json.hpp>
 
+#include "run_folder.hpp"
 #include "safeform/core/error.hpp"
 #include "safeform/core/parallel.hpp"
 #include "safeform/core/random.hpp"
 #include "safeform/metrics/metrics.hpp"
 #include "safeform/scenario/scenario.hpp"
 #include "staged_folder.hpp"
-#include "svg.hpp"
 
 namespace safeform::app {
 
@@ -44,50 +45,6 @@ constexpr double kMaxStartJitterM = 1000.0;
 
 /// Random stream of --start-jitter (apart from the simulator's streams of the same seed).
 constexpr std::uint64_t kStartJitterStream = 0x6A6974;
-
-// A run's metrics, trajectory.svg and trajectory.csv.
-struct RunFiles {
-  metrics::RunMetrics metrics;
-  std::string svg;
-  std::string csv;
-};
-
-// The run's files, computed together on `threads` threads: the SVG, the metrics and the CSV's
-// rows in blocks of steps, one job each (the same text for any number of threads).
-RunFiles run_files(const scenario::Scenario& s, const sim::RunRecord& record, int threads) {
-  constexpr std::size_t kStepsPerBlock = 50;
-  const std::size_t steps = record.samples.size();
-  std::vector<std::string> blocks((steps + kStepsPerBlock - 1) / kStepsPerBlock);
-  RunFiles files;
-  // The longest jobs first, so that no thread is left with one at the end.
-  parallel_for(blocks.size() + 2, threads, [&](std::size_t job) {
-    if (job == 0) {
-      files.svg = trajectory_svg(s.simulation, record,
-                                 fmt::format("{} / {}", s.simulation.name, s.controller));
-      return;
-    }
-    if (job == 1) {
-      files.metrics = metrics::compute_metrics(s.simulation, record, s.controller);
-      return;
-    }
-    const std::size_t b = job - 2;
-    std::string& csv = blocks[b];
-    for (std::size_t k = b * kStepsPerBlock; k < std::min(steps, (b + 1) * kStepsPerBlock); ++k) {
-      for (std::size_t i = 0; i < record.samples[k].size(); ++i) {
-        const sim::RobotSample& r = record.samples[k][i];
-        fmt::format_to(std::back_inserter(csv), "{:.3f},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{}\n",
-                       record.time_s[k], i, r.pose.position_m.x(), r.pose.position_m.y(),
-                       r.pose.heading_rad, r.command_mps.x(), r.command_mps.y(), r.mode_label());
-      }
-    }
-  });
-  files.csv = "t_s,robot,x_m,y_m,theta_rad,ux_mps,uy_mps,mode\n";
-  std::size_t size = files.csv.size();
-  for (const std::string& block : blocks) size += block.size();
-  files.csv.reserve(size);
-  for (const std::string& block : blocks) files.csv += block;
-  return files;
-}
 
 // One JSON object per step: time, mode, status, the controller's named values, its QP rows, the
 // obstacles it was given and the path it follows.
@@ -207,24 +164,30 @@ int run_scenario(const RunOptions& options) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (elapsed > 1.0) fmt::print(stderr, "\rstep {}/{} ({:.1f} s)", done, total, elapsed);
   };
-  const sim::RunRecord record = sim::run_simulation(s.simulation, make, progress);
+  EstimateRecorder estimates(
+      s.simulation.team.size(), s.simulation.steps,
+      s.simulation.perception == sim::Perception::Lidar ? options.estimates_every : 0,
+      s.simulation.dt_s);
+  const sim::RunRecord record =
+      sim::run_simulation(s.simulation, make, progress, estimates.observer());
   if (terminal) fmt::print(stderr, "\r\033[K");
-  const RunFiles files = run_files(s, record, s.simulation.threads);
+  const RunFolderFiles files =
+      run_folder_files(s, record, s.simulation.threads,
+                       s.simulation.perception == sim::Perception::Lidar ? &estimates : nullptr);
   const metrics::RunMetrics& m = files.metrics;
 
-  // metrics.json goes last: once it is new, so is everything beside it.
-  std::string written = "metrics.json, trajectory.csv and trajectory.svg";
+  std::vector<std::string> written;
   if (options.trace_robot) {
-    const std::string trace_file = fmt::format("trace_robot{}.jsonl", *options.trace_robot);
-    out.write(trace_file, trace_jsonl(record, static_cast<int>(*options.trace_robot)));
-    written = fmt::format("metrics.json, trajectory.csv, trajectory.svg and {}", trace_file);
+    written.push_back(fmt::format("trace_robot{}.jsonl", *options.trace_robot));
+    out.write(written.back(), trace_jsonl(record, static_cast<int>(*options.trace_robot)));
   }
-  out.write("trajectory.csv", files.csv);
-  out.write("trajectory.svg", files.svg);
-  out.write("metrics.json", metrics::to_json(m));
+  for (const auto& [name, text] : files.files) {
+    out.write(name, text);
+    written.push_back(name);
+  }
   out.commit();
   print_summary(m);
-  fmt::print("wrote {} to {}\n", written, out.folder().string());
+  fmt::print("wrote {} to {}\n", fmt::join(written, ", "), out.folder().string());
   return 0;
 }
 

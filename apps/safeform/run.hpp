@@ -24,6 +24,9 @@ struct RunOptions {
   /// threads the robots of a step run on (sim::SimulationSpec::threads): 0 one per hardware
   /// thread; the run is the same for any count
   std::optional<long long> threads;
+  /// with lidar perception, record what every robot estimated every this many steps into
+  /// estimates.csv (0: not at all)
+  int estimates_every = 5;
 };
 
 /// Writes `text` to `path`. @throws safeform::Error naming the file if it cannot be written.
@@ -32,8 +35,8 @@ void write_file(const std::filesystem::path& path, const std::string& text);
 /// Creates `path` and its parents. @throws safeform::Error naming the folder on failure.
 void create_folder(const std::filesystem::path& path);
 
-/// Runs a scenario, prints the Table I summary and writes metrics.json, trajectory.csv and
-/// trajectory.svg (and trace_robot<N>.jsonl with a trace robot).
+/// Runs a scenario, prints the Table I summary and writes its run folder (run_folder_files, and
+/// trace_robot<N>.jsonl with a trace robot).
 /// @returns the process exit code (0).
 /// @throws safeform::Error for invalid input (unreadable or invalid scenario, unknown controller).
 int run_scenario(const RunOptions& options);

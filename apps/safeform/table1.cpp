@@ -11,12 +11,13 @@
 #include <optional>
 #include <system_error>
 
+#include "python_tools.hpp"
 #include "run.hpp"
+#include "run_folder.hpp"
 #include "safeform/core/error.hpp"
 #include "safeform/core/parallel.hpp"
 #include "safeform/metrics/metrics.hpp"
 #include "safeform/scenario/scenario.hpp"
-#include "svg.hpp"
 
 namespace safeform::app {
 namespace {
@@ -49,6 +50,9 @@ constexpr std::array<std::pair<const char*, const char*>, 4> kControllers{{
 }};
 
 constexpr double kNotReached = -1.0;
+
+/// With lidar, each run records its robots' estimates every this many steps (estimates.csv).
+constexpr int kEstimatesEverySteps = 5;
 
 /// Table I of the paper, [scenario][controller] in the orders above.
 PaperRow paper_row(std::size_t scenario, std::size_t controller) {
@@ -172,15 +176,18 @@ int run_table1(const Table1Options& options) {
     try {
       scenario::Scenario s = scenarios[job.scenario];
       s.controller = controller;
-      const sim::RunRecord record =
-          sim::run_simulation(s.simulation, scenario::controller_factory(s));
-      results[j] = metrics::compute_metrics(s.simulation, record, controller);
+      EstimateRecorder estimates(
+          s.simulation.team.size(), s.simulation.steps,
+          s.simulation.perception == sim::Perception::Lidar ? kEstimatesEverySteps : 0,
+          s.simulation.dt_s);
+      const sim::RunRecord record = sim::run_simulation(
+          s.simulation, scenario::controller_factory(s), {}, estimates.observer());
+      RunFolderFiles files = run_folder_files(
+          s, record, 1, s.simulation.perception == sim::Perception::Lidar ? &estimates : nullptr);
+      results[j] = files.metrics;
       const std::filesystem::path dir = out / kScenarios[job.scenario].file / controller;
       create_folder(dir);
-      write_file(dir / "metrics.json", metrics::to_json(results[j]));
-      write_file(dir / "trajectory.svg",
-                 trajectory_svg(s.simulation, record,
-                                fmt::format("{} / {}", kScenarios[job.scenario].file, controller)));
+      for (const auto& [name, text] : files.files) write_file(dir / name, text);
     } catch (const std::exception& e) {
       failures[j] = e.what();
     }
@@ -238,6 +245,7 @@ int run_table1(const Table1Options& options) {
   write_file(out / "table1.csv", csv);
   fmt::print("{}{}", header, md);
   fmt::print("wrote table1.md, table1.csv and {} runs to {}\n", jobs.size(), out.string());
+  if (options.plots) return run_python_tool("plot", {"--table1", out.string()});
   return 0;
 }
 

@@ -14,11 +14,14 @@ struct Table1Options {
   int jobs = 0;                            ///< parallel runs; 0: one per hardware thread
   std::vector<std::string> controllers;    ///< empty: all four, in the paper's order
   std::string perception;                  ///< empty: as each file sets it; else oracle or lidar
+  bool plots = false;  ///< add each run's figures and a comparison per scenario (safeform plot)
 };
 
 /// Runs every Table I scenario with every chosen controller (in parallel), prints the table in the
 /// paper's layout with the paper's value beside each cell, and writes DIR/table1.md,
-/// DIR/table1.csv and DIR/<scenario>/<controller>/{metrics.json, trajectory.svg}. @returns 0.
+/// DIR/table1.csv and every run's folder, DIR/<scenario>/<controller>/ (run_folder_files); with
+/// `plots`, their figures and DIR/<scenario>/comparison.png. @returns 0, or the plotting tool's
+/// status where it fails.
 /// @throws safeform::Error for an unknown controller, a missing scenario file, or an unwritable
 ///         output folder.
 int run_table1(const Table1Options& options);

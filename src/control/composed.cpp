@@ -199,12 +199,11 @@ void ComposedController::reset() {
   solution_.setZero();
 }
 
-double ComposedController::tolerance_m(int neighbor) const {
+double ComposedController::formation_tolerance_m(int neighbor) const {
   for (const Link& link : links_) {
     if (link.neighbor == neighbor) return link.tolerance_m;
   }
-  throw Error(
-      fmt::format("composed: robot {} is not a graph neighbour of robot {}", neighbor, robot_));
+  return std::numeric_limits<double>::quiet_NaN();
 }
 
 void ComposedController::read_inbox(const AgentInput& in) {

@@ -204,6 +204,13 @@ StepStatus RigidElastic::step(const AgentInput& in, AgentOutput& out) {
   return stopped_ ? StepStatus::SafeFallback : StepStatus::Ok;
 }
 
+double RigidElastic::formation_tolerance_m(int neighbor) const {
+  for (std::size_t k = 0; k < neighbors_.size(); ++k) {
+    if (neighbors_[k] == neighbor) return tolerances_[k] + partner_tol_[k];
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
 void RigidElastic::trace(StepTrace& out) const {
   out.values.emplace_back("h_min_m2", h_min_m2_);
   out.values.emplace_back("obstacle_rows", static_cast<double>(obstacle_rows_));

@@ -46,7 +46,7 @@ double formation_error(const control::TeamSpec& team, const std::vector<sim::Rob
 }
 
 RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord& record,
-                           std::string_view controller) {
+                           std::string_view controller, RunTimeseries* series) {
   RunMetrics m;
   m.scenario = spec.name;
   m.controller = std::string(controller);
@@ -81,9 +81,22 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
   std::vector<geometry::Polygon> shapes;              // each obstacle at the instant
   std::pair<std::size_t, std::size_t> closest{0, 1};  // the closest pair of the last instant
   double closest_d = kInf;
+  // This instant's clearances of each robot, to any obstacle and to the static ones.
+  std::vector<double> clearance_m(positions.size());
+  std::vector<double> static_clearance_m(positions.size());
+  if (series) {
+    series->instants.clear();
+    series->instants.reserve(record.samples.size());
+    series->obstacle_clearance_m.clear();
+    series->obstacle_clearance_m.reserve(record.samples.size() * positions.size());
+  }
   for (std::size_t k = 0; k < record.samples.size(); ++k) {
     const std::vector<sim::RobotSample>& robots = record.samples[k];
     const double t = record.time_s[k];
+    const int contacts_before =
+        m.static_obstacle_contacts + m.moving_obstacle_contacts + m.robot_contacts;
+    std::fill(clearance_m.begin(), clearance_m.end(), kInf);
+    std::fill(static_clearance_m.begin(), static_clearance_m.end(), kInf);
     const double error = formation_error(spec.team, robots);
     formation_sum += error;
     if (k + 1 == record.samples.size()) m.final_formation_error_m = error;
@@ -98,11 +111,15 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
     for (std::size_t o = 0; o < spec.obstacles.size(); ++o) {
       const sim::MovingObstacle& obstacle = spec.obstacles[o];
       const geometry::Polygon& shape = shapes[o];
-      for (const sim::RobotSample& r : robots) {
+      for (std::size_t i = 0; i < robots.size(); ++i) {
+        const sim::RobotSample& r = robots[i];
         // A robot whose clearance to the shape's box exceeds the least clearance seen so far (and
-        // the blocked-touch tolerance) changes neither the minimum nor the contact counts.
-        const double seen_m = obstacle.is_static() ? m.min_static_obstacle_distance_m
-                                                   : m.min_robot_obstacle_distance_m;
+        // the blocked-touch tolerance) changes neither the minimum nor the contact counts; with a
+        // series, the least this robot has at this instant.
+        const double seen_m = series
+                                  ? (obstacle.is_static() ? static_clearance_m[i] : clearance_m[i])
+                                  : (obstacle.is_static() ? m.min_static_obstacle_distance_m
+                                                          : m.min_robot_obstacle_distance_m);
         if (shape.bounds().distance_m(r.pose.position_m) - radius - geometry::Aabb::kRoundOffM >
             std::max(seen_m, kBlockedTouchM)) {
           continue;
@@ -114,15 +131,30 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
           m.halted_robot_contacts += d < 0.0 ? 1 : 0;  // it cannot act: not a controller's contact
           continue;
         }
-        m.min_robot_obstacle_distance_m = std::min(m.min_robot_obstacle_distance_m, d);
+        clearance_m[i] = std::min(clearance_m[i], d);
         if (obstacle.is_static()) {
-          m.min_static_obstacle_distance_m = std::min(m.min_static_obstacle_distance_m, d);
+          static_clearance_m[i] = std::min(static_clearance_m[i], d);
           m.static_obstacle_contacts += d < 0.0 ? 1 : 0;
         } else {
           m.moving_obstacle_contacts += d < 0.0 ? 1 : 0;
         }
       }
     }
+    InstantFigures instant{.min_robot_obstacle_distance_m = kInf,
+                           .min_static_obstacle_distance_m = kInf,
+                           .min_robot_robot_distance_m = kInf,
+                           .formation_error_m = error,
+                           .goal_distance_m = series ? sim::goal_distance_m(spec, robots) : 0.0};
+    for (std::size_t i = 0; i < robots.size(); ++i) {
+      instant.min_robot_obstacle_distance_m =
+          std::min(instant.min_robot_obstacle_distance_m, clearance_m[i]);
+      instant.min_static_obstacle_distance_m =
+          std::min(instant.min_static_obstacle_distance_m, static_clearance_m[i]);
+    }
+    m.min_robot_obstacle_distance_m =
+        std::min(m.min_robot_obstacle_distance_m, instant.min_robot_obstacle_distance_m);
+    m.min_static_obstacle_distance_m =
+        std::min(m.min_static_obstacle_distance_m, instant.min_static_obstacle_distance_m);
     // Every pair closer than a bound is read off a grid: the bound is at least the contact
     // distance (with the blocked-touch tolerance) and at least the distance of the pair that was
     // closest at the last instant, so it holds this instant's closest pair and every contact.
@@ -147,7 +179,15 @@ RunMetrics compute_metrics(const sim::SimulationSpec& spec, const sim::RunRecord
         }
       }
       m.min_robot_robot_distance_m = std::min(m.min_robot_robot_distance_m, closest_d);
+      instant.min_robot_robot_distance_m = closest_d;
       closest_d = kInf;
+    }
+    if (series) {
+      instant.contacts = m.static_obstacle_contacts + m.moving_obstacle_contacts +
+                         m.robot_contacts - contacts_before;
+      series->instants.push_back(instant);
+      series->obstacle_clearance_m.insert(series->obstacle_clearance_m.end(), clearance_m.begin(),
+                                          clearance_m.end());
     }
     if (k + 1 == record.samples.size()) continue;  // the final instant has no controller step
     for (const sim::RobotSample& r : robots) {

@@ -281,27 +281,37 @@ void block_contacts(const SimulationSpec& spec, std::span<const geometry::Polygo
   }
 }
 
-// The goal test of goal mode `mode` on the controlled points point(0) … point(n − 1) of the
-// robots still running (halted(i) false): a robot a fault has halted cannot reach its slot, and
-// the others' goal does not wait for it. False when every robot has halted.
+// What the goal test of goal mode `mode` compares with goal_tolerance_m, on the controlled points
+// point(0) … point(n − 1) of the robots still running (halted(i) false): centre, the distance of
+// their mean from the mean of their slot goals; every_slot, the largest distance of one from its
+// slot goal. A robot a fault has halted cannot reach its slot, and the others' goal does not wait
+// for it. +∞ when every robot has halted.
 template <class Point, class Halted>
-bool reaches_goal(const SimulationSpec& spec, GoalMode mode, const Point& point,
-                  const Halted& halted) {
+double distance_to_goal(const SimulationSpec& spec, GoalMode mode, const Point& point,
+                        const Halted& halted) {
   const int n = spec.team.size();
   int running = 0;
   Vec2 offset = Vec2::Zero();
+  double farthest_m = 0.0;
   for (int i = 0; i < n; ++i) {
     if (halted(i)) continue;
     const Vec2 from_slot = point(i) - spec.team.slot_goal(i);
-    if (mode == GoalMode::EverySlot && from_slot.norm() > spec.goal_tolerance_m) return false;
+    farthest_m = std::max(farthest_m, from_slot.norm());
     offset += from_slot;
     ++running;
   }
-  if (running == 0) return false;
-  if (mode == GoalMode::EverySlot) return true;
+  if (running == 0) return std::numeric_limits<double>::infinity();
+  if (mode == GoalMode::EverySlot) return farthest_m;
   // The formation's centre at its goal is the mean of the slot goals: goal_m itself where the
   // offsets are centred, and where the robots' mean goes in formation where they are not.
-  return (offset / static_cast<double>(running)).norm() <= spec.goal_tolerance_m;
+  return (offset / static_cast<double>(running)).norm();
+}
+
+// The goal test of goal mode `mode` (distance_to_goal within goal_tolerance_m).
+template <class Point, class Halted>
+bool reaches_goal(const SimulationSpec& spec, GoalMode mode, const Point& point,
+                  const Halted& halted) {
+  return distance_to_goal(spec, mode, point, halted) <= spec.goal_tolerance_m;
 }
 
 // The no-progress measure: over running robots, the path length from each robot to its slot
@@ -393,6 +403,12 @@ bool goal_reached(const SimulationSpec& spec, const std::vector<RobotSample>& ro
 bool settled_at_goal(const SimulationSpec& spec, const std::vector<RobotSample>& robots) {
   return reaches_goal(
       spec, GoalMode::EverySlot, [&](int i) { return robots[static_cast<std::size_t>(i)].point_m; },
+      [&](int i) { return robots[static_cast<std::size_t>(i)].halted; });
+}
+
+double goal_distance_m(const SimulationSpec& spec, const std::vector<RobotSample>& robots) {
+  return distance_to_goal(
+      spec, spec.goal_mode, [&](int i) { return robots[static_cast<std::size_t>(i)].point_m; },
       [&](int i) { return robots[static_cast<std::size_t>(i)].halted; });
 }
 
@@ -525,6 +541,7 @@ Simulation::State::State(const SimulationSpec& spec_in, const ControllerFactory&
   const auto expected_samples = static_cast<std::size_t>(spec.steps) + 1;
   record.time_s.reserve(expected_samples);
   record.samples.reserve(expected_samples);
+  record.edge_tolerances.reserve(expected_samples * spec.team.formation_edges.size());
   best_progress_m = progress_measure(points, halted);
 }
 
@@ -717,6 +734,14 @@ void Simulation::State::record_step(double t) {
   record.time_s.push_back(t);
   record.samples.push_back(std::move(samples));
   samples.clear();
+  const auto tolerance = [&](int robot, int toward) {
+    const auto r = static_cast<std::size_t>(robot);
+    return halted[r] != 0 ? std::numeric_limits<double>::quiet_NaN()
+                          : controllers[r]->formation_tolerance_m(toward);
+  };
+  for (const auto& [i, j] : spec.team.formation_edges) {
+    record.edge_tolerances.push_back({tolerance(i, j), tolerance(j, i)});
+  }
 }
 
 void Simulation::State::judge(int k) {
@@ -762,6 +787,7 @@ void Simulation::State::judge(int k) {
   }
   record.time_s.push_back(t_next);
   record.samples.push_back(std::move(final_state));
+  record.edge_tolerances.resize(record.edge_tolerances.size() + spec.team.formation_edges.size());
   for (const SenseScratch& work : scratch) {
     record.max_outline_error_m = std::max(record.max_outline_error_m, work.max_outline_error_m);
     record.max_velocity_error_mps =
@@ -815,8 +841,9 @@ RunRecord Simulation::take_record() {
 }
 
 RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& make,
-                         const ProgressCallback& progress) {
+                         const ProgressCallback& progress, const StepObserver& observer) {
   Simulation simulation(spec, make);
+  if (observer) simulation.set_observer(observer);
   for (bool more = true; more;) {
     more = simulation.step();
     if (progress) progress(simulation.steps_done(), spec.steps);

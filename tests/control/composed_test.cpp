@@ -278,7 +278,7 @@ TEST(Composed, NeighboursAgreeOnTheLargerTolerance) {
   // Robot 1 reports ε = 0.15 on edge (1, 0), constant.
   s.inbox = {message_from_1(0.0, {0.0, 1.0, 0.0, 0.15, 0.0})};
   ASSERT_EQ(s.run(c, 0.0), StepStatus::Ok);
-  EXPECT_NEAR(c.tolerance_m(1), 0.15, 1e-12);
+  EXPECT_NEAR(c.formation_tolerance_m(1), 0.15, 1e-12);
   // Its own message carries the agreed value for the edge.
   ASSERT_EQ(s.out.outbox.payload.size(), 5U);
   EXPECT_EQ(s.out.outbox.payload[2], 1.0);
@@ -287,11 +287,11 @@ TEST(Composed, NeighboursAgreeOnTheLargerTolerance) {
   // read at 1.2 s as 0.11; the robot's own value (still 0.15, Hold) stays, being larger.
   s.inbox = {message_from_1(1.0, {0.0, 1.0, 0.0, 0.12, -0.05})};
   ASSERT_EQ(s.run(c, 1.2), StepStatus::Ok);
-  EXPECT_NEAR(c.tolerance_m(1), 0.15, 1e-12);
+  EXPECT_NEAR(c.formation_tolerance_m(1), 0.15, 1e-12);
   // A malformed payload is ignored (the position still counts).
   s.inbox = {message_from_1(1.3, {0.0, 3.0, 0.0})};
   EXPECT_EQ(s.run(c, 1.3), StepStatus::Ok);
-  EXPECT_THROW((void)c.tolerance_m(7), Error);
+  EXPECT_TRUE(std::isnan(c.formation_tolerance_m(7)));  // not a neighbour
 }
 
 TEST(Composed, SlackThenRecoveryThenNominal) {
@@ -317,7 +317,7 @@ TEST(Composed, SlackThenRecoveryThenNominal) {
     advance(true);
     EXPECT_EQ(c.mode(), ComposedMode::Slack) << t;
   }
-  const double raised = c.tolerance_m(1);
+  const double raised = c.formation_tolerance_m(1);
   EXPECT_GT(raised, 0.12);
   EXPECT_LE(raised, ComposedParams{}.tolerance_max_m);
   // The obstacle is gone: after hold_time_s = 1 s passed_flag holds and RecoveryMode lowers ε
@@ -329,12 +329,12 @@ TEST(Composed, SlackThenRecoveryThenNominal) {
     if (c.mode() == ComposedMode::Recovery) {
       saw_recovery = true;
       EXPECT_TRUE(c.decision().recovery_gain);
-      EXPECT_LE(c.tolerance_m(1), previous + 1e-12);
+      EXPECT_LE(c.formation_tolerance_m(1), previous + 1e-12);
     }
-    previous = c.tolerance_m(1);
+    previous = c.formation_tolerance_m(1);
   }
   EXPECT_TRUE(saw_recovery);
-  EXPECT_NEAR(c.tolerance_m(1), ComposedParams{}.tolerance_nominal_m, 1e-9);
+  EXPECT_NEAR(c.formation_tolerance_m(1), ComposedParams{}.tolerance_nominal_m, 1e-9);
   EXPECT_EQ(c.mode(), ComposedMode::Nominal);  // the flag clears once ε is back at nominal
 }
 

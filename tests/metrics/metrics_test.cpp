@@ -80,6 +80,30 @@ TEST(Metrics, HandComputedRun) {
   EXPECT_DOUBLE_EQ(m.mode_time_fraction[1].second, 0.25);
 }
 
+// The same run instant by instant, worked out by hand: slot goals at x = 0.8 and 1.2, the block's
+// face at x = 2, radius 0.05.
+TEST(Metrics, HandComputedSeries) {
+  RunTimeseries series;
+  (void)compute_metrics(two_robot_spec(), hand_record(), "test", &series);
+  ASSERT_EQ(series.instants.size(), 3U);
+  const double goal[] = {0.8, 0.25, 0.01};  // the centre's distance from (1, 0)
+  const double error[] = {0.0, 0.1, 0.02};
+  const double pair[] = {0.3, 0.4, 0.32};  // ‖p_0 − p_1‖ − 2r
+  const double clearance[][2] = {{1.95, 1.55}, {1.45, 0.95}, {1.17, 0.75}};
+  for (std::size_t k = 0; k < 3; ++k) {
+    const InstantFigures& f = series.instants[k];
+    EXPECT_NEAR(f.goal_distance_m, goal[k], 1e-12) << k;
+    EXPECT_NEAR(f.formation_error_m, error[k], 1e-12) << k;
+    EXPECT_NEAR(f.min_robot_robot_distance_m, pair[k], 1e-12) << k;
+    EXPECT_NEAR(f.min_robot_obstacle_distance_m, clearance[k][1], 1e-12) << k;
+    EXPECT_EQ(f.min_static_obstacle_distance_m, f.min_robot_obstacle_distance_m) << k;
+    EXPECT_EQ(f.contacts, 0) << k;
+    for (std::size_t i = 0; i < 2; ++i) {
+      EXPECT_NEAR(series.obstacle_clearance_m[2 * k + i], clearance[k][i], 1e-12) << k << i;
+    }
+  }
+}
+
 // The goal is reached when the centre is (0.2 s, robot 0 still 0.1 m short of its slot), the
 // team settles when every robot is within the tolerance of its slot (0.3 s).
 TEST(Metrics, TheTeamSettlesWhenEveryRobotIsAtItsSlot) {
@@ -135,7 +159,9 @@ TEST(Metrics, RobotPairFiguresEqualALoopOverEveryPair) {
     for (auto& robot : robots) {
       robot.pose.position_m = Vec2(-5.0 - spread_m * unit(rng), spread_m * unit(rng));
     }
+    std::vector<double> instant_min;  // this instant's closest pair
     for (int k = 0; k < 6; ++k) {
+      expected_min = std::numeric_limits<double>::infinity();
       for (auto& robot : robots) {
         robot.pose.position_m += Vec2(0.3 * unit(rng) - 0.15, 0.3 * unit(rng) - 0.15);
         robot.point_m = robot.pose.position_m;
@@ -157,10 +183,17 @@ TEST(Metrics, RobotPairFiguresEqualALoopOverEveryPair) {
       }
       r.time_s.push_back(0.1 * k);
       r.samples.push_back(robots);
+      instant_min.push_back(expected_min);
     }
-    const RunMetrics m = compute_metrics(spec, r, "test");
+    RunTimeseries series;
+    const RunMetrics m = compute_metrics(spec, r, "test", &series);
+    for (std::size_t k = 0; k < instant_min.size(); ++k) {
+      EXPECT_EQ(series.instants[k].min_robot_robot_distance_m, instant_min[k]) << trial;
+    }
     EXPECT_EQ(m.robot_contacts, expected_contacts) << "trial " << trial;
-    EXPECT_EQ(m.min_robot_robot_distance_m, expected_min) << "trial " << trial;
+    EXPECT_EQ(m.min_robot_robot_distance_m,
+              *std::min_element(instant_min.begin(), instant_min.end()))
+        << "trial " << trial;
   }
 }
 
@@ -185,6 +218,9 @@ TEST(Metrics, ObstacleFiguresEqualALoopOverEveryRobotAndShape) {
     long expected_static = 0;
     long expected_moving = 0;
     long expected_halted = 0;
+    std::vector<double> expected_clearance;  // [k · n + i]
+    std::vector<double> expected_instant_min;
+    std::vector<int> expected_instant_contacts;
     for (int k = 0; k < 5; ++k) {
       const double t = 0.7 * k;
       std::vector<sim::RobotSample> robots(static_cast<std::size_t>(n));
@@ -197,9 +233,13 @@ TEST(Metrics, ObstacleFiguresEqualALoopOverEveryRobotAndShape) {
         robot.blocked_depth_m = 0.02 * unit(rng);
         robot.halted = unit(rng) < 0.1;
       }
+      std::vector<double> clearance(static_cast<std::size_t>(n),
+                                    std::numeric_limits<double>::infinity());
+      int contacts = 0;
       for (const sim::MovingObstacle& o : spec.obstacles) {
         const geometry::Polygon shape = o.shape_at(t);
-        for (const sim::RobotSample& robot : robots) {
+        for (std::size_t i = 0; i < robots.size(); ++i) {
+          const sim::RobotSample& robot = robots[i];
           double d = geometry::signed_distance(shape, robot.pose.position_m).distance_m - 0.05;
           const bool blocked = o.is_static() ? robot.blocked_by_static : robot.pushed_by_mover;
           if (blocked && d < 1e-6) d = std::min(d, -robot.blocked_depth_m);
@@ -208,6 +248,8 @@ TEST(Metrics, ObstacleFiguresEqualALoopOverEveryRobotAndShape) {
             continue;
           }
           expected_min = std::min(expected_min, d);
+          clearance[i] = std::min(clearance[i], d);
+          contacts += d < 0.0 ? 1 : 0;
           if (o.is_static()) {
             expected_static_min = std::min(expected_static_min, d);
             expected_static += d < 0.0 ? 1 : 0;
@@ -216,10 +258,27 @@ TEST(Metrics, ObstacleFiguresEqualALoopOverEveryRobotAndShape) {
           }
         }
       }
+      for (std::size_t i = 0; i < robots.size(); ++i) {  // and the robot pairs' (none blocked)
+        for (std::size_t j = i + 1; j < robots.size(); ++j) {
+          contacts += (robots[i].pose.position_m - robots[j].pose.position_m).norm() < 0.1 ? 1 : 0;
+        }
+      }
+      expected_clearance.insert(expected_clearance.end(), clearance.begin(), clearance.end());
+      expected_instant_min.push_back(*std::min_element(clearance.begin(), clearance.end()));
+      expected_instant_contacts.push_back(contacts);
       r.time_s.push_back(t);
       r.samples.push_back(robots);
     }
-    const RunMetrics m = compute_metrics(spec, r, "test");
+    RunTimeseries series;
+    const RunMetrics m = compute_metrics(spec, r, "test", &series);
+    // The figures are the same with and without the series.
+    EXPECT_EQ(to_json(m), to_json(compute_metrics(spec, r, "test"))) << trial;
+    EXPECT_EQ(series.obstacle_clearance_m, expected_clearance) << trial;
+    ASSERT_EQ(series.instants.size(), expected_instant_min.size());
+    for (std::size_t k = 0; k < expected_instant_min.size(); ++k) {
+      EXPECT_EQ(series.instants[k].min_robot_obstacle_distance_m, expected_instant_min[k]);
+      EXPECT_EQ(series.instants[k].contacts, expected_instant_contacts[k]) << trial << " " << k;
+    }
     EXPECT_EQ(m.min_robot_obstacle_distance_m, expected_min) << trial;
     EXPECT_EQ(m.min_static_obstacle_distance_m, expected_static_min) << trial;
     EXPECT_EQ(m.static_obstacle_contacts, expected_static) << trial;

@@ -1,12 +1,16 @@
 #include "safeform/sim/simulation.hpp"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <utility>
 #include <vector>
 
+#include "safeform/control/composed.hpp"
 #include "safeform/control/registry.hpp"
 #include "safeform/core/error.hpp"
 #include "safeform/geometry/signed_distance.hpp"
@@ -70,6 +74,72 @@ TEST(Simulation, SameSeedSameTrajectory) {
   }
   EXPECT_EQ(a.messages_lost, b.messages_lost);
   EXPECT_GT(a.messages_lost, 0);
+}
+
+// Each formation edge's tolerances at each instant are what the two ends' controllers hold: the
+// traced robot's trace names its own; a controller without tolerances records NaN, as does the
+// final instant.
+TEST(Simulation, RecordsEachEdgesTolerancesAsItsControllersHoldThem) {
+  SimulationSpec spec = square_team();
+  spec.steps = 120;
+  spec.perception = Perception::Lidar;
+  spec.trace_robot = 2;
+  const RunRecord composed = run_simulation(spec, by_name("composed"));
+  const std::size_t edges = spec.team.formation_edges.size();
+  ASSERT_EQ(composed.edge_tolerances.size(), composed.samples.size() * edges);
+  int checked = 0;
+  bool raised = false;
+  for (std::size_t k = 0; k + 1 < composed.samples.size(); ++k) {
+    for (std::size_t e = 0; e < edges; ++e) {
+      const auto [i, j] = spec.team.formation_edges[e];
+      const EdgeTolerance& tolerance = composed.edge_tolerances[k * edges + e];
+      raised = raised || tolerance.by_first_m > control::ComposedParams{}.tolerance_nominal_m;
+      if (i != 2 && j != 2) continue;
+      const int other = i == 2 ? j : i;
+      const double mine = i == 2 ? tolerance.by_first_m : tolerance.by_second_m;
+      const auto& values = composed.trace[k].values;
+      const auto traced = std::find_if(values.begin(), values.end(), [&](const auto& v) {
+        return v.first == fmt::format("tolerance_{}_m", other);
+      });
+      ASSERT_NE(traced, values.end());
+      EXPECT_EQ(mine, traced->second) << k;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 100);
+  EXPECT_TRUE(raised);  // the tube widened somewhere: not a constant
+  for (std::size_t e = 0; e < edges; ++e) {
+    EXPECT_TRUE(
+        std::isnan(composed.edge_tolerances[composed.edge_tolerances.size() - 1 - e].by_first_m));
+  }
+  spec.trace_robot = -1;
+  const RunRecord filter = run_simulation(spec, by_name("distributed_cbf"));
+  for (const EdgeTolerance& t : filter.edge_tolerances) {
+    ASSERT_TRUE(std::isnan(t.by_first_m) && std::isnan(t.by_second_m));
+  }
+}
+
+// goal_distance_m is what the goal test compares with the tolerance: the centre's distance, or
+// with every_slot the farthest robot's from its slot; halted robots do not count.
+TEST(Simulation, GoalDistanceIsWhatTheGoalTestCompares) {
+  SimulationSpec spec = square_team();
+  std::vector<RobotSample> robots(static_cast<std::size_t>(spec.team.size()));
+  for (int i = 0; i < spec.team.size(); ++i) {
+    robots[static_cast<std::size_t>(i)].point_m = spec.team.slot_goal(i) + Vec2(0.3, 0.0);
+  }
+  robots[1].point_m += Vec2(0.0, 0.4);  // from its slot: (0.3, 0.4), 0.5 m
+  const double n = spec.team.size();
+  EXPECT_NEAR(goal_distance_m(spec, robots), Vec2(0.3, 0.4 / n).norm(), 1e-12);
+  spec.goal_mode = GoalMode::EverySlot;
+  EXPECT_NEAR(goal_distance_m(spec, robots), 0.5, 1e-12);
+  spec.goal_tolerance_m = 0.5 + 1e-9;
+  EXPECT_TRUE(goal_reached(spec, robots));
+  spec.goal_tolerance_m = 0.5 - 1e-9;
+  EXPECT_FALSE(goal_reached(spec, robots));
+  robots[1].halted = true;
+  EXPECT_NEAR(goal_distance_m(spec, robots), 0.3, 1e-12);
+  for (RobotSample& r : robots) r.halted = true;
+  EXPECT_EQ(goal_distance_m(spec, robots), std::numeric_limits<double>::infinity());
 }
 
 // The robots of a step on 3 threads give the run of 1 thread, bit for bit: each robot senses and

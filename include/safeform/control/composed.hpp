@@ -205,6 +205,7 @@ class ComposedController final : public Controller {
   void reset() override;
   [[nodiscard]] std::string_view name() const override { return "composed"; }
   void trace(StepTrace& out) const override;
+  [[nodiscard]] double formation_tolerance_m(int neighbor) const override;
 
   /// The mode chosen in the last step.
   [[nodiscard]] ComposedMode mode() const { return context_.decision.mode; }
@@ -230,9 +231,6 @@ class ComposedController final : public Controller {
   [[nodiscard]] std::array<double, 3> level_values() const {
     return {levels_[0].h, levels_[1].h, levels_[2].h};
   }
-  /// Current tolerance ε of the edge to graph neighbour `neighbor` [m].
-  /// @throws safeform::Error if `neighbor` is not a graph neighbour.
-  [[nodiscard]] double tolerance_m(int neighbor) const;
   /// The behavior tree (for inspection).
   [[nodiscard]] const behavior::Tree& tree() const { return tree_; }
   /// The robot's guidance map (empty until it has seen a static obstacle or has a prior map).

@@ -2,6 +2,7 @@
 /// @file
 /// The interface every controller implements (the registry is in registry.hpp).
 
+#include <limits>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -51,6 +52,13 @@ class Controller {
   [[nodiscard]] virtual bool reads_scan_points() const { return false; }
   /// Whether step() accepts AgentInput::nominal_mps (a caller's nominal velocity to filter).
   [[nodiscard]] virtual bool takes_nominal() const { return false; }
+  /// The formation tolerance ε of the link to robot `neighbor` as the last step left it: the band
+  /// [d − ε, d + ε] this robot keeps their distance in [m]. NaN where it keeps no such band (a
+  /// controller without formation tolerances, or a robot that is not its formation neighbour).
+  [[nodiscard]] virtual double formation_tolerance_m(int neighbor) const {
+    (void)neighbor;
+    return std::numeric_limits<double>::quiet_NaN();
+  }
 };
 
 }  // namespace safeform::control

@@ -79,6 +79,9 @@ class RigidElastic final : public Controller {
   [[nodiscard]] std::string_view name() const override { return "rigid_elastic"; }
   /// True: its obstacle rows are built from the scan's points (baselines.md).
   [[nodiscard]] bool reads_scan_points() const override { return true; }
+  /// The link's whole tolerance E_ij = ε_ij + ε_ji: its own half and the half its partner last
+  /// sent.
+  [[nodiscard]] double formation_tolerance_m(int neighbor) const override;
 
   /// The QP rows of the last step (A, b of A x ≥ b), for inspection and tests.
   [[nodiscard]] const qp::RowMatrix& rows() const { return rows_; }

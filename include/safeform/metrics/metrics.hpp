@@ -77,10 +77,32 @@ struct RunMetrics {
 [[nodiscard]] double formation_error(const control::TeamSpec& team,
                                      const std::vector<sim::RobotSample>& robots);
 
-/// All figures of a run. Robot positions are body positions (pose.position_m); obstacles are at
-/// their true pose at each instant.
+/// The team's figures at one recorded instant (timeseries.csv, docs/metrics.md): the run's minima
+/// are the minima of these over its instants.
+struct InstantFigures {
+  double min_robot_obstacle_distance_m = 0.0;   ///< as RunMetrics's, at this instant; +∞: none
+  double min_static_obstacle_distance_m = 0.0;  ///< as RunMetrics's, at this instant; +∞: none
+  double min_robot_robot_distance_m = 0.0;      ///< as RunMetrics's, at this instant; +∞: none
+  double formation_error_m = 0.0;               ///< formation_error at this instant [m]
+  double goal_distance_m = 0.0;                 ///< sim::goal_distance_m at this instant [m]
+  int contacts = 0;  ///< (pair) contacts at this instant, counted as RunMetrics::collisions
+};
+
+/// A run's figures instant by instant.
+struct RunTimeseries {
+  std::vector<InstantFigures> instants;  ///< one per recorded instant
+  /// Robot i's clearance at instant k, at [k · robots + i]: sd(p_i, P) − r to the nearest
+  /// obstacle, measured as min_robot_obstacle_distance_m (a halted robot's to the static ones
+  /// only); +∞ with none [m].
+  std::vector<double> obstacle_clearance_m;
+};
+
+/// All figures of a run, and its figures instant by instant into `series` when given. Robot
+/// positions are body positions (pose.position_m); obstacles are at their true pose at each
+/// instant.
 [[nodiscard]] RunMetrics compute_metrics(const sim::SimulationSpec& spec,
-                                         const sim::RunRecord& record, std::string_view controller);
+                                         const sim::RunRecord& record, std::string_view controller,
+                                         RunTimeseries* series = nullptr);
 
 /// metrics.json text (2-space indent); time_to_goal_s is null when the goal was not reached, and
 /// time_to_settle_s when the team did not settle there.

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <span>
@@ -139,11 +140,22 @@ struct RobotSample {
   [[nodiscard]] std::string_view mode_label() const { return mode.empty() ? "final" : mode; }
 };
 
+/// One formation edge (i, j) at one recorded instant: the tolerance ε each end's controller keeps
+/// the pair's distance within (Controller::formation_tolerance_m) [m]; NaN where it keeps none,
+/// where that robot is halted, and at the final instant.
+struct EdgeTolerance {
+  double by_first_m = std::numeric_limits<double>::quiet_NaN();   ///< robot i's, toward j
+  double by_second_m = std::numeric_limits<double>::quiet_NaN();  ///< robot j's, toward i
+};
+
 /// The recorded run: samples[k][i] is robot i at time_s[k]. The last instant is the final state,
 /// with no command.
 struct RunRecord {
   std::vector<double> time_s;
   std::vector<std::vector<RobotSample>> samples;
+  /// The formation edges' tolerances: instant k, edge e of team.formation_edges at
+  /// [k · edges + e].
+  std::vector<EdgeTolerance> edge_tolerances;
   StopReason stop = StopReason::StepLimit;
   long messages_delivered = 0;  ///< by the network
   long messages_lost = 0;       ///< dropped or out of range
@@ -239,8 +251,10 @@ class Simulation {
 /// the teammates it heard, at the positions their messages and beacons give, are ignored). Either
 /// way it senses the true controlled points of the other robots within sensing range.
 /// @throws safeform::Error if the spec is invalid.
+/// `observer`, when set, sees every robot's step (Simulation::set_observer).
 [[nodiscard]] RunRecord run_simulation(const SimulationSpec& spec, const ControllerFactory& make,
-                                       const ProgressCallback& progress = {});
+                                       const ProgressCallback& progress = {},
+                                       const StepObserver& observer = {});
 
 /// True when the controlled points at one instant of the robots still running (not halted by a
 /// fault) reach the goal as spec.goal_mode says; false when every robot has halted.
@@ -251,5 +265,12 @@ class Simulation {
 /// its formation re-formed. False when every robot has halted.
 [[nodiscard]] bool settled_at_goal(const SimulationSpec& spec,
                                    const std::vector<RobotSample>& robots);
+
+/// What goal_reached compares with spec.goal_tolerance_m at one instant [m]: with goal mode centre,
+/// the distance of the running robots' mean controlled point from the mean of their slot goals;
+/// with every_slot, the largest distance of a running robot from its slot goal. +∞ when every
+/// robot has halted.
+[[nodiscard]] double goal_distance_m(const SimulationSpec& spec,
+                                     const std::vector<RobotSample>& robots);
 
 }  // namespace safeform::sim
