@@ -17,27 +17,38 @@ namespace {
 constexpr std::size_t kStepsPerBlock = 50;
 
 // A number for a CSV cell: the shortest text that reads back to it; empty for NaN and ±∞.
-void cell(std::string& out, double v) {
+void cell(fmt::memory_buffer& out, double v) {
   if (std::isfinite(v)) fmt::format_to(std::back_inserter(out), "{}", v);
 }
 
+// A distance for a CSV cell of a file with a row per robot or edge: to the micrometre, as
+// trajectory.csv's positions; empty for NaN and ±∞.
+void micrometres(fmt::memory_buffer& out, double v_m) {
+  if (std::isfinite(v_m)) fmt::format_to(std::back_inserter(out), "{:.6f}", v_m);
+}
+
+// Appends `text` to `out`.
+void append(fmt::memory_buffer& out, std::string_view text) {
+  out.append(text.data(), text.data() + text.size());
+}
+
 // Joins blocks of text into one, after `header`.
-std::string joined(const std::string& header, const std::vector<std::string>& blocks) {
+std::string joined(const std::string& header, const std::vector<fmt::memory_buffer>& blocks) {
   std::size_t size = header.size();
-  for (const std::string& block : blocks) size += block.size();
+  for (const fmt::memory_buffer& block : blocks) size += block.size();
   std::string text;
   text.reserve(size);
   text += header;
-  for (const std::string& block : blocks) text += block;
+  for (const fmt::memory_buffer& block : blocks) text.append(block.data(), block.size());
   return text;
 }
 
 // One CSV written as blocks of kStepsPerBlock instants, each formatted by one job.
 struct BlockedCsv {
   std::string header;
-  std::vector<std::string> blocks;
+  std::vector<fmt::memory_buffer> blocks;
   // Formats instant k into `out`.
-  std::function<void(std::size_t k, std::string& out)> rows;
+  std::function<void(std::size_t k, fmt::memory_buffer& out)> rows;
 };
 
 // Formats every block of every file in `csvs` as jobs of one parallel_for, together with `extra`
@@ -45,7 +56,10 @@ struct BlockedCsv {
 void format_blocks(std::vector<BlockedCsv*> csvs, std::size_t instants, int threads,
                    const std::vector<std::function<void()>>& extra) {
   const std::size_t per_file = (instants + kStepsPerBlock - 1) / kStepsPerBlock;
-  for (BlockedCsv* csv : csvs) csv->blocks.assign(per_file, {});
+  for (BlockedCsv* csv : csvs) {
+    csv->blocks.clear();
+    csv->blocks.resize(per_file);
+  }
   parallel_for(extra.size() + per_file * csvs.size(), threads, [&](std::size_t job) {
     if (job < extra.size()) {
       extra[job]();
@@ -166,38 +180,41 @@ RunFolderFiles run_folder_files(const scenario::Scenario& s, const sim::RunRecor
   metrics::RunTimeseries series;
   std::string svg;
 
-  BlockedCsv trajectory{
-      "t_s,robot,x_m,y_m,theta_rad,ux_mps,uy_mps,mode\n", {}, [&](std::size_t k, std::string& csv) {
-        for (std::size_t i = 0; i < record.samples[k].size(); ++i) {
-          const sim::RobotSample& r = record.samples[k][i];
-          fmt::format_to(std::back_inserter(csv),
-                         "{:.3f},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{}\n", record.time_s[k], i,
-                         r.pose.position_m.x(), r.pose.position_m.y(), r.pose.heading_rad,
-                         r.command_mps.x(), r.command_mps.y(), r.mode_label());
-        }
-      }};
+  BlockedCsv trajectory{"t_s,robot,x_m,y_m,theta_rad,ux_mps,uy_mps,mode\n",
+                        {},
+                        [&](std::size_t k, fmt::memory_buffer& csv) {
+                          for (std::size_t i = 0; i < record.samples[k].size(); ++i) {
+                            const sim::RobotSample& r = record.samples[k][i];
+                            fmt::format_to(std::back_inserter(csv),
+                                           "{:.3f},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{}\n",
+                                           record.time_s[k], i, r.pose.position_m.x(),
+                                           r.pose.position_m.y(), r.pose.heading_rad,
+                                           r.command_mps.x(), r.command_mps.y(), r.mode_label());
+                          }
+                        }};
   BlockedCsv formation{
       "t_s,i,j,distance_m,desired_m,tolerance_i_m,tolerance_j_m\n",
       {},
-      [&](std::size_t k, std::string& csv) {
+      [&](std::size_t k, fmt::memory_buffer& csv) {
         const std::vector<sim::RobotSample>& robots = record.samples[k];
         for (std::size_t e = 0; e < edges; ++e) {
           const auto [a, b] = spec.team.formation_edges[e];
           const auto i = static_cast<std::size_t>(a);
           const auto j = static_cast<std::size_t>(b);
           fmt::format_to(std::back_inserter(csv), "{:.3f},{},{},", record.time_s[k], a, b);
-          cell(csv, (robots[i].pose.position_m - robots[j].pose.position_m).norm());
-          csv += ',';
-          cell(csv, (spec.team.formation_offsets_m[i] - spec.team.formation_offsets_m[j]).norm());
-          csv += ',';
+          micrometres(csv, (robots[i].pose.position_m - robots[j].pose.position_m).norm());
+          csv.push_back(',');
+          micrometres(csv,
+                      (spec.team.formation_offsets_m[i] - spec.team.formation_offsets_m[j]).norm());
+          csv.push_back(',');
           const sim::EdgeTolerance& tolerance = record.edge_tolerances[k * edges + e];
-          cell(csv, tolerance.by_first_m);
-          csv += ',';
-          cell(csv, tolerance.by_second_m);
-          csv += '\n';
+          micrometres(csv, tolerance.by_first_m);
+          csv.push_back(',');
+          micrometres(csv, tolerance.by_second_m);
+          csv.push_back('\n');
         }
       }};
-  BlockedCsv obstacles{"t_s,obstacle,dx_m,dy_m\n", {}, [&](std::size_t k, std::string& csv) {
+  BlockedCsv obstacles{"t_s,obstacle,dx_m,dy_m\n", {}, [&](std::size_t k, fmt::memory_buffer& csv) {
                          for (std::size_t o = 0; o < spec.obstacles.size(); ++o) {
                            if (spec.obstacles[o].is_static()) continue;
                            const Vec2 offset = spec.obstacles[o].offset_m(record.time_s[k]);
@@ -217,18 +234,18 @@ RunFolderFiles run_folder_files(const scenario::Scenario& s, const sim::RunRecor
       "min_robot_robot_distance_m,formation_error_m,goal_distance_m,contacts,fallbacks,"
       "max_safety_slack_m,avg_solve_time_ms,max_solve_time_ms,avg_perception_time_ms\n",
       {},
-      [&](std::size_t k, std::string& csv) {
+      [&](std::size_t k, fmt::memory_buffer& csv) {
         const metrics::InstantFigures& f = series.instants[k];
         fmt::format_to(std::back_inserter(csv), "{:.3f},", record.time_s[k]);
         for (const double v :
              {f.min_robot_obstacle_distance_m, f.min_static_obstacle_distance_m,
               f.min_robot_robot_distance_m, f.formation_error_m, f.goal_distance_m}) {
           cell(csv, v);
-          csv += ',';
+          csv.push_back(',');
         }
         fmt::format_to(std::back_inserter(csv), "{},", f.contacts);
         if (k + 1 == instants) {  // the final state has no controller step
-          csv += ",,,,\n";
+          append(csv, ",,,,\n");
           return;
         }
         int fallbacks = 0;
@@ -254,18 +271,18 @@ RunFolderFiles run_folder_files(const scenario::Scenario& s, const sim::RunRecor
       "t_s,robot,obstacle_clearance_m,slot_distance_m,status,safety_slack_m,solve_time_ms,"
       "perception_time_ms\n",
       {},
-      [&](std::size_t k, std::string& csv) {
+      [&](std::size_t k, fmt::memory_buffer& csv) {
         for (std::size_t i = 0; i < robot_count; ++i) {
           const sim::RobotSample& r = record.samples[k][i];
           fmt::format_to(std::back_inserter(csv), "{:.3f},{},", record.time_s[k], i);
-          cell(csv, series.obstacle_clearance_m[k * robot_count + i]);
-          csv += ',';
-          cell(csv, (r.point_m - spec.team.slot_goal(static_cast<int>(i))).norm());
+          micrometres(csv, series.obstacle_clearance_m[k * robot_count + i]);
+          csv.push_back(',');
+          micrometres(csv, (r.point_m - spec.team.slot_goal(static_cast<int>(i))).norm());
           if (k + 1 == instants || r.halted) {
-            csv += r.halted ? ",halted,,,\n" : ",,,,\n";
+            append(csv, r.halted ? ",halted,,,\n" : ",,,,\n");
             continue;
           }
-          fmt::format_to(std::back_inserter(csv), ",{},{},{:.6f},{:.6f}\n",
+          fmt::format_to(std::back_inserter(csv), ",{},{:.6f},{:.6f},{:.6f}\n",
                          control::to_string(r.status), r.safety_slack_m, 1e3 * r.solve_time_s,
                          1e3 * r.perception_time_s);
         }

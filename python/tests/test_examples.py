@@ -35,3 +35,15 @@ def test_custom_loop_reaches_the_goal_clear_of_the_block(tmp_path: Path):
     assert closest > 0.05  # the robot's radius: it never touched the block
     steps = int(out.split("after ")[1].split(" steps")[0])
     assert steps < 400  # it stopped at the goal, not at the step limit
+
+
+def test_robotarium_certificate_gets_every_robot_to_its_goal_apart(tmp_path: Path):
+    out = run("03_robotarium_certificate.py", cwd=tmp_path)
+    assert "8 robots at their goals" in out
+    steps = int(out.split("after ")[1].split(" steps")[0])
+    assert steps < 3000  # it stopped because every robot arrived, not at the step limit
+    closest = float(out.split("closest centres ")[1].split(" m")[0])
+    assert closest >= 0.17 - 1e-3
+    unfiltered = float(out.split("without the certificate: ")[1].split("closest centres ")[1]
+                       .split(" m")[0])
+    assert unfiltered < 0.17  # the same script collides without it: the certificate did work

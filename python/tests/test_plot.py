@@ -49,9 +49,11 @@ def test_series_minima_are_the_metrics(narrow):
     assert s["formation_error_m"][-1] == pytest.approx(m["final_formation_error_m"], abs=1e-15)
     assert s["contacts"].sum() == m["collisions"]
     assert s["fallbacks"][:-1].sum() == m["qp_fallbacks"]
-    # The team's minimum at each instant is the least of the robots' own clearances.
-    np.testing.assert_array_equal(s["min_robot_obstacle_distance_m"],
-                                  narrow.robots["obstacle_clearance_m"].min(axis=1))
+    # The team's minimum at each instant is the least of the robots' own clearances (those to the
+    # micrometre).
+    np.testing.assert_allclose(s["min_robot_obstacle_distance_m"],
+                               narrow.robots["obstacle_clearance_m"].min(axis=1), rtol=0,
+                               atol=5e-7)
     # Time to goal: the first instant within the goal tolerance of the centre.
     reached = np.flatnonzero(s["goal_distance_m"] <= narrow.world["goal_tolerance_m"])
     assert narrow.t[reached[0]] == pytest.approx(m["time_to_goal_s"], abs=1e-9)
@@ -77,11 +79,11 @@ def test_clearances_and_distances_against_an_independent_computation(narrow):
         for e, (i, j) in enumerate(narrow.world["formation_edges"]):
             offsets = np.array(narrow.world["formation_offsets_m"])
             assert narrow.edges["desired_m"][k, e] == pytest.approx(
-                np.linalg.norm(offsets[i] - offsets[j]), abs=1e-12)
+                np.linalg.norm(offsets[i] - offsets[j]), abs=5e-7)
             assert narrow.edges["distance_m"][k, e] == pytest.approx(
                 np.linalg.norm(narrow.positions[k, i] - narrow.positions[k, j]), abs=3e-6)
         error = np.abs(narrow.edges["distance_m"][k] - narrow.edges["desired_m"][k]).mean()
-        assert narrow.series["formation_error_m"][k] == pytest.approx(error, abs=1e-12)
+        assert narrow.series["formation_error_m"][k] == pytest.approx(error, abs=1e-6)
 
 
 def test_tolerances_are_the_traced_controllers(narrow):
@@ -95,7 +97,7 @@ def test_tolerances_are_the_traced_controllers(narrow):
         for k, step in enumerate(narrow.trace):
             values = dict(step["values"])
             assert narrow.edges[column][k, e] == pytest.approx(values[f"tolerance_{other}_m"],
-                                                               abs=1e-15)
+                                                               abs=5e-7)
             checked += 1
     assert checked == 2 * len(narrow.trace)
     assert np.isnan(narrow.edges["tolerance_i_m"][-1]).all()  # the final state has no step
