@@ -118,8 +118,12 @@ def test_shapes_and_controllers_are_checked():
         certificate(np.zeros((3, 4)), np.zeros((2, 4)))
     with pytest.raises(safeform.Error, match="2×N or 3×N states"):
         certificate(np.zeros((2, 4)), np.zeros((2, 3)))
-    with pytest.raises(safeform.Error, match="composed does not take a wanted velocity"):
-        safeform.robotarium.barrier_certificate(controller="composed")
+    with pytest.raises(safeform.Error, match="rigid_elastic does not take a wanted velocity"):
+        safeform.robotarium.barrier_certificate(controller="rigid_elastic")
+    with pytest.raises(safeform.Error, match="barrier_gain is distributed_cbf's"):
+        safeform.robotarium.barrier_certificate(controller="composed", barrier_gain=100.0)
+    with pytest.raises(safeform.Error, match="time_step_s must be > 0"):
+        safeform.robotarium.composed_certificate(time_step_s=0.0)
     with pytest.raises(safeform.Error, match="pair_distance_m"):
         safeform.robotarium.barrier_certificate(safety_radius=-1.0)
 
@@ -137,9 +141,67 @@ def test_controller_params_are_set_by_name_and_checked():
 
 def test_a_wanted_velocity_is_refused_by_controllers_that_do_not_take_one():
     team = safeform.Team([[0.0, 0.0]], [], [1.0, 0.0])
-    robot = safeform.Controller.create("composed", 0, team)
+    assert safeform.Controller.create("composed", 0, team).takes_nominal
+    robot = safeform.Controller.create("rigid_elastic", 0, team)
     assert not robot.takes_nominal
     out = robot.step(safeform.AgentInput(robot=0, time_s=0.0, position_m=[0.0, 0.0],
                                          nominal_mps=[0.1, 0.0]))
     assert out.status == "invalid_input"
     assert list(out.command_mps) == [0.0, 0.0]
+
+
+def spread(rng, n: int) -> np.ndarray:
+    """n points in the Robotarium's arena at least 0.3 m apart, 2×N."""
+    points: list = []
+    while len(points) < n:
+        p = rng.uniform([-1.4, -0.8], [1.4, 0.8])
+        if all(np.linalg.norm(p - q) > 0.3 for q in points):
+            points.append(p)
+    return np.array(points).T
+
+
+def test_the_composed_certificate_equals_the_cpp_controllers_to_1e12():
+    # The same controllers stepped directly, call after call (composed keeps state: tolerances,
+    # gates, its tree), on the certificate's time stamps.
+    rng = np.random.default_rng(5)
+    n, dt = 6, 0.033
+    certificate = safeform.robotarium.composed_certificate()
+    team = safeform.Team(np.zeros((n, 2)), [], [0.0, 0.0], robot_radius_m=0.5 * RADIUS,
+                         max_speed_mps=LIMIT, communication_range_m=float("inf"))
+    params = safeform.ControllerParams(composed={"robot_distance_m": RADIUS})
+    robots = [safeform.Controller.create("composed", i, team, params) for i in range(n)]
+    x, goals = spread(rng, n), spread(rng, n)
+    changed = 0
+    for k in range(300):
+        dxi = goals - x
+        safe = certificate(dxi, x)
+        for i in range(n):
+            others = np.delete(x.T, i, axis=0)
+            out = robots[i].step(safeform.AgentInput(robot=i, time_s=k * dt, position_m=x[:, i],
+                                                     sensed_robots_m=others, nominal_mps=dxi[:, i]))
+            np.testing.assert_allclose(safe[:, i], out.command_mps, rtol=0, atol=1e-12)
+        clipped = dxi * np.minimum(1.0, LIMIT / np.maximum(np.linalg.norm(dxi, axis=0), 1e-12))
+        changed += int(np.abs(safe - clipped).max() > 1e-6)
+        x = x + dt * safe
+    assert changed > 10  # it filtered on many calls, not only saturated
+
+
+@pytest.mark.parametrize("seed", [1, 3, 8])
+def test_scripts_through_the_composed_certificate_arrive_apart(seed):
+    # Random goals, the scripts' own proportional velocities: without a certificate these collide
+    # (examples/python/03_robotarium_certificate.py measures it for seed 3).
+    rng = np.random.default_rng(seed)
+    n, dt = 8, 0.033
+    x, goals = spread(rng, n), spread(rng, n)
+    certificate = safeform.robotarium.composed_certificate()
+    closest = np.inf
+    for k in range(3000):
+        dxi = certificate(goals - x, x)
+        assert np.linalg.norm(dxi, axis=0).max() <= LIMIT + 1e-9
+        x = x + dt * dxi
+        d = np.linalg.norm(x[:, :, None] - x[:, None, :], axis=0) + 10 * np.eye(n)
+        closest = min(closest, d.min())
+        if np.linalg.norm(goals - x, axis=0).max() < 0.05:
+            break
+    assert closest >= RADIUS - 1e-3
+    assert np.linalg.norm(goals - x, axis=0).max() < 0.05, f"not arrived after {k + 1} steps"

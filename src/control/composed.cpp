@@ -834,8 +834,10 @@ Vec2 ComposedController::detour_heading(const AgentInput& in) {
 StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   out.outbox.payload.clear();
   position_ = in.self.position_m;
-  // A caller's nominal velocity is not taken (takes_nominal() is false).
-  if (!position_.allFinite() || !std::isfinite(in.time_s) || in.nominal_mps) {
+  // With a caller's nominal velocity the controller filters it: see takes_nominal().
+  const bool filtering = in.nominal_mps.has_value();
+  if (!position_.allFinite() || !std::isfinite(in.time_s) ||
+      (filtering && !in.nominal_mps->allFinite())) {
     out.command_mps.setZero();
     out.mode = to_string(context_.decision.mode);
     out.qp_status = qp::QpStatus::InvalidInput;
@@ -990,10 +992,13 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   gates_[0] = gate_of(levels_[0].h);
   gates_[1] = gate_of(levels_[1].h);
 
-  // Guidance: the map, and the path where the straight line to the goal is occluded.
+  // Guidance: the map, and the path where the straight line to the goal is occluded (a filter has
+  // no goal of its own to guide to).
   const bool had_path = context_.path_available;
-  update_map(in);
-  update_guidance(in.time_s);
+  if (!filtering) {
+    update_map(in);
+    update_guidance(in.time_s);
+  }
 
   // Progress toward the slot goal (along the path where there is one), for the deadlock
   // predicate. During a detour the clock is frozen so that the detour mode persists; when it ends
@@ -1021,9 +1026,21 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
     progress_time_s_ = in.time_s;
   }
   context_.time_without_progress_s = in.time_s - progress_time_s_;
+  if (filtering) {  // the caller's velocity is the mission: never at its end, never stalled
+    context_.goal_distance_m = kInfinity;
+    context_.time_without_progress_s = 0.0;
+  }
 
   // The tree picks the mode, the levels, the tolerance schedule and adds the CLF.
   (void)tree_.tick_once();
+  if (filtering) {  // the levels and tolerances as the tree chose them, around the caller's u_nom
+    ModeDecision& d = context_.decision;
+    d.stop = false;
+    d.clf = false;
+    d.detour_allowed = false;
+    d.follow_path = false;
+    d.keep_right.active = false;
+  }
   const ModeDecision& decision = context_.decision;
   // A formation member held by teammates alone, with no obstacle a detour could meet, does not
   // detour until it has stalled for teammate_detour_after_s: its formation rows and the CLF sort
@@ -1121,8 +1138,15 @@ StepStatus ComposedController::step(const AgentInput& in, AgentOutput& out) {
   }
   levels_[2] = compose(formation_);
 
-  plan_nominal();
-  keep_right(in);
+  if (filtering) {
+    nominal_ = *in.nominal_mps;
+    if (const double speed = nominal_.norm(); speed > team_.max_speed_mps) {
+      nominal_ *= team_.max_speed_mps / speed;
+    }
+  } else {
+    plan_nominal();
+    keep_right(in);
+  }
   build_rows();
   linear_.setZero();
   linear_.head<2>() = -2.0 * Eigen::Vector2d(nominal_);

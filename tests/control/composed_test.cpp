@@ -79,6 +79,62 @@ double gate(double h, const ComposedParams& p) {
 // ComposedParams::max_robot_rows: rows for the nearest sensed robots only, in sensed order, and
 // for every robot within the guard band (d_min + 4 v_max dt: two control periods at v_max each)
 // whatever the cap; none dropped on the first step (no control period yet) or with no cap.
+// Given a caller's nominal velocity (a Robotarium script's dxi) composed filters it: alone and
+// clear it returns it (saturated at v_max), with no goal CLF row and never the stop mode, even at
+// its slot goal; a teammate's pair row bends it by a multiple of that row's gradient only; a
+// NaN nominal is invalid input.
+TEST(Composed, FiltersACallersNominalVelocity) {
+  TeamSpec alone;
+  alone.formation_offsets_m = {Vec2::Zero(), Vec2(2.0, 2.0)};
+  alone.goal_m = Vec2::Zero();  // robot 0 starts at its slot goal
+  alone.robot_radius_m = 0.05;
+  alone.max_speed_mps = 0.2;
+  alone.communication_range_m = 1.0;
+  ComposedController c(0, alone);
+  EXPECT_TRUE(c.takes_nominal());
+  AgentInput in;
+  in.robot = 0;
+  in.nominal_mps = Vec2(0.05, -0.12);
+  AgentOutput out;
+  for (int k = 0; k < 3; ++k) {
+    in.time_s = 0.1 * k;
+    ASSERT_EQ(c.step(in, out), StepStatus::Ok);
+    EXPECT_NEAR((out.command_mps - *in.nominal_mps).norm(), 0.0, 1e-12) << k;
+    EXPECT_NE(out.mode, "stop");
+    for (const RowInfo& row : c.row_info()) EXPECT_NE(row.level, RowLevel::Goal);
+  }
+  in.nominal_mps = Vec2(0.0, 0.5);  // above v_max: saturated there
+  ASSERT_EQ(c.step(in, out), StepStatus::Ok);
+  EXPECT_TRUE(c.nominal_mps().isApprox(Vec2(0.0, 0.2), 1e-12));
+  EXPECT_LE(out.command_mps.norm(), 0.2 + 1e-9);
+
+  // Straight at a teammate 0.2 m east: u = u_nom + λ∇h, λ > 0, on the pair row's boundary.
+  const ComposedParams params;
+  ComposedController d(0, alone);
+  const std::vector<Vec2> sensed{{0.2, 0.0}};
+  in.sensed_robots_m = sensed;
+  in.time_s = 0.0;
+  in.nominal_mps = Vec2(0.15, 0.01);
+  ASSERT_EQ(d.step(in, out), StepStatus::Ok);
+  const barrier::BarrierValue pair =
+      barrier::pair_barrier(Vec2::Zero(), sensed[0], params.robot_distance_m);
+  const Vec2 bend = out.command_mps - *in.nominal_mps;
+  EXPECT_GT(bend.norm(), 1e-3);  // it did bend
+  EXPECT_NEAR(bend.x() * pair.gradient.y() - bend.y() * pair.gradient.x(), 0.0, 1e-12);
+  EXPECT_GT(bend.dot(pair.gradient), 0.0);
+  // The pair row is active: the command is on its boundary (a KKT point with that row alone).
+  const auto row = std::find_if(d.row_info().begin(), d.row_info().end(),
+                                [](const RowInfo& r) { return r.robot; });
+  ASSERT_NE(row, d.row_info().end());
+  const auto r = static_cast<Eigen::Index>(row - d.row_info().begin());
+  EXPECT_NEAR(d.rows()(r, 0) * out.command_mps.x() + d.rows()(r, 1) * out.command_mps.y(),
+              d.rhs()(r), 1e-9);
+  EXPECT_NEAR(d.rows()(r, 0) * pair.gradient.y() - d.rows()(r, 1) * pair.gradient.x(), 0.0, 1e-12);
+
+  in.nominal_mps = Vec2(std::nan(""), 0.0);
+  EXPECT_EQ(d.step(in, out), StepStatus::InvalidInput);
+}
+
 TEST(Composed, CapsRobotRowsAtTheNearestAndKeepsTheGuardBand) {
   const auto robot_rows = [](const ComposedController& c) {
     std::vector<int> sensed;

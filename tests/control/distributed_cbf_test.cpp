@@ -115,7 +115,7 @@ TEST(DistributedCbf, RejectsBadConfigurationAndInput) {
 
 // A caller's nominal velocity (the Robotarium's dxi) replaces the slot-goal one, saturated at
 // v_max rather than at nominal_speed_mps; a teammate's row still filters it. The controllers
-// that do not take one refuse it.
+// that do not take one refuse it (composed takes one: composed_test.cpp).
 TEST(DistributedCbf, FiltersACallersNominalVelocity) {
   DistributedCbf controller(0, two_robots());
   EXPECT_TRUE(controller.takes_nominal());
@@ -140,7 +140,7 @@ TEST(DistributedCbf, FiltersACallersNominalVelocity) {
   EXPECT_NEAR(-0.32 * out.command_mps.x(), -50.0 * h * h * h, 1e-12);
   in.nominal_mps = Vec2(std::nan(""), 0.0);
   EXPECT_EQ(controller.step(in, out), StepStatus::InvalidInput);
-  for (const char* name : {"composed", "rigid_elastic", "distributed_mpc"}) {
+  for (const char* name : {"rigid_elastic", "distributed_mpc"}) {
     const std::unique_ptr<Controller> other = make_controller(name, 0, two_robots(), {});
     EXPECT_FALSE(other->takes_nominal()) << name;
     AgentInput wanted;

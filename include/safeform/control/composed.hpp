@@ -206,6 +206,11 @@ class ComposedController final : public Controller {
   [[nodiscard]] std::string_view name() const override { return "composed"; }
   void trace(StepTrace& out) const override;
   [[nodiscard]] double formation_tolerance_m(int neighbor) const override;
+  /// True: given AgentInput::nominal_mps (saturated at v_max) it filters that instead of planning
+  /// its own. The tree picks the mode, the levels and the tolerances as ever, but with no goal of
+  /// its own: no goal CLF row, no termination or deadlock mode, no guidance, detour or keep-right
+  /// rule; H1 safety, H2 connectivity and H3 formation rows hold the caller's velocity.
+  [[nodiscard]] bool takes_nominal() const override { return true; }
 
   /// The mode chosen in the last step.
   [[nodiscard]] ComposedMode mode() const { return context_.decision.mode; }
