@@ -1,5 +1,6 @@
-"""`safeform replay`'s page in headless Chromium (selenium): it loads from the file system with no
-console errors, and moving the slider puts every robot where trajectory.csv says."""
+"""`safeform replay`'s page in headless Chromium (selenium) and headless Firefox (Marionette): it
+loads from the file system with no console errors, and moving the slider puts every robot where
+trajectory.csv says."""
 
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ ROOT = Path(__file__).resolve().parents[2]
 CLI = os.environ.get("SAFEFORM_CLI", str(ROOT / "build" / "release" / "bin" / "safeform"))
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMEDRIVER = shutil.which("chromedriver") or "/usr/bin/chromedriver"
+FIREFOX = shutil.which("firefox-esr") or "/usr/bin/firefox-esr"
 
 
 @pytest.fixture(scope="module")
@@ -151,6 +153,36 @@ def test_play_advances_and_the_picker_shows_the_traced_rows(run_dir: Path, brows
     assert len(drawn_estimates) == len(estimates.outlines[j][2])
     errors = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
     assert errors == []
+
+
+def test_firefox_draws_the_same_positions(run_dir: Path):
+    # Marionette, Firefox's own protocol (python/tests/marionette.py), on a loopback port of its
+    # own profile; a missing Firefox fails the suite as a missing Chromium does.
+    from marionette import Firefox
+
+    assert Path(FIREFOX).exists(), "Firefox is missing: run scripts/install-deps"
+    browser = Firefox(FIREFOX, port=28281)
+    try:
+        browser.get((run_dir / "replay.html").as_uri())
+        assert browser.command("WebDriver:GetTitle", {})["value"] == \
+            "safeform replay: narrow_passage / composed"
+        rows = trajectory(run_dir)
+        times = list(rows)
+        for k in (0, 3, 137, len(times) - 1):
+            drawn = browser.execute(
+                "const s = document.getElementById('time'); s.value = arguments[0];"
+                "s.dispatchEvent(new Event('input'));"
+                "return [...document.querySelectorAll('circle.robot')]"
+                ".map(c => [Number(c.getAttribute('cx')), Number(c.getAttribute('cy'))]);", k)
+            assert [tuple(p) for p in drawn] == pytest.approx(rows[times[k]], abs=1e-12), k
+        # The traced robot's QP rows at step 137: one table row per QP row, and its header.
+        listed = browser.execute(
+            "const s = document.getElementById('time'); s.value = 137;"
+            "s.dispatchEvent(new Event('input'));"
+            "return document.querySelectorAll('#rows tr').length;")
+        assert listed == 1 + len(run_folder.load(run_dir).trace[137]["rows"])
+    finally:
+        browser.close()
 
 
 def test_an_escaped_page(tmp_path: Path, run_dir: Path):
