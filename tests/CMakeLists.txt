@@ -112,6 +112,14 @@ if(SAFEFORM_BUILD_APPS)
                    --bin $<TARGET_FILE:safeform_cli> --out ${CMAKE_CURRENT_BINARY_DIR}/robustness)
   set_tests_properties(robustness_script PROPERTIES LABELS cli
                        PASS_REGULAR_EXPRESSION "robustness: oracle, starts jittered by up to ±0.01 m, draws 1-1: 0 of 1 runs")
+  safeform_add_test(dds_link_test comm cli/dds_link_test.cpp)
+  target_link_libraries(dds_link_test PRIVATE safeform_app)
+  # One process per robot over Cyclone DDS; a domain of its own so that no other test hears it.
+  add_test(NAME cli_launch
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/launch $<TARGET_FILE:safeform_cli>
+                   ${PROJECT_SOURCE_DIR}/scenarios ${CMAKE_CURRENT_BINARY_DIR}/cli_launch 77)
+  set_tests_properties(cli_launch PROPERTIES LABELS cli TIMEOUT 300
+                       PASS_REGULAR_EXPRESSION "launch: all cases passed")
   add_test(NAME cli_exit_codes
            COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/exit-codes $<TARGET_FILE:safeform_cli>
                    ${PROJECT_SOURCE_DIR}/scenarios ${CMAKE_CURRENT_BINARY_DIR}/cli_exit_codes)

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "agent.hpp"
 #include "campaign.hpp"
 #include "demo.hpp"
 #include "python_tools.hpp"
@@ -76,6 +77,60 @@ int run_cli(int argc, char** argv) {
       ->capture_default_str();
   run_cmd->add_option("--trace", run.trace_robot,
                       "Write this robot's per-step controller internals to trace_robot<N>.jsonl");
+
+  safeform::app::RunOptions world;
+  int world_domain = 0;
+  CLI::App* world_cmd = app.add_subcommand(
+      "world",
+      "Run a scenario's world with each robot's controller in its own agent process "
+      "(Cyclone DDS, lockstep; docs/middleware.md)");
+  world_cmd->add_option("scenario", world.scenario_path, "Scenario file (YAML)")->required();
+  world_cmd->add_option("--domain", world_domain, "DDS domain id, 0..230")->required();
+  world_cmd->add_option("--controller", world.controller, "Controller name (overrides the file)");
+  world_cmd->add_option("--out", world.out_dir, "Output folder (default out/<scenario name>)");
+  world_cmd->add_option("--steps", world.steps, "Step limit (overrides the file)");
+  world_cmd->add_option("--seed", world.seed, "Seed (overrides the file)")->check(seed_range);
+  world_cmd->add_option("--perception", world.perception,
+                        "Perception mode, oracle or lidar (overrides the file)");
+  world_cmd->add_option("--threads", world.threads, "Threads the robots of each step run on");
+  world_cmd
+      ->add_option("--agent-timeout", world.agent_timeout_ms,
+                   "How long to wait for an agent to appear and for each answer [ms]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+
+  safeform::app::AgentOptions agent;
+  CLI::App* agent_cmd = app.add_subcommand(
+      "agent", "One robot's controller as its own process, stepped by safeform world over DDS");
+  agent_cmd->add_option("scenario", agent.scenario_path, "Scenario file (YAML)")->required();
+  agent_cmd->add_option("--robot", agent.robot, "Which robot, 0..N-1")->required();
+  agent_cmd->add_option("--domain", agent.domain, "DDS domain id, 0..230")->required();
+  agent_cmd->add_option("--controller", agent.controller, "Controller name (overrides the file)");
+  agent_cmd
+      ->add_option("--timeout", agent.timeout_ms,
+                   "How long to wait for the world and for each sensing [ms]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+
+  safeform::app::LaunchOptions launch;
+  CLI::App* launch_cmd = app.add_subcommand(
+      "launch",
+      "Start safeform world and one safeform agent per robot, supervise them, forward "
+      "their output");
+  launch_cmd->add_option("scenario", launch.scenario_path, "Scenario file (YAML)")->required();
+  launch_cmd->add_option("--out", launch.out_dir, "The world's output folder");
+  launch_cmd->add_option("--domain", launch.domain,
+                         "DDS domain id, 0..230 (default: one from the process id)");
+  launch_cmd->add_option("--controller", launch.controller, "Controller name (overrides the file)");
+  launch_cmd->add_option("--perception", launch.perception,
+                         "Perception mode, oracle or lidar (overrides the file)");
+  launch_cmd->add_option("--steps", launch.steps, "Step limit (overrides the file)");
+  launch_cmd->add_option("--seed", launch.seed, "Seed (overrides the file)")->check(seed_range);
+  launch_cmd
+      ->add_option("--timeout", launch.timeout_ms,
+                   "How long the world and the agents wait for each other [ms]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
 
   safeform::app::Table1Options table1;
   CLI::App* table1_cmd =
@@ -168,6 +223,12 @@ int run_cli(int argc, char** argv) {
   }
   if (demo_cmd->parsed()) return safeform::app::run_demo(demo);
   if (run_cmd->parsed()) return safeform::app::run_scenario(run);
+  if (world_cmd->parsed()) {
+    world.dds_domain = world_domain;
+    return safeform::app::run_scenario(world);
+  }
+  if (agent_cmd->parsed()) return safeform::app::run_agent(agent);
+  if (launch_cmd->parsed()) return safeform::app::run_launch(launch);
   if (table1_cmd->parsed()) return safeform::app::run_table1(table1);
   if (merge_cmd->parsed()) return safeform::app::merge_campaigns_cli(merge);
   if (campaign_cmd->parsed()) return safeform::app::run_campaign_cli(campaign);

@@ -13,6 +13,8 @@
 #include <iterator>
 #include <nlohmann/json.hpp>
 
+#include "dds_link.hpp"
+#include "remote_controller.hpp"
 #include "run_folder.hpp"
 #include "safeform/core/error.hpp"
 #include "safeform/core/parallel.hpp"
@@ -152,7 +154,28 @@ int run_scenario(const RunOptions& options) {
     s.simulation.trace_robot = static_cast<int>(*options.trace_robot);
   }
   s.simulation.validate();
-  const sim::ControllerFactory make = scenario::controller_factory(s);
+  sim::ControllerFactory make = scenario::controller_factory(s);
+  std::unique_ptr<DdsParticipant> participant;
+  if (options.dds_domain) {
+    if (options.trace_robot) {
+      throw Error(
+          "--trace is not available with safeform world: the controllers run in the agents");
+    }
+    participant =
+        std::make_unique<DdsParticipant>(*options.dds_domain, s.simulation.team.size() + 1);
+    const std::chrono::milliseconds timeout(options.agent_timeout_ms);
+    make = [&participant, timeout, local = std::move(make)](int robot,
+                                                            const control::TeamSpec& team) {
+      auto link = std::make_unique<RobotLink>(*participant, robot, RobotLink::Side::World);
+      if (!link->wait_for_peer(timeout)) {
+        throw Error(
+            fmt::format("robot {}'s agent did not appear within {} ms (safeform agent "
+                        "SCENARIO --robot {} --domain D, or safeform launch)",
+                        robot, timeout.count(), robot));
+      }
+      return std::make_unique<RemoteController>(std::move(link), local(robot, team), timeout);
+    };
+  }
   // Claimed before the run, so that a second run on the same folder fails before it starts.
   StagedFolder out(options.out_dir.empty() ? std::filesystem::path("out") / s.simulation.name
                                            : std::filesystem::path(options.out_dir));

@@ -27,6 +27,11 @@ struct RunOptions {
   /// with lidar perception, record what every robot estimated every this many steps into
   /// estimates.csv (0: not at all)
   int estimates_every = 5;
+  /// `safeform world`: every robot's controller runs in its agent process, reached over Cyclone
+  /// DDS on this domain (docs/middleware.md); unset: in this process
+  std::optional<int> dds_domain;
+  /// `safeform world`: how long to wait for an agent to appear and for each of its answers [ms]
+  int agent_timeout_ms = 30000;
 };
 
 /// Writes `text` to `path`. @throws safeform::Error naming the file if it cannot be written.

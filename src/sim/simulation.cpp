@@ -406,6 +406,14 @@ bool settled_at_goal(const SimulationSpec& spec, const std::vector<RobotSample>&
       [&](int i) { return robots[static_cast<std::size_t>(i)].halted; });
 }
 
+control::TeamSpec steered_team(const SimulationSpec& spec) {
+  control::TeamSpec team = spec.team;
+  if (spec.dynamics == Dynamics::Unicycle) {
+    team.robot_radius_m += spec.unicycle.projection_distance_m;
+  }
+  return team;
+}
+
 double goal_distance_m(const SimulationSpec& spec, const std::vector<RobotSample>& robots) {
   return distance_to_goal(
       spec, spec.goal_mode, [&](int i) { return robots[static_cast<std::size_t>(i)].point_m; },
@@ -488,7 +496,7 @@ struct Simulation::State {
 Simulation::State::State(const SimulationSpec& spec_in, const ControllerFactory& make)
     : spec(validated(spec_in)),
       count(static_cast<std::size_t>(spec.team.size())),
-      steered(spec.team),
+      steered(steered_team(spec)),
       net(
           spec.team.size(), spec.team.formation_edges,
           [&] {
@@ -518,9 +526,6 @@ Simulation::State::State(const SimulationSpec& spec_in, const ControllerFactory&
       progress_measure(spec, pool),
       lidar_mode(spec.perception == Perception::Lidar),
       any_scans(false) {
-  if (spec.dynamics == Dynamics::Unicycle) {
-    steered.robot_radius_m += spec.unicycle.projection_distance_m;
-  }
   // A factory's exception is rethrown here, the lowest robot index's (WorkerPool::run).
   controllers.resize(count);
   pool.run(count, [&](std::size_t i, std::size_t) {

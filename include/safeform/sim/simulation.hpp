@@ -175,6 +175,10 @@ struct RunRecord {
   double max_velocity_error_mps = 0.0;
 };
 
+/// The team as the controllers are given it (ControllerFactory's team): spec.team, with unicycles
+/// the robot radius grown by the look-ahead ℓ, since the controllers steer the point ℓ ahead.
+[[nodiscard]] control::TeamSpec steered_team(const SimulationSpec& spec);
+
 /// Builds one robot's controller: (robot index, team) → controller. With SimulationSpec::threads
 /// > 1, a Simulation calls it for different robots concurrently.
 using ControllerFactory =

@@ -1,0 +1,76 @@
+#include "remote_controller.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <set>
+#include <string>
+
+#include "safeform/core/error.hpp"
+
+namespace safeform::app {
+namespace {
+
+// The mode names agents have reported, stored for the whole process: a run's record keeps them
+// as string_views (a controller's mode is a static string) after its controllers are gone.
+std::string_view interned_mode(const std::string& mode) {
+  static std::mutex guard;
+  static std::set<std::string, std::less<>> modes;
+  const std::lock_guard lock(guard);
+  return *modes.insert(mode).first;
+}
+
+}  // namespace
+
+RemoteController::RemoteController(std::unique_ptr<RobotLink> link,
+                                   std::unique_ptr<control::Controller> local,
+                                   std::chrono::milliseconds timeout)
+    : link_(std::move(link)), local_(std::move(local)), timeout_(timeout) {}
+
+control::StepStatus RemoteController::step(const control::AgentInput& in,
+                                           control::AgentOutput& out) {
+  link_->publish_sensing(step_, in);
+  std::optional<ReceivedStep> answer = link_->step_answer(step_, timeout_);
+  if (!answer) {
+    throw Error(fmt::format("robot {}'s agent did not answer step {} within {} ms", in.robot, step_,
+                            timeout_.count()));
+  }
+  ++step_;
+  const std::string_view mode = interned_mode(answer->mode);
+  out = std::move(answer->output);
+  out.mode = mode;
+  tolerances_ = std::move(answer->tolerances);
+  return answer->status;
+}
+
+double RemoteController::formation_tolerance_m(int neighbor) const {
+  for (const auto& [other, tolerance] : tolerances_) {
+    if (other == neighbor) return tolerance;
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+RemoteController::~RemoteController() {
+  try {
+    link_->publish_sensing(-1, control::AgentInput{});
+  } catch (const Error&) {
+    // The agent is gone or the domain is closing: nothing is left to tell.
+  }
+}
+
+std::vector<std::pair<int, double>> formation_tolerances(const control::Controller& controller,
+                                                         const control::TeamSpec& team, int robot) {
+  std::vector<std::pair<int, double>> out;
+  for (const auto& [i, j] : team.formation_edges) {
+    if (i != robot && j != robot) continue;
+    const int other = i == robot ? j : i;
+    if (const double t = controller.formation_tolerance_m(other); !std::isnan(t)) {
+      out.emplace_back(other, t);
+    }
+  }
+  return out;
+}
+
+}  // namespace safeform::app
