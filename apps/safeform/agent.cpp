@@ -57,6 +57,11 @@ int run_agent(const AgentOptions& options) {
                       options.robot, steps - 1, options.timeout_ms));
     }
     if (sensing->step < 0) break;
+    if (options.crash_at_step && sensing->step == *options.crash_at_step) {
+      fmt::print("robot {}: crashing at step {} (--crash-at-step)\n", options.robot, sensing->step);
+      std::fflush(stdout);
+      (void)raise(SIGKILL);
+    }
     const control::StepStatus status = controller->step(sensing->input, out);
     link.publish_step(sensing->step, out, status,
                       formation_tolerances(*controller, team, options.robot));

@@ -15,6 +15,8 @@ struct AgentOptions {
   int domain = 0;                         ///< DDS domain id, 0..230
   std::optional<std::string> controller;  ///< overrides the scenario's controller
   int timeout_ms = 30000;                 ///< how long to wait for the world and each sensing [ms]
+  /// fault injection: the process kills itself (SIGKILL, a crash) on receiving this step
+  std::optional<int> crash_at_step;
 };
 
 /// Runs robot `robot`'s controller on the sensing the world publishes, step by step, until the

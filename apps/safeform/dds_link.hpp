@@ -80,7 +80,8 @@ class RobotLink {
   /// Agent side: publishes the controller's answer to `step`.
   void publish_step(int step, const control::AgentOutput& output, control::StepStatus status,
                     const std::vector<std::pair<int, double>>& tolerances);
-  /// World side: the answer to `step` (earlier ones are dropped), or nullopt after `timeout`.
+  /// World side: the answer to `step` (earlier ones are dropped), or nullopt after `timeout` or as
+  /// soon as the agent's reader is gone (its process ended).
   [[nodiscard]] std::optional<ReceivedStep> step_answer(int step,
                                                         std::chrono::milliseconds timeout);
 

@@ -106,6 +106,8 @@ int run_cli(int argc, char** argv) {
   agent_cmd->add_option("--robot", agent.robot, "Which robot, 0..N-1")->required();
   agent_cmd->add_option("--domain", agent.domain, "DDS domain id, 0..230")->required();
   agent_cmd->add_option("--controller", agent.controller, "Controller name (overrides the file)");
+  agent_cmd->add_option("--crash-at-step", agent.crash_at_step,
+                        "Fault injection: kill this process (SIGKILL) on receiving this step");
   agent_cmd
       ->add_option("--timeout", agent.timeout_ms,
                    "How long to wait for the world and for each sensing [ms]")

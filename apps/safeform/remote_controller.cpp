@@ -31,17 +31,19 @@ RemoteController::RemoteController(std::unique_ptr<RobotLink> link,
 
 control::StepStatus RemoteController::step(const control::AgentInput& in,
                                            control::AgentOutput& out) {
+  if (lost_) return last_status_;
   link_->publish_sensing(step_, in);
   std::optional<ReceivedStep> answer = link_->step_answer(step_, timeout_);
   if (!answer) {
-    throw Error(fmt::format("robot {}'s agent did not answer step {} within {} ms", in.robot, step_,
-                            timeout_.count()));
+    lost_ = true;
+    return last_status_;
   }
   ++step_;
   const std::string_view mode = interned_mode(answer->mode);
   out = std::move(answer->output);
   out.mode = mode;
   tolerances_ = std::move(answer->tolerances);
+  last_status_ = answer->status;
   return answer->status;
 }
 
@@ -53,6 +55,7 @@ double RemoteController::formation_tolerance_m(int neighbor) const {
 }
 
 RemoteController::~RemoteController() {
+  if (lost_) return;
   try {
     link_->publish_sensing(-1, control::AgentInput{});
   } catch (const Error&) {

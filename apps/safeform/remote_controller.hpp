@@ -26,10 +26,14 @@ class RemoteController final : public control::Controller {
   RemoteController(const RemoteController&) = delete;
   RemoteController& operator=(const RemoteController&) = delete;
 
-  /// @throws safeform::Error naming the robot and the step when its agent does not answer in
-  ///         time.
+  /// When the agent does not answer in time, or its process is gone, the agent is lost: `out`
+  /// keeps the last answer (the robot keeps its last command for this step) and lost() is true.
   [[nodiscard]] control::StepStatus step(const control::AgentInput& in,
                                          control::AgentOutput& out) override;
+  /// The agent stopped answering: the world halts the robot from the next step on.
+  [[nodiscard]] bool lost() const { return lost_; }
+  /// The step its agent did not answer (−1 while it answers).
+  [[nodiscard]] int lost_at_step() const { return lost_ ? step_ : -1; }
   void reset() override { step_ = 0; }
   [[nodiscard]] std::string_view name() const override { return local_->name(); }
   [[nodiscard]] bool reads_scan_points() const override { return local_->reads_scan_points(); }
@@ -42,6 +46,8 @@ class RemoteController final : public control::Controller {
   std::unique_ptr<control::Controller> local_;
   std::chrono::milliseconds timeout_;
   int step_ = 0;
+  bool lost_ = false;
+  control::StepStatus last_status_ = control::StepStatus::Ok;
   std::vector<std::pair<int, double>> tolerances_;
 };
 

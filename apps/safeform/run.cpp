@@ -156,6 +156,8 @@ int run_scenario(const RunOptions& options) {
   s.simulation.validate();
   sim::ControllerFactory make = scenario::controller_factory(s);
   std::unique_ptr<DdsParticipant> participant;
+  // safeform world: each robot's remote controller, to halt the robots whose agents are lost.
+  std::vector<RemoteController*> remotes(static_cast<std::size_t>(s.simulation.team.size()));
   if (options.dds_domain) {
     if (options.trace_robot) {
       throw Error(
@@ -164,8 +166,8 @@ int run_scenario(const RunOptions& options) {
     participant =
         std::make_unique<DdsParticipant>(*options.dds_domain, s.simulation.team.size() + 1);
     const std::chrono::milliseconds timeout(options.agent_timeout_ms);
-    make = [&participant, timeout, local = std::move(make)](int robot,
-                                                            const control::TeamSpec& team) {
+    make = [&participant, &remotes, timeout, local = std::move(make)](
+               int robot, const control::TeamSpec& team) {
       auto link = std::make_unique<RobotLink>(*participant, robot, RobotLink::Side::World);
       if (!link->wait_for_peer(timeout)) {
         throw Error(
@@ -173,7 +175,10 @@ int run_scenario(const RunOptions& options) {
                         "SCENARIO --robot {} --domain D, or safeform launch)",
                         robot, timeout.count(), robot));
       }
-      return std::make_unique<RemoteController>(std::move(link), local(robot, team), timeout);
+      auto remote =
+          std::make_unique<RemoteController>(std::move(link), local(robot, team), timeout);
+      remotes[static_cast<std::size_t>(robot)] = remote.get();
+      return remote;
     };
   }
   // Claimed before the run, so that a second run on the same folder fails before it starts.
@@ -191,8 +196,23 @@ int run_scenario(const RunOptions& options) {
       s.simulation.team.size(), s.simulation.steps,
       s.simulation.perception == sim::Perception::Lidar ? options.estimates_every : 0,
       s.simulation.dt_s);
-  const sim::RunRecord record =
-      sim::run_simulation(s.simulation, make, progress, estimates.observer());
+  sim::Simulation simulation(s.simulation, make);
+  if (sim::StepObserver observer = estimates.observer()) simulation.set_observer(observer);
+  std::vector<std::string> lost;
+  for (bool more = true; more;) {
+    more = simulation.step();
+    progress(simulation.steps_done(), s.simulation.steps);
+    for (std::size_t i = 0; i < remotes.size(); ++i) {
+      if (remotes[i] == nullptr || !remotes[i]->lost()) continue;
+      lost.push_back(fmt::format(
+          "robot {}'s agent was lost at step {} (t = {:.1f} s): the robot "
+          "is halted from then on",
+          i, remotes[i]->lost_at_step(), remotes[i]->lost_at_step() * s.simulation.dt_s));
+      simulation.halt(static_cast<int>(i));
+      remotes[i] = nullptr;
+    }
+  }
+  const sim::RunRecord record = simulation.take_record();
   if (terminal) fmt::print(stderr, "\r\033[K");
   const RunFolderFiles files =
       run_folder_files(s, record, s.simulation.threads,
@@ -209,6 +229,7 @@ int run_scenario(const RunOptions& options) {
     written.push_back(name);
   }
   out.commit();
+  for (const std::string& line : lost) fmt::print("{}\n", line);
   print_summary(m);
   fmt::print("wrote {} to {}\n", fmt::join(written, ", "), out.folder().string());
   return 0;

@@ -826,6 +826,12 @@ bool Simulation::step() {
   return !s.finished;
 }
 
+void Simulation::halt(int robot) {
+  State& s = *state_;
+  auto& at = s.halt_at_s.at(static_cast<std::size_t>(robot));
+  at = std::min(at, s.steps_done * s.spec.dt_s);
+}
+
 void Simulation::set_observer(StepObserver observer) {
   state_->observer = std::move(observer);
 }

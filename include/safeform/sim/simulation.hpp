@@ -235,6 +235,10 @@ class Simulation {
   /// step() does nothing. An exception from a controller is rethrown here (the lowest robot
   /// index's, whatever the thread count).
   bool step();
+  /// Halts `robot` from the next step on, as a RobotFault would: its controller no longer runs,
+  /// it sends no messages or beacons and stands still, an obstacle to the others (a robot whose
+  /// controller was lost mid-run).
+  void halt(int robot);
   /// Sets the observer of every robot's step from the next step on (an empty one: none).
   void set_observer(StepObserver observer);
   /// Steps done so far.
