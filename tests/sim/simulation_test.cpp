@@ -119,6 +119,33 @@ TEST(Simulation, RecordsEachEdgesTolerancesAsItsControllersHoldThem) {
   }
 }
 
+// Simulation::halt stops a robot from the next step on, as a RobotFault at that instant would.
+TEST(Simulation, HaltStopsARobotFromTheNextStepAsAFaultWould) {
+  SimulationSpec spec = square_team();
+  spec.steps = 40;
+  Simulation halted(spec, by_name("composed"));
+  for (int k = 0; k < 10; ++k) ASSERT_TRUE(halted.step());
+  halted.halt(1);
+  while (halted.step()) {
+  }
+  spec.faults = {{1, 1.0}};  // the same robot at the same instant, as a scenario's fault
+  const RunRecord faulted = run_simulation(spec, by_name("composed"));
+  const RunRecord& record = halted.record();
+  ASSERT_EQ(record.samples.size(), faulted.samples.size());
+  for (std::size_t k = 0; k < record.samples.size(); ++k) {
+    for (std::size_t i = 0; i < record.samples[k].size(); ++i) {
+      ASSERT_EQ(record.samples[k][i].pose.position_m, faulted.samples[k][i].pose.position_m)
+          << k << " " << i;
+      ASSERT_EQ(record.samples[k][i].halted, faulted.samples[k][i].halted) << k << " " << i;
+    }
+  }
+  // After 10 steps the next is step 10, at t = 1.0 s: halted there, and still from then on.
+  EXPECT_FALSE(record.samples[9][1].halted);
+  EXPECT_TRUE(record.samples[10][1].halted);
+  EXPECT_EQ(record.samples[10][1].pose.position_m, record.samples[39][1].pose.position_m);
+  EXPECT_NE(record.samples[9][0].pose.position_m, record.samples[39][0].pose.position_m);
+}
+
 // goal_distance_m is what the goal test compares with the tolerance: the centre's distance, or
 // with every_slot the farthest robot's from its slot; halted robots do not count.
 TEST(Simulation, GoalDistanceIsWhatTheGoalTestCompares) {
