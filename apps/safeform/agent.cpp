@@ -170,6 +170,11 @@ int run_launch(const LaunchOptions& options) {
   if (options.perception) world.insert(world.end(), {"--perception", *options.perception});
   if (options.steps) world.insert(world.end(), {"--steps", std::to_string(*options.steps)});
   if (options.seed) world.insert(world.end(), {"--seed", std::to_string(*options.seed)});
+  world.insert(world.end(), {"--clock", options.clock});
+  if (options.command_deadline_ms) {
+    world.insert(world.end(),
+                 {"--command-deadline", fmt::format("{}", *options.command_deadline_ms)});
+  }
 
   struct sigaction action {};
   action.sa_handler = on_stop_signal;

@@ -27,14 +27,16 @@ int run_agent(const AgentOptions& options);
 
 /// Options of `safeform launch`.
 struct LaunchOptions {
-  std::string scenario_path;              ///< scenario file
-  std::string out_dir;                    ///< the world's run folder (default out/<name>)
-  std::optional<int> domain;              ///< DDS domain id; default: one from the process id
-  std::optional<std::string> controller;  ///< overrides the scenario's controller
-  std::optional<std::string> perception;  ///< overrides the scenario's perception
-  std::optional<long long> steps;         ///< overrides the scenario's step limit
-  std::optional<long long> seed;          ///< overrides the scenario's seed
-  int timeout_ms = 30000;                 ///< the world's and agents' wait limit [ms]
+  std::string scenario_path;                  ///< scenario file
+  std::string out_dir;                        ///< the world's run folder (default out/<name>)
+  std::optional<int> domain;                  ///< DDS domain id; default: one from the process id
+  std::optional<std::string> controller;      ///< overrides the scenario's controller
+  std::optional<std::string> perception;      ///< overrides the scenario's perception
+  std::optional<long long> steps;             ///< overrides the scenario's step limit
+  std::optional<long long> seed;              ///< overrides the scenario's seed
+  int timeout_ms = 30000;                     ///< the world's and agents' wait limit [ms]
+  std::string clock = "lockstep";             ///< the world's --clock
+  std::optional<double> command_deadline_ms;  ///< the world's --command-deadline [ms]
 };
 
 /// Starts `safeform world` and one `safeform agent` per robot on one domain, forwards their

@@ -199,6 +199,12 @@ bool RobotLink::wait_for_peer(std::chrono::milliseconds timeout) {
   return false;
 }
 
+bool RobotLink::peer_present() const {
+  dds_publication_matched_status_t matched{};
+  check(dds_get_publication_matched_status(impl_->writer, &matched), "matching the writer");
+  return matched.current_count > 0;
+}
+
 void RobotLink::publish_sensing(int step, const control::AgentInput& in) {
   Impl& s = *impl_;
   safeform_msg_dds__Sensing_ sample{};
@@ -327,9 +333,7 @@ std::optional<ReceivedStep> RobotLink::step_answer(int step, std::chrono::millis
     if (left.count() <= 0) return std::nullopt;
     // Woken every 50 ms to see whether the agent is still there.
     if (!s.wait(std::min(left, std::chrono::milliseconds(50)))) {
-      dds_publication_matched_status_t matched{};
-      check(dds_get_publication_matched_status(s.writer, &matched), "matching the writer");
-      if (matched.current_count == 0) return std::nullopt;
+      if (!peer_present()) return std::nullopt;
       continue;
     }
     void* samples[1] = {nullptr};

@@ -73,6 +73,8 @@ class RobotLink {
 
   /// Waits until the other side's reader and writer are matched; false on timeout.
   [[nodiscard]] bool wait_for_peer(std::chrono::milliseconds timeout);
+  /// Whether the other side's reader is still matched (its process is there).
+  [[nodiscard]] bool peer_present() const;
   /// World side: publishes the sensing of `step` (−1 with an empty input: the run is over).
   void publish_sensing(int step, const control::AgentInput& input);
   /// Agent side: the next sensing, or nullopt after `timeout`.

@@ -94,6 +94,14 @@ int run_cli(int argc, char** argv) {
                         "Perception mode, oracle or lidar (overrides the file)");
   world_cmd->add_option("--threads", world.threads, "Threads the robots of each step run on");
   world_cmd
+      ->add_option("--clock", world.clock,
+                   "lockstep: wait for every robot's answer; realtime: a step every dt of wall "
+                   "time, a late command counts as lost")
+      ->capture_default_str();
+  world_cmd->add_option("--command-deadline", world.command_deadline_ms,
+                        "With --clock realtime: how long after its step starts a command counts "
+                        "[ms] (default half the control period)");
+  world_cmd
       ->add_option("--agent-timeout", world.agent_timeout_ms,
                    "How long to wait for an agent to appear and for each answer [ms]")
       ->check(CLI::PositiveNumber)
@@ -128,6 +136,10 @@ int run_cli(int argc, char** argv) {
                          "Perception mode, oracle or lidar (overrides the file)");
   launch_cmd->add_option("--steps", launch.steps, "Step limit (overrides the file)");
   launch_cmd->add_option("--seed", launch.seed, "Seed (overrides the file)")->check(seed_range);
+  launch_cmd->add_option("--clock", launch.clock, "lockstep (default) or realtime: see world")
+      ->capture_default_str();
+  launch_cmd->add_option("--command-deadline", launch.command_deadline_ms,
+                         "With --clock realtime: see world [ms]");
   launch_cmd
       ->add_option("--timeout", launch.timeout_ms,
                    "How long the world and the agents wait for each other [ms]")

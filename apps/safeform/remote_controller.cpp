@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -26,19 +27,35 @@ std::string_view interned_mode(const std::string& mode) {
 
 RemoteController::RemoteController(std::unique_ptr<RobotLink> link,
                                    std::unique_ptr<control::Controller> local,
-                                   std::chrono::milliseconds timeout)
-    : link_(std::move(link)), local_(std::move(local)), timeout_(timeout) {}
+                                   std::chrono::milliseconds timeout, const RealtimeClock* clock)
+    : link_(std::move(link)), local_(std::move(local)), timeout_(timeout), clock_(clock) {}
 
 control::StepStatus RemoteController::step(const control::AgentInput& in,
                                            control::AgentOutput& out) {
   if (lost_) return last_status_;
+  const auto sent = std::chrono::steady_clock::now();
   link_->publish_sensing(step_, in);
-  std::optional<ReceivedStep> answer = link_->step_answer(step_, timeout_);
+  std::chrono::milliseconds wait = timeout_;
+  if (clock_ != nullptr) {
+    const auto due = clock_->step_start(step_) + clock_->deadline;
+    wait = std::max(std::chrono::milliseconds(0),
+                    std::chrono::ceil<std::chrono::milliseconds>(due - sent));
+  }
+  std::optional<ReceivedStep> answer = link_->step_answer(step_, wait);
+  const int step = step_++;
   if (!answer) {
-    lost_ = true;
+    if (clock_ == nullptr || !link_->peer_present()) {
+      lost_ = true;
+      step_ = step;
+      return last_status_;
+    }
+    ++traffic_.late_commands;  // late: counted as lost; its last command once, then a stop
+    if (++late_in_a_row_ >= 2) out.command_mps.setZero();
     return last_status_;
   }
-  ++step_;
+  late_in_a_row_ = 0;
+  traffic_.round_trip_ms.push_back(
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sent).count());
   const std::string_view mode = interned_mode(answer->mode);
   out = std::move(answer->output);
   out.mode = mode;

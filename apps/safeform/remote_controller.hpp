@@ -13,27 +13,52 @@
 
 namespace safeform::app {
 
+/// `--clock realtime`: step k's sensing goes out at start + k·dt of wall time, and its command
+/// counts only if it is back within `deadline`.
+struct RealtimeClock {
+  std::chrono::steady_clock::time_point start;  ///< wall time of step 0
+  double dt_s = 0.1;                            ///< the control period [s]
+  std::chrono::microseconds deadline{50000};    ///< how long after its step starts a command counts
+  /// When step k starts.
+  [[nodiscard]] std::chrono::steady_clock::time_point step_start(int k) const {
+    return start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                       std::chrono::duration<double>(k * dt_s));
+  }
+};
+
+/// What a world saw of one robot's agent: the round trips of its answers and its late commands.
+struct AgentTraffic {
+  std::vector<double> round_trip_ms;  ///< per answer, from publishing the sensing to its arrival
+  int late_commands = 0;              ///< realtime: steps whose command missed the deadline
+};
+
 /// Robot `robot`'s controller as its agent process runs it: step() publishes the input as the
 /// sensing of the next step and waits for the agent's answer. The same controller built here
 /// (`local`, never stepped) says what it reads (reads_scan_points, takes_nominal).
 class RemoteController final : public control::Controller {
  public:
-  /// @param timeout how long a step waits for the agent's answer
+  /// @param timeout how long a step waits for the agent's answer (lockstep)
+  /// @param clock with `--clock realtime`, the step's deadline instead (null: lockstep)
   RemoteController(std::unique_ptr<RobotLink> link, std::unique_ptr<control::Controller> local,
-                   std::chrono::milliseconds timeout);
+                   std::chrono::milliseconds timeout, const RealtimeClock* clock = nullptr);
   /// Tells the agent that the run is over (it exits).
   ~RemoteController() override;
   RemoteController(const RemoteController&) = delete;
   RemoteController& operator=(const RemoteController&) = delete;
 
-  /// When the agent does not answer in time, or its process is gone, the agent is lost: `out`
-  /// keeps the last answer (the robot keeps its last command for this step) and lost() is true.
+  /// When the agent's process is gone, or in lockstep it does not answer within the timeout, the
+  /// agent is lost: `out` keeps the last answer (the robot keeps its last command for this step)
+  /// and lost() is true. In realtime a command past the deadline counts as lost: the robot keeps
+  /// its last command for that step, and from a second late step in a row on it stops (zero
+  /// command) until a command is in time again.
   [[nodiscard]] control::StepStatus step(const control::AgentInput& in,
                                          control::AgentOutput& out) override;
   /// The agent stopped answering: the world halts the robot from the next step on.
   [[nodiscard]] bool lost() const { return lost_; }
   /// The step its agent did not answer (−1 while it answers).
   [[nodiscard]] int lost_at_step() const { return lost_ ? step_ : -1; }
+  /// The agent's round trips and late commands so far.
+  [[nodiscard]] const AgentTraffic& traffic() const { return traffic_; }
   void reset() override { step_ = 0; }
   [[nodiscard]] std::string_view name() const override { return local_->name(); }
   [[nodiscard]] bool reads_scan_points() const override { return local_->reads_scan_points(); }
@@ -45,8 +70,11 @@ class RemoteController final : public control::Controller {
   std::unique_ptr<RobotLink> link_;
   std::unique_ptr<control::Controller> local_;
   std::chrono::milliseconds timeout_;
+  const RealtimeClock* clock_;
   int step_ = 0;
   bool lost_ = false;
+  int late_in_a_row_ = 0;
+  AgentTraffic traffic_;
   control::StepStatus last_status_ = control::StepStatus::Ok;
   std::vector<std::pair<int, double>> tolerances_;
 };

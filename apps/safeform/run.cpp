@@ -12,6 +12,7 @@
 #include <fstream>
 #include <iterator>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "dds_link.hpp"
 #include "remote_controller.hpp"
@@ -97,6 +98,37 @@ std::string trace_jsonl(const sim::RunRecord& record, int robot) {
   return out;
 }
 
+// metrics.json with a "middleware" object: the clock, the round trips' latency (p50, p99, max,
+// over every answer of every agent) and the late commands and lost agents.
+std::string with_middleware(const std::string& metrics_json, const std::string& clock,
+                            const std::vector<const RemoteController*>& agents,
+                            std::size_t lost_agents) {
+  std::vector<double> round_trips;
+  long late = 0;
+  for (const RemoteController* agent : agents) {
+    if (agent == nullptr) continue;
+    const AgentTraffic& t = agent->traffic();
+    round_trips.insert(round_trips.end(), t.round_trip_ms.begin(), t.round_trip_ms.end());
+    late += t.late_commands;
+  }
+  std::sort(round_trips.begin(), round_trips.end());
+  const auto quantile = [&](double q) {
+    if (round_trips.empty()) return nlohmann::ordered_json();
+    const auto k = static_cast<std::size_t>(std::ceil(q * static_cast<double>(round_trips.size())));
+    return nlohmann::ordered_json(
+        round_trips[std::min(round_trips.size() - 1, k == 0 ? 0 : k - 1)]);
+  };
+  nlohmann::ordered_json j = nlohmann::ordered_json::parse(metrics_json);
+  j["middleware"] = {
+      {"transport", "cyclonedds"},
+      {"clock", clock},
+      {"answers", round_trips.size()},
+      {"round_trip_ms", {{"p50", quantile(0.5)}, {"p99", quantile(0.99)}, {"max", quantile(1.0)}}},
+      {"late_commands", late},
+      {"lost_agents", lost_agents}};
+  return j.dump(2) + "\n";
+}
+
 void print_summary(const metrics::RunMetrics& m) {
   const std::string time_to_goal =
       m.failed() ? "Fail" : (m.time_to_goal_s ? fmt::format("{:.1f}", *m.time_to_goal_s) : "NR");
@@ -158,6 +190,12 @@ int run_scenario(const RunOptions& options) {
   std::unique_ptr<DdsParticipant> participant;
   // safeform world: each robot's remote controller, to halt the robots whose agents are lost.
   std::vector<RemoteController*> remotes(static_cast<std::size_t>(s.simulation.team.size()));
+  std::vector<const RemoteController*> agents(remotes.size());
+  RealtimeClock clock;
+  const bool realtime = options.clock == "realtime";
+  if (options.clock != "lockstep" && !realtime) {
+    throw Error(fmt::format("--clock must be lockstep or realtime (got '{}')", options.clock));
+  }
   if (options.dds_domain) {
     if (options.trace_robot) {
       throw Error(
@@ -166,7 +204,21 @@ int run_scenario(const RunOptions& options) {
     participant =
         std::make_unique<DdsParticipant>(*options.dds_domain, s.simulation.team.size() + 1);
     const std::chrono::milliseconds timeout(options.agent_timeout_ms);
-    make = [&participant, &remotes, timeout, local = std::move(make)](
+    if (realtime) {
+      clock.dt_s = s.simulation.dt_s;
+      const double deadline_ms = options.command_deadline_ms.value_or(500.0 * s.simulation.dt_s);
+      if (!(deadline_ms > 0.0) || !(deadline_ms <= 1e3 * s.simulation.dt_s)) {
+        throw Error(
+            fmt::format("--command-deadline must be in (0, {}] ms, within the control "
+                        "period (got {})",
+                        1e3 * s.simulation.dt_s, deadline_ms));
+      }
+      clock.deadline = std::chrono::microseconds(std::llround(1e3 * deadline_ms));
+      // Every robot's round trip at once: the run is the same for any thread count.
+      s.simulation.threads = s.simulation.team.size();
+    }
+    const RealtimeClock* paced = realtime ? &clock : nullptr;
+    make = [&participant, &remotes, &agents, timeout, paced, local = std::move(make)](
                int robot, const control::TeamSpec& team) {
       auto link = std::make_unique<RobotLink>(*participant, robot, RobotLink::Side::World);
       if (!link->wait_for_peer(timeout)) {
@@ -176,8 +228,9 @@ int run_scenario(const RunOptions& options) {
                         robot, timeout.count(), robot));
       }
       auto remote =
-          std::make_unique<RemoteController>(std::move(link), local(robot, team), timeout);
+          std::make_unique<RemoteController>(std::move(link), local(robot, team), timeout, paced);
       remotes[static_cast<std::size_t>(robot)] = remote.get();
+      agents[static_cast<std::size_t>(robot)] = remote.get();
       return remote;
     };
   }
@@ -199,7 +252,9 @@ int run_scenario(const RunOptions& options) {
   sim::Simulation simulation(s.simulation, make);
   if (sim::StepObserver observer = estimates.observer()) simulation.set_observer(observer);
   std::vector<std::string> lost;
+  clock.start = std::chrono::steady_clock::now();
   for (bool more = true; more;) {
+    if (realtime) std::this_thread::sleep_until(clock.step_start(simulation.steps_done()));
     more = simulation.step();
     progress(simulation.steps_done(), s.simulation.steps);
     for (std::size_t i = 0; i < remotes.size(); ++i) {
@@ -214,10 +269,15 @@ int run_scenario(const RunOptions& options) {
   }
   const sim::RunRecord record = simulation.take_record();
   if (terminal) fmt::print(stderr, "\r\033[K");
-  const RunFolderFiles files =
+  RunFolderFiles files =
       run_folder_files(s, record, s.simulation.threads,
                        s.simulation.perception == sim::Perception::Lidar ? &estimates : nullptr);
   const metrics::RunMetrics& m = files.metrics;
+  if (options.dds_domain) {
+    for (auto& [name, text] : files.files) {
+      if (name == "metrics.json") text = with_middleware(text, options.clock, agents, lost.size());
+    }
+  }
 
   std::vector<std::string> written;
   if (options.trace_robot) {

@@ -32,6 +32,12 @@ struct RunOptions {
   std::optional<int> dds_domain;
   /// `safeform world`: how long to wait for an agent to appear and for each of its answers [ms]
   int agent_timeout_ms = 30000;
+  /// `safeform world`: "lockstep" (wait for every answer) or "realtime" (a step every dt of wall
+  /// time; a command later than command_deadline_ms counts as lost)
+  std::string clock = "lockstep";
+  /// `safeform world --clock realtime`: how long after its step starts a command counts [ms];
+  /// unset: half the control period
+  std::optional<double> command_deadline_ms;
 };
 
 /// Writes `text` to `path`. @throws safeform::Error naming the file if it cannot be written.
