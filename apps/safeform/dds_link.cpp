@@ -251,14 +251,15 @@ void RobotLink::publish_sensing(int step, const control::AgentInput& in) {
 
 std::optional<ReceivedSensing> RobotLink::next_sensing(std::chrono::milliseconds timeout) {
   Impl& s = *impl_;
-  if (!s.wait(timeout)) return std::nullopt;
   void* samples[1] = {nullptr};
   dds_sample_info_t info[1];
-  const dds_return_t n = dds_take(s.reader, samples, info, 1, 1);
-  check(n, "taking a sensing");
-  if (n == 0 || !info[0].valid_data) {
+  dds_return_t n = 0;
+  while (true) {  // past samples without data (a writer's disposal)
+    if (!s.wait(timeout)) return std::nullopt;
+    n = dds_take(s.reader, samples, info, 1, 1);
+    check(n, "taking a sensing");
+    if (n > 0 && info[0].valid_data) break;
     if (n > 0) (void)dds_return_loan(s.reader, samples, n);
-    return next_sensing(timeout);
   }
   const auto& in = *static_cast<const safeform_msg_dds__Sensing_*>(samples[0]);
   ReceivedSensing r;

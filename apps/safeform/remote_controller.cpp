@@ -42,13 +42,12 @@ control::StepStatus RemoteController::step(const control::AgentInput& in,
                     std::chrono::ceil<std::chrono::milliseconds>(due - sent));
   }
   std::optional<ReceivedStep> answer = link_->step_answer(step_, wait);
-  const int step = step_++;
+  if (!answer && (clock_ == nullptr || !link_->peer_present())) {
+    lost_ = true;  // step_ stays the step it did not answer
+    return last_status_;
+  }
+  ++step_;
   if (!answer) {
-    if (clock_ == nullptr || !link_->peer_present()) {
-      lost_ = true;
-      step_ = step;
-      return last_status_;
-    }
     ++traffic_.late_commands;  // late: counted as lost; its last command once, then a stop
     if (++late_in_a_row_ >= 2) out.command_mps.setZero();
     return last_status_;

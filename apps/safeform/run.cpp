@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -189,8 +190,7 @@ int run_scenario(const RunOptions& options) {
   sim::ControllerFactory make = scenario::controller_factory(s);
   std::unique_ptr<DdsParticipant> participant;
   // safeform world: each robot's remote controller, to halt the robots whose agents are lost.
-  std::vector<RemoteController*> remotes(static_cast<std::size_t>(s.simulation.team.size()));
-  std::vector<const RemoteController*> agents(remotes.size());
+  std::vector<const RemoteController*> remotes(static_cast<std::size_t>(s.simulation.team.size()));
   RealtimeClock clock;
   const bool realtime = options.clock == "realtime";
   if (options.clock != "lockstep" && !realtime) {
@@ -218,7 +218,7 @@ int run_scenario(const RunOptions& options) {
       s.simulation.threads = s.simulation.team.size();
     }
     const RealtimeClock* paced = realtime ? &clock : nullptr;
-    make = [&participant, &remotes, &agents, timeout, paced, local = std::move(make)](
+    make = [&participant, &remotes, timeout, paced, local = std::move(make)](
                int robot, const control::TeamSpec& team) {
       auto link = std::make_unique<RobotLink>(*participant, robot, RobotLink::Side::World);
       if (!link->wait_for_peer(timeout)) {
@@ -230,7 +230,6 @@ int run_scenario(const RunOptions& options) {
       auto remote =
           std::make_unique<RemoteController>(std::move(link), local(robot, team), timeout, paced);
       remotes[static_cast<std::size_t>(robot)] = remote.get();
-      agents[static_cast<std::size_t>(robot)] = remote.get();
       return remote;
     };
   }
@@ -252,19 +251,20 @@ int run_scenario(const RunOptions& options) {
   sim::Simulation simulation(s.simulation, make);
   if (sim::StepObserver observer = estimates.observer()) simulation.set_observer(observer);
   std::vector<std::string> lost;
+  std::vector<std::uint8_t> halted(remotes.size(), 0);
   clock.start = std::chrono::steady_clock::now();
   for (bool more = true; more;) {
     if (realtime) std::this_thread::sleep_until(clock.step_start(simulation.steps_done()));
     more = simulation.step();
     progress(simulation.steps_done(), s.simulation.steps);
     for (std::size_t i = 0; i < remotes.size(); ++i) {
-      if (remotes[i] == nullptr || !remotes[i]->lost()) continue;
+      if (remotes[i] == nullptr || !remotes[i]->lost() || halted[i] != 0) continue;
       lost.push_back(fmt::format(
           "robot {}'s agent was lost at step {} (t = {:.1f} s): the robot "
           "is halted from then on",
           i, remotes[i]->lost_at_step(), remotes[i]->lost_at_step() * s.simulation.dt_s));
       simulation.halt(static_cast<int>(i));
-      remotes[i] = nullptr;
+      halted[i] = 1;
     }
   }
   const sim::RunRecord record = simulation.take_record();
@@ -275,7 +275,7 @@ int run_scenario(const RunOptions& options) {
   const metrics::RunMetrics& m = files.metrics;
   if (options.dds_domain) {
     for (auto& [name, text] : files.files) {
-      if (name == "metrics.json") text = with_middleware(text, options.clock, agents, lost.size());
+      if (name == "metrics.json") text = with_middleware(text, options.clock, remotes, lost.size());
     }
   }
 

@@ -114,14 +114,10 @@ std::string world_json(const scenario::Scenario& s) {
   j["obstacles"] = obstacles;
   nlohmann::ordered_json params = nlohmann::ordered_json::object();
   control::ControllerConfig config = s.controllers;
-  const auto collect = [&](auto& block) {
+  (void)config.with_block(s.controller, [&](auto& block) {
     block.visit(
         [&](std::string_view name, const auto& value) { params[std::string(name)] = value; });
-  };
-  if (s.controller == "composed") collect(config.composed);
-  if (s.controller == "distributed_cbf") collect(config.distributed_cbf);
-  if (s.controller == "distributed_mpc") collect(config.distributed_mpc);
-  if (s.controller == "rigid_elastic") collect(config.rigid_elastic);
+  });
   j["controller_params"] = params;
   return j.dump(2) + "\n";
 }
@@ -132,7 +128,6 @@ EstimateRecorder::EstimateRecorder(int robots, int steps, int every_steps, doubl
     : robots_(robots), every_steps_(every_steps), dt_s_(dt_s) {
   if (every_steps_ <= 0) return;
   const int instants = (steps + every_steps_ - 1) / every_steps_;
-  time_s_.assign(static_cast<std::size_t>(instants), std::numeric_limits<double>::quiet_NaN());
   outlines_.resize(static_cast<std::size_t>(instants) * static_cast<std::size_t>(robots_));
 }
 
@@ -142,7 +137,7 @@ sim::StepObserver EstimateRecorder::observer() {
     const auto step = std::lround(view.time_s / dt_s_);
     if (step % every_steps_ != 0) return;
     const auto instant = static_cast<std::size_t>(step / every_steps_);
-    if (instant >= time_s_.size()) return;
+    if (instant >= instants()) return;
     std::vector<std::vector<Vec2>>& outlines =
         outlines_[instant * static_cast<std::size_t>(robots_) +
                   static_cast<std::size_t>(view.robot)];
@@ -150,20 +145,20 @@ sim::StepObserver EstimateRecorder::observer() {
     for (const control::ObstacleEstimate& o : view.input->obstacles) {
       outlines.push_back(o.polygon.vertices());
     }
-    // Every robot writes the same instant's time; a robot halted by a fault writes none.
-    if (view.robot == 0 || std::isnan(time_s_[instant])) time_s_[instant] = view.time_s;
   };
 }
 
 std::string EstimateRecorder::csv() const {
   std::string out = "t_s,robot,estimate,vertex,x_m,y_m\n";
-  for (std::size_t k = 0; k < time_s_.size(); ++k) {
+  for (std::size_t k = 0; k < instants(); ++k) {
+    // The simulator's instant of that step, k · every_steps · dt.
+    const double t_s = static_cast<double>(k * static_cast<std::size_t>(every_steps_)) * dt_s_;
     for (std::size_t i = 0; i < static_cast<std::size_t>(robots_); ++i) {
       const auto& outlines = outlines_[k * static_cast<std::size_t>(robots_) + i];
       for (std::size_t e = 0; e < outlines.size(); ++e) {
         for (std::size_t v = 0; v < outlines[e].size(); ++v) {
-          fmt::format_to(std::back_inserter(out), "{:.3f},{},{},{},{:.6f},{:.6f}\n", time_s_[k], i,
-                         e, v, outlines[e][v].x(), outlines[e][v].y());
+          fmt::format_to(std::back_inserter(out), "{:.3f},{},{},{},{:.6f},{:.6f}\n", t_s, i, e, v,
+                         outlines[e][v].x(), outlines[e][v].y());
         }
       }
     }

@@ -28,10 +28,13 @@ class EstimateRecorder {
   [[nodiscard]] std::string csv() const;
 
  private:
+  // Instants recorded, every_steps_ apart.
+  [[nodiscard]] std::size_t instants() const {
+    return robots_ > 0 ? outlines_.size() / static_cast<std::size_t>(robots_) : 0;
+  }
   int robots_;
   int every_steps_;
   double dt_s_;
-  std::vector<double> time_s_;                            // per recorded instant
   std::vector<std::vector<std::vector<Vec2>>> outlines_;  // [instant · robots + robot][estimate]
 };
 

@@ -404,12 +404,13 @@ PYBIND11_MODULE(_safeform, m) {
            "docs/scenario-format.md); raises Error for an unknown name or a value out of range.")
       .def(
           "of",
-          [](const control::ControllerConfig& config, const std::string& controller) {
-            if (controller == "composed") return parameters_of(config.composed);
-            if (controller == "distributed_cbf") return parameters_of(config.distributed_cbf);
-            if (controller == "distributed_mpc") return parameters_of(config.distributed_mpc);
-            if (controller == "rigid_elastic") return parameters_of(config.rigid_elastic);
-            throw Error("unknown controller '" + controller + "'");
+          [](control::ControllerConfig config, const std::string& controller) {
+            py::dict out;
+            if (!config.with_block(controller,
+                                   [&](const auto& block) { out = parameters_of(block); })) {
+              throw Error("unknown controller '" + controller + "'");
+            }
+            return out;
           },
           py::arg("controller"), "One controller's block as a dict of its fields.");
 

@@ -21,6 +21,24 @@ struct ControllerConfig {
   DistributedCbfParams distributed_cbf;  ///< parameters of "distributed_cbf"
   DistributedMpcParams distributed_mpc;  ///< parameters of "distributed_mpc"
   RigidElasticParams rigid_elastic;      ///< parameters of "rigid_elastic"
+
+  /// Calls `f(block)` with the parameter block of the controller named `name`.
+  /// @returns false, without calling `f`, for a name with no block.
+  template <class F>
+  bool with_block(std::string_view name, F&& f) {
+    if (name == "composed") {
+      f(composed);
+    } else if (name == "distributed_cbf") {
+      f(distributed_cbf);
+    } else if (name == "distributed_mpc") {
+      f(distributed_mpc);
+    } else if (name == "rigid_elastic") {
+      f(rigid_elastic);
+    } else {
+      return false;
+    }
+    return true;
+  }
 };
 
 /// Names accepted by make_controller, sorted.
