@@ -1,5 +1,6 @@
 #include "agent.hpp"
 
+#include <fcntl.h>
 #include <fmt/format.h>
 #include <poll.h>
 #include <signal.h>
@@ -9,6 +10,7 @@
 
 #include <atomic>
 #include <cerrno>
+#include <charconv>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -16,6 +18,7 @@
 #include <filesystem>
 #include <mutex>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "dds_link.hpp"
@@ -48,15 +51,18 @@ int run_agent(const AgentOptions& options) {
   }
   control::AgentOutput out;
   int steps = 0;
+  int answered = -1;  // the last step answered
   while (true) {
     std::optional<ReceivedSensing> sensing = link.next_sensing(timeout);
     if (!sensing) {
       throw Error(
           fmt::format("robot {}: the world fell silent after step {} (no sensing within "
                       "{} ms)",
-                      options.robot, steps - 1, options.timeout_ms));
+                      options.robot, answered, options.timeout_ms));
     }
     if (sensing->step < 0) break;
+    // Sent again for another agent of this robot that said hello: the controller moves on once.
+    if (sensing->step <= answered) continue;
     if (options.crash_at_step && sensing->step == *options.crash_at_step) {
       fmt::print("robot {}: crashing at step {} (--crash-at-step)\n", options.robot, sensing->step);
       std::fflush(stdout);
@@ -64,7 +70,8 @@ int run_agent(const AgentOptions& options) {
     }
     const control::StepStatus status = controller->step(sensing->input, out);
     link.publish_step(sensing->step, out, status,
-                      formation_tolerances(*controller, team, options.robot));
+                      formation_tolerances(*controller, team, options.robot), sensing->wire_bytes);
+    answered = sensing->step;
     ++steps;
   }
   fmt::print("robot {} ({}): {} steps\n", options.robot, controller->name(), steps);
@@ -82,13 +89,15 @@ extern "C" void on_stop_signal(int signal) {
 // One child process with its output on a pipe.
 struct Child {
   std::string prefix;
+  int robot = -1;  // −1: the world
+  std::vector<std::string> args;
   pid_t pid = -1;
-  int output_fd = -1;
+  int output_fd = -1;  // −1 once the forwarder has read it to its end
   bool done = false;
   int status = 0;
 };
 
-Child spawn(const std::string& prefix, std::vector<std::string> args) {
+Child spawn(const std::string& prefix, int robot, std::vector<std::string> args) {
   int fds[2];
   if (pipe(fds) != 0) {
     throw Error(fmt::format("launch: cannot create a pipe: {}", std::strerror(errno)));
@@ -103,7 +112,7 @@ Child spawn(const std::string& prefix, std::vector<std::string> args) {
   argv.reserve(args.size() + 1);
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
-  Child child{prefix};
+  Child child{prefix, robot, {}};
   const int error = posix_spawn(&child.pid, argv[0], &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
   close(fds[1]);
@@ -111,34 +120,61 @@ Child spawn(const std::string& prefix, std::vector<std::string> args) {
     close(fds[0]);
     throw Error(fmt::format("launch: cannot start {}: {}", args[0], std::strerror(error)));
   }
+  (void)fcntl(fds[0], F_SETFD, FD_CLOEXEC);  // a later child does not inherit it
   child.output_fd = fds[0];
+  child.args = std::move(args);
   return child;
 }
 
-// Copies every child's output to ours, line by line with its prefix, until every pipe closes.
-void forward_output(std::vector<Child>& children) {
-  std::vector<std::string> partial(children.size());
+// The processes of a launch, shared by the supervisor (which may start agents again) and the
+// forwarder of their output.
+struct Children {
+  std::mutex guard;
+  std::vector<Child> list;  // the world first; a restarted agent is a new entry
+  bool adding = true;       // false once no process will be started any more
+};
+
+// Copies every child's output to ours, line by line with its prefix, until every pipe has closed
+// and no child will be added.
+void forward_output(Children& children) {
+  std::vector<std::string> partial;
   std::vector<pollfd> fds;
-  fds.reserve(children.size());
-  for (const Child& c : children) fds.push_back({c.output_fd, POLLIN, 0});
-  std::size_t open = children.size();
+  std::vector<std::size_t> which;
   char buffer[4096];
-  while (open > 0) {
-    if (poll(fds.data(), fds.size(), 100) < 0 && errno != EINTR) break;
-    for (std::size_t k = 0; k < fds.size(); ++k) {
-      if (fds[k].fd < 0 || (fds[k].revents & (POLLIN | POLLHUP | POLLERR)) == 0) continue;
-      const ssize_t n = read(fds[k].fd, buffer, sizeof buffer);
+  while (true) {
+    fds.clear();
+    which.clear();
+    {
+      const std::lock_guard lock(children.guard);
+      partial.resize(children.list.size());
+      for (std::size_t k = 0; k < children.list.size(); ++k) {
+        if (children.list[k].output_fd < 0) continue;
+        fds.push_back({children.list[k].output_fd, POLLIN, 0});
+        which.push_back(k);
+      }
+      if (fds.empty() && !children.adding) return;
+    }
+    if (fds.empty()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      continue;
+    }
+    if (poll(fds.data(), fds.size(), 100) < 0 && errno != EINTR) return;
+    for (std::size_t f = 0; f < fds.size(); ++f) {
+      if ((fds[f].revents & (POLLIN | POLLHUP | POLLERR)) == 0) continue;
+      const std::size_t k = which[f];
+      const ssize_t n = read(fds[f].fd, buffer, sizeof buffer);
+      const std::lock_guard lock(children.guard);
+      const std::string& prefix = children.list[k].prefix;
       if (n <= 0) {
-        if (!partial[k].empty()) fmt::print("[{}] {}\n", children[k].prefix, partial[k]);
-        close(fds[k].fd);
-        fds[k].fd = -1;
-        --open;
+        if (!partial[k].empty()) fmt::print("[{}] {}\n", prefix, partial[k]);
+        close(fds[f].fd);
+        children.list[k].output_fd = -1;
         continue;
       }
       partial[k].append(buffer, static_cast<std::size_t>(n));
       for (std::size_t end = partial[k].find('\n'); end != std::string::npos;
            end = partial[k].find('\n')) {
-        fmt::print("[{}] {}\n", children[k].prefix, partial[k].substr(0, end));
+        fmt::print("[{}] {}\n", prefix, partial[k].substr(0, end));
         partial[k].erase(0, end + 1);
       }
       std::fflush(stdout);
@@ -151,11 +187,36 @@ int exit_code(int status) {
   return 128 + WTERMSIG(status);
 }
 
+std::string ending(int status) {
+  if (WIFSIGNALED(status)) return fmt::format("signal {}", WTERMSIG(status));
+  return fmt::format("exit {}", WEXITSTATUS(status));
+}
+
+// --crash-agent ROBOT:STEP.
+std::pair<int, int> parse_crash_agent(const std::string& text, int robots) {
+  int robot = -1;
+  int step = -1;
+  const char* end = text.data() + text.size();
+  const auto [robot_end, robot_error] = std::from_chars(text.data(), end, robot);
+  const bool parsed = robot_error == std::errc() && robot_end != end && *robot_end == ':' &&
+                      std::from_chars(robot_end + 1, end, step).ptr == end;
+  if (!parsed || step < 0) {
+    throw Error(fmt::format("--crash-agent must be ROBOT:STEP, e.g. 3:100 (got '{}')", text));
+  }
+  if (robot < 0 || robot >= robots) {
+    throw Error(fmt::format("--crash-agent {}: no such robot (the scenario has robots 0..{})", text,
+                            robots - 1));
+  }
+  return {robot, step};
+}
+
 }  // namespace
 
 int run_launch(const LaunchOptions& options) {
   const scenario::Scenario s = scenario::load_scenario(options.scenario_path);
   const int robots = s.simulation.team.size();
+  std::optional<std::pair<int, int>> crash;
+  if (options.crash_agent) crash = parse_crash_agent(*options.crash_agent, robots);
   const int domain = options.domain.value_or(1 + static_cast<int>(getpid() % 200));
   if (std::getenv("CYCLONEDDS_URI") == nullptr) {
     (void)setenv("CYCLONEDDS_URI", loopback_dds_config(robots + 1).c_str(), 0);
@@ -175,6 +236,19 @@ int run_launch(const LaunchOptions& options) {
     world.insert(world.end(),
                  {"--command-deadline", fmt::format("{}", *options.command_deadline_ms)});
   }
+  const auto agent_args = [&](int robot) {
+    std::vector<std::string> agent{self,
+                                   "agent",
+                                   options.scenario_path,
+                                   "--robot",
+                                   std::to_string(robot),
+                                   "--domain",
+                                   std::to_string(domain),
+                                   "--timeout",
+                                   timeout};
+    if (options.controller) agent.insert(agent.end(), {"--controller", *options.controller});
+    return agent;
+  };
 
   struct sigaction action {};
   action.sa_handler = on_stop_signal;
@@ -182,65 +256,76 @@ int run_launch(const LaunchOptions& options) {
   (void)sigaction(SIGINT, &action, nullptr);
   (void)sigaction(SIGTERM, &action, nullptr);
 
-  std::vector<Child> children;
-  children.push_back(spawn("world", world));
+  Children children;
+  children.list.push_back(spawn("world", -1, world));
   for (int i = 0; i < robots; ++i) {
-    std::vector<std::string> agent{self,
-                                   "agent",
-                                   options.scenario_path,
-                                   "--robot",
-                                   std::to_string(i),
-                                   "--domain",
-                                   std::to_string(domain),
-                                   "--timeout",
-                                   timeout};
-    if (options.controller) agent.insert(agent.end(), {"--controller", *options.controller});
-    children.push_back(spawn(fmt::format("robot {}", i), agent));
+    std::vector<std::string> agent = agent_args(i);
+    if (crash && crash->first == i) {
+      agent.insert(agent.end(), {"--crash-at-step", std::to_string(crash->second)});
+    }
+    children.list.push_back(spawn(fmt::format("robot {}", i), i, agent));
   }
   fmt::print("launch: world and {} agents on DDS domain {}\n", robots, domain);
   std::fflush(stdout);
   std::thread forwarding([&] { forward_output(children); });
 
-  // Supervise: the world's end ends the run; a failed agent or a stop signal ends everyone.
+  // Supervise: the world's end ends the run; a failed agent is started again (--respawn) or ends
+  // everyone, as a stop signal does.
   int result = -1;
   bool stopping = false;
+  std::vector<int> restarts(static_cast<std::size_t>(robots), 0);
   const auto stop_all = [&](int signal) {
-    for (Child& c : children) {
+    for (Child& c : children.list) {
       if (!c.done) (void)kill(c.pid, signal);
     }
   };
   auto world_done_at = std::chrono::steady_clock::time_point::max();
   while (true) {
     bool all_done = true;
-    for (std::size_t k = 0; k < children.size(); ++k) {
-      Child& c = children[k];
-      if (c.done) continue;
-      if (waitpid(c.pid, &c.status, WNOHANG) == c.pid) {
-        c.done = true;
-        if (k == 0) {
-          if (result < 0) result = exit_code(c.status);
-          world_done_at = std::chrono::steady_clock::now();
-        } else if (exit_code(c.status) != 0 && !stopping) {
-          fmt::print(stderr, "launch: robot {}'s agent failed (exit {}): stopping the run\n", k - 1,
-                     exit_code(c.status));
-          result = exit_code(c.status);
-          stopping = true;
-          stop_all(SIGTERM);
+    {
+      const std::lock_guard lock(children.guard);
+      for (std::size_t k = 0; k < children.list.size(); ++k) {
+        Child& c = children.list[k];
+        if (c.done) continue;
+        if (waitpid(c.pid, &c.status, WNOHANG) == c.pid) {
+          c.done = true;
+          if (c.robot < 0) {
+            if (result < 0) result = exit_code(c.status);
+            world_done_at = std::chrono::steady_clock::now();
+            children.adding = false;
+          } else if (exit_code(c.status) != 0 && !stopping) {
+            int& count = restarts[static_cast<std::size_t>(c.robot)];
+            if (options.respawn && children.adding && count < kMaxRespawns) {
+              ++count;
+              fmt::print(stderr,
+                         "launch: robot {}'s agent ended ({}): starting it again ({} of {})\n",
+                         c.robot, ending(c.status), count, kMaxRespawns);
+              children.list.push_back(spawn(children.list[k].prefix, c.robot, agent_args(c.robot)));
+              all_done = false;
+              continue;
+            }
+            fmt::print(stderr, "launch: robot {}'s agent failed ({}): stopping the run\n", c.robot,
+                       ending(c.status));
+            result = exit_code(c.status);
+            stopping = true;
+            stop_all(SIGTERM);
+          }
         }
+        all_done = all_done && c.done;
       }
-      all_done = all_done && c.done;
+      if (g_stop_signal != 0 && !stopping) {
+        stopping = true;
+        result = 130;
+        stop_all(SIGTERM);
+      }
+      // Agents get a few seconds after the world's end to read that the run is over.
+      if (std::chrono::steady_clock::now() - world_done_at > std::chrono::seconds(5) && !stopping) {
+        stopping = true;
+        stop_all(SIGTERM);
+      }
+      if (stopping) children.adding = false;
     }
     if (all_done) break;
-    if (g_stop_signal != 0 && !stopping) {
-      stopping = true;
-      result = 130;
-      stop_all(SIGTERM);
-    }
-    // Agents get a few seconds after the world's end to read that the run is over.
-    if (std::chrono::steady_clock::now() - world_done_at > std::chrono::seconds(5) && !stopping) {
-      stopping = true;
-      stop_all(SIGTERM);
-    }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   forwarding.join();

@@ -37,12 +37,20 @@ struct LaunchOptions {
   int timeout_ms = 30000;                     ///< the world's and agents' wait limit [ms]
   std::string clock = "lockstep";             ///< the world's --clock
   std::optional<double> command_deadline_ms;  ///< the world's --command-deadline [ms]
+  /// start an agent again, up to kMaxRespawns times per robot, when it ends with an error or a
+  /// signal while the world runs (it rejoins the run)
+  bool respawn = false;
+  /// fault injection, "ROBOT:STEP": that robot's first agent gets --crash-at-step STEP
+  std::optional<std::string> crash_agent;
 };
+
+/// How many times `launch --respawn` starts one robot's agent again.
+inline constexpr int kMaxRespawns = 3;
 
 /// Starts `safeform world` and one `safeform agent` per robot on one domain, forwards their
 /// output line by line with a "[world]" or "[robot I]" prefix, stops them all on Ctrl-C (or
-/// SIGTERM) or when one fails, and waits for them. @returns the world's exit status (130 after
-/// Ctrl-C, the failed agent's where one failed first).
+/// SIGTERM) or when an agent fails (unless `respawn` starts it again), and waits for them. @returns
+/// the world's exit status (130 after Ctrl-C, the failed agent's where one failed first).
 /// @throws safeform::Error for a bad scenario or when a process cannot be started.
 int run_launch(const LaunchOptions& options);
 

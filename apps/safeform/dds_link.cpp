@@ -1,6 +1,7 @@
 #include "dds_link.hpp"
 
 #include <dds/dds.h>
+#include <dds/ddsi/ddsi_serdata.h>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -54,6 +55,40 @@ safeform_msg_dds__NeighborMessage_ message_out(const control::NeighborMessage& m
   out.yielding = m.yielding;
   out.escape_clearance_m = m.escape_clearance_m;
   return out;
+}
+
+// One sample taken in serialized form and read into `Sample`, whose contents it frees.
+template <class Sample>
+struct TakenSample {
+  explicit TakenSample(const dds_topic_descriptor_t& type) : descriptor(&type) {}
+  ~TakenSample() { dds_sample_free(&value, descriptor, DDS_FREE_CONTENTS); }
+  TakenSample(const TakenSample&) = delete;
+  TakenSample& operator=(const TakenSample&) = delete;
+  Sample value{};
+  const dds_topic_descriptor_t* descriptor;
+  std::uint32_t wire_bytes = 0;  // as it arrived: the CDR encoding with its 4-byte header
+};
+
+// Takes `reader`'s next sample with data into `out`; false when none is there (samples without
+// data, a writer's disposal, are passed over).
+template <class Sample>
+bool take_serialized(dds_entity_t reader, TakenSample<Sample>& out) {
+  while (true) {
+    ddsi_serdata* data = nullptr;
+    dds_sample_info_t info;
+    const dds_return_t n = dds_takecdr(reader, &data, 1, &info, DDS_ANY_STATE);
+    check(n, "taking a sample");
+    if (n == 0) return false;
+    const bool valid = info.valid_data;
+    bool read = false;
+    if (valid) {
+      out.wire_bytes = ddsi_serdata_size(data);
+      read = ddsi_serdata_to_sample(data, &out.value, nullptr, nullptr);
+    }
+    ddsi_serdata_unref(data);
+    if (valid && !read) throw Error("Cyclone DDS: a sample that does not decode");
+    if (valid) return true;
+  }
 }
 
 control::NeighborMessage message_in(const safeform_msg_dds__NeighborMessage_& m) {
@@ -124,9 +159,12 @@ struct RobotLink::Impl {
   MessageScratch outbox;
   std::string mode;
 
+  // Takes what has arrived up to the answer to `step` or a hello, dropping other answers.
+  [[nodiscard]] std::optional<ReceivedStep> take_answer(int step);
+
   // Waits up to `timeout` for a sample; true when one is there to take.
-  [[nodiscard]] bool wait(std::chrono::milliseconds timeout) const {
-    const dds_return_t n = dds_waitset_wait(waitset, nullptr, 0, DDS_MSECS(timeout.count()));
+  [[nodiscard]] bool wait(std::chrono::nanoseconds timeout) const {
+    const dds_return_t n = dds_waitset_wait(waitset, nullptr, 0, timeout.count());
     check(n, "waiting for a sample");
     return n > 0;
   }
@@ -147,12 +185,20 @@ RobotLink::RobotLink(const DdsParticipant& participant, int robot, Side side)
                                   fmt::format("rt/robot{}/step", robot).c_str(), qos, nullptr);
   check(s.step_topic, "creating a step topic");
   const bool world = side == Side::World;
-  s.writer =
-      dds_create_writer(participant.handle(), world ? s.sensing_topic : s.step_topic, qos, nullptr);
+  // Reliable, keeping only the newest sample: only one step is ever in flight, and a writer that
+  // kept all would stall (up to the reliability's blocking time) on what a killed process's
+  // reader never acknowledged until Cyclone notices the process is gone. The agent reads only the
+  // newest sensing too; the world keeps every answer and hello.
+  dds_qos_t* newest = dds_create_qos();
+  dds_qset_reliability(newest, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
+  dds_qset_history(newest, DDS_HISTORY_KEEP_LAST, 1);
+  s.writer = dds_create_writer(participant.handle(), world ? s.sensing_topic : s.step_topic, newest,
+                               nullptr);
   check(s.writer, "creating a writer");
-  s.reader =
-      dds_create_reader(participant.handle(), world ? s.step_topic : s.sensing_topic, qos, nullptr);
+  s.reader = world ? dds_create_reader(participant.handle(), s.step_topic, qos, nullptr)
+                   : dds_create_reader(participant.handle(), s.sensing_topic, newest, nullptr);
   check(s.reader, "creating a reader");
+  dds_delete_qos(newest);
   dds_delete_qos(qos);
   if (!world) {
     dds_qos_t* latest = dds_create_qos();
@@ -193,7 +239,13 @@ bool RobotLink::wait_for_peer(std::chrono::milliseconds timeout) {
     dds_subscription_matched_status_t subscribed{};
     check(dds_get_publication_matched_status(impl_->writer, &published), "matching the writer");
     check(dds_get_subscription_matched_status(impl_->reader, &subscribed), "matching the reader");
-    if (published.current_count > 0 && subscribed.current_count > 0) return true;
+    if (published.current_count > 0 && subscribed.current_count > 0) {
+      if (impl_->cmd_vel_writer != 0) {  // the agent
+        publish_step(kAgentHello, control::AgentOutput{}, control::StepStatus::Ok, {}, 0);
+        return true;
+      }
+      return step_answer(kAgentHello, deadline).has_value();
+    }
     dds_sleepfor(DDS_MSECS(5));
   }
   return false;
@@ -251,19 +303,14 @@ void RobotLink::publish_sensing(int step, const control::AgentInput& in) {
 
 std::optional<ReceivedSensing> RobotLink::next_sensing(std::chrono::milliseconds timeout) {
   Impl& s = *impl_;
-  void* samples[1] = {nullptr};
-  dds_sample_info_t info[1];
-  dds_return_t n = 0;
-  while (true) {  // past samples without data (a writer's disposal)
+  TakenSample<safeform_msg_dds__Sensing_> taken(safeform_msg_dds__Sensing__desc);
+  while (!take_serialized(s.reader, taken)) {
     if (!s.wait(timeout)) return std::nullopt;
-    n = dds_take(s.reader, samples, info, 1, 1);
-    check(n, "taking a sensing");
-    if (n > 0 && info[0].valid_data) break;
-    if (n > 0) (void)dds_return_loan(s.reader, samples, n);
   }
-  const auto& in = *static_cast<const safeform_msg_dds__Sensing_*>(samples[0]);
+  const safeform_msg_dds__Sensing_& in = taken.value;
   ReceivedSensing r;
   r.step = in.step;
+  r.wire_bytes = taken.wire_bytes;
   for (uint32_t o = 0; o < in.obstacles._length; ++o) {
     const safeform_msg_dds__Obstacle_& e = in.obstacles._buffer[o];
     std::vector<Vec2> vertices;
@@ -290,7 +337,6 @@ std::optional<ReceivedSensing> RobotLink::next_sensing(std::chrono::milliseconds
   r.input.robot = in.robot;
   r.input.time_s = in.time_s;
   r.input.self = {vec(in.position_m), in.heading_rad, vec(in.velocity_mps)};
-  (void)dds_return_loan(s.reader, samples, n);
   r.input.obstacles = r.obstacles;
   r.input.inbox = r.inbox;
   r.input.beacons = r.beacons;
@@ -301,11 +347,13 @@ std::optional<ReceivedSensing> RobotLink::next_sensing(std::chrono::milliseconds
 
 void RobotLink::publish_step(int step, const control::AgentOutput& output,
                              control::StepStatus status,
-                             const std::vector<std::pair<int, double>>& tolerances) {
+                             const std::vector<std::pair<int, double>>& tolerances,
+                             std::uint32_t sensing_wire_bytes) {
   Impl& s = *impl_;
   safeform_msg_dds__Step_ sample{};
   sample.robot = s.robot;
   sample.step = step;
+  sample.sensing_bytes = sensing_wire_bytes;
   sample.cmd_vel.linear = {output.command_mps.x(), output.command_mps.y(), 0.0};
   sample.cmd_vel.angular = {0.0, 0.0, 0.0};
   sample.outbox = message_out(output.outbox, s.outbox);
@@ -322,33 +370,20 @@ void RobotLink::publish_step(int step, const control::AgentOutput& output,
   }
   view(sample.tolerances, s.tolerances);
   check(dds_write(s.writer, &sample), "publishing a step");
-  check(dds_write(s.cmd_vel_writer, &sample.cmd_vel), "publishing cmd_vel");
+  if (step != kAgentHello) {
+    check(dds_write(s.cmd_vel_writer, &sample.cmd_vel), "publishing cmd_vel");
+  }
 }
 
-std::optional<ReceivedStep> RobotLink::step_answer(int step, std::chrono::milliseconds timeout) {
-  Impl& s = *impl_;
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (true) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-        deadline - std::chrono::steady_clock::now());
-    if (left.count() <= 0) return std::nullopt;
-    // Woken every 50 ms to see whether the agent is still there.
-    if (!s.wait(std::min(left, std::chrono::milliseconds(50)))) {
-      if (!peer_present()) return std::nullopt;
-      continue;
-    }
-    void* samples[1] = {nullptr};
-    dds_sample_info_t info[1];
-    const dds_return_t n = dds_take(s.reader, samples, info, 1, 1);
-    check(n, "taking a step");
-    if (n == 0) continue;
-    const auto& in = *static_cast<const safeform_msg_dds__Step_*>(samples[0]);
-    if (!info[0].valid_data || in.step != step) {
-      (void)dds_return_loan(s.reader, samples, n);
-      continue;
-    }
+std::optional<ReceivedStep> RobotLink::Impl::take_answer(int step) {
+  TakenSample<safeform_msg_dds__Step_> taken(safeform_msg_dds__Step__desc);
+  while (take_serialized(reader, taken)) {
+    const safeform_msg_dds__Step_& in = taken.value;
+    if (in.step != step && in.step != kAgentHello) continue;
     ReceivedStep r;
     r.step = in.step;
+    r.wire_bytes = taken.wire_bytes;
+    r.sensing_wire_bytes = in.sensing_bytes;
     r.output.command_mps = Vec2(in.cmd_vel.linear.x, in.cmd_vel.linear.y);
     r.output.outbox = message_in(in.outbox);
     r.mode = in.mode != nullptr ? in.mode : "";
@@ -361,9 +396,28 @@ std::optional<ReceivedStep> RobotLink::step_answer(int step, std::chrono::millis
       r.tolerances.emplace_back(in.tolerances._buffer[k].neighbor,
                                 in.tolerances._buffer[k].tolerance_m);
     }
-    (void)dds_return_loan(s.reader, samples, n);
     return r;
   }
+  return std::nullopt;
+}
+
+std::optional<ReceivedStep> RobotLink::step_answer(int step,
+                                                   std::chrono::steady_clock::time_point deadline) {
+  Impl& s = *impl_;
+  while (true) {
+    const auto left = deadline - std::chrono::steady_clock::now();
+    if (left.count() < 0) return std::nullopt;  // what comes now comes too late
+    if (std::optional<ReceivedStep> answer = s.take_answer(step)) return answer;
+    // Woken every 50 ms to see whether the agent is still there.
+    if (!s.wait(std::min<std::chrono::nanoseconds>(left, std::chrono::milliseconds(50))) &&
+        !peer_present()) {
+      return std::nullopt;
+    }
+  }
+}
+
+bool RobotLink::take_hello() {
+  return impl_->take_answer(kAgentHello).has_value();
 }
 
 }  // namespace safeform::app

@@ -140,6 +140,12 @@ int run_cli(int argc, char** argv) {
       ->capture_default_str();
   launch_cmd->add_option("--command-deadline", launch.command_deadline_ms,
                          "With --clock realtime: see world [ms]");
+  launch_cmd->add_flag("--respawn", launch.respawn,
+                       "Start an agent again (at most 3 times per robot) when it ends with an "
+                       "error or a signal while the world runs; it rejoins the run");
+  launch_cmd->add_option("--crash-agent", launch.crash_agent,
+                         "Fault injection, ROBOT:STEP: that robot's first agent kills itself "
+                         "(SIGKILL) on receiving that step (agent --crash-at-step)");
   launch_cmd
       ->add_option("--timeout", launch.timeout_ms,
                    "How long the world and the agents wait for each other [ms]")

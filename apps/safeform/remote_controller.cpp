@@ -35,13 +35,15 @@ control::StepStatus RemoteController::step(const control::AgentInput& in,
   if (lost_) return last_status_;
   const auto sent = std::chrono::steady_clock::now();
   link_->publish_sensing(step_, in);
-  std::chrono::milliseconds wait = timeout_;
-  if (clock_ != nullptr) {
-    const auto due = clock_->step_start(step_) + clock_->deadline;
-    wait = std::max(std::chrono::milliseconds(0),
-                    std::chrono::ceil<std::chrono::milliseconds>(due - sent));
+  auto due = clock_ != nullptr ? clock_->step_start(step_) + clock_->deadline : sent + timeout_;
+  std::optional<ReceivedStep> answer;
+  while (true) {
+    answer = link_->step_answer(step_, due);
+    if (!answer || answer->step == step_) break;
+    ++traffic_.rejoins;  // a hello: the restarted agent has not seen this step's sensing
+    link_->publish_sensing(step_, in);
+    if (clock_ == nullptr) due = std::chrono::steady_clock::now() + timeout_;
   }
-  std::optional<ReceivedStep> answer = link_->step_answer(step_, wait);
   if (!answer && (clock_ == nullptr || !link_->peer_present())) {
     lost_ = true;  // step_ stays the step it did not answer
     return last_status_;
@@ -55,12 +57,24 @@ control::StepStatus RemoteController::step(const control::AgentInput& in,
   late_in_a_row_ = 0;
   traffic_.round_trip_ms.push_back(
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sent).count());
+  traffic_.sensing.add(answer->sensing_wire_bytes);
+  traffic_.step.add(answer->wire_bytes);
   const std::string_view mode = interned_mode(answer->mode);
   out = std::move(answer->output);
   out.mode = mode;
   tolerances_ = std::move(answer->tolerances);
   last_status_ = answer->status;
   return answer->status;
+}
+
+bool RemoteController::rejoin(int step) {
+  if (!lost_) return false;
+  if (!link_->take_hello()) return false;
+  ++traffic_.rejoins;
+  lost_ = false;
+  late_in_a_row_ = 0;
+  step_ = step;
+  return true;
 }
 
 double RemoteController::formation_tolerance_m(int neighbor) const {

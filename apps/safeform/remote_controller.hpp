@@ -3,6 +3,7 @@
 /// A controller that runs in another process: `safeform world` steps each robot's agent over
 /// Cyclone DDS (dds_link.hpp) in lockstep.
 
+#include <algorithm>
 #include <chrono>
 #include <memory>
 #include <string>
@@ -26,10 +27,27 @@ struct RealtimeClock {
   }
 };
 
-/// What a world saw of one robot's agent: the round trips of its answers and its late commands.
+/// Samples of one topic and their serialized sizes as their receivers took them.
+struct WireCount {
+  long samples = 0;    ///< samples counted
+  long bytes = 0;      ///< their serialized sizes summed (CDR with its 4-byte header) [bytes]
+  long max_bytes = 0;  ///< the largest [bytes]
+  /// Counts one sample of `bytes`.
+  void add(long bytes_in) {
+    ++samples;
+    bytes += bytes_in;
+    max_bytes = std::max(max_bytes, bytes_in);
+  }
+};
+
+/// What a world saw of one robot's agent: the round trips of its answers, its late commands, its
+/// restarts, and the answered sensings and the answers as they went over DDS.
 struct AgentTraffic {
   std::vector<double> round_trip_ms;  ///< per answer, from publishing the sensing to its arrival
   int late_commands = 0;              ///< realtime: steps whose command missed the deadline
+  int rejoins = 0;                    ///< agents that said hello after the first
+  WireCount sensing;                  ///< rt/robot<i>/sensing, as the agent took each it answered
+  WireCount step;                     ///< rt/robot<i>/step answers, as the world took them
 };
 
 /// Robot `robot`'s controller as its agent process runs it: step() publishes the input as the
@@ -50,11 +68,15 @@ class RemoteController final : public control::Controller {
   /// agent is lost: `out` keeps the last answer (the robot keeps its last command for this step)
   /// and lost() is true. In realtime a command past the deadline counts as lost: the robot keeps
   /// its last command for that step, and from a second late step in a row on it stops (zero
-  /// command) until a command is in time again.
+  /// command) until a command is in time again. A hello while it waits (a restarted agent, the
+  /// old one not yet known to be gone) gets the step's sensing again, and its answer counts.
   [[nodiscard]] control::StepStatus step(const control::AgentInput& in,
                                          control::AgentOutput& out) override;
   /// The agent stopped answering: the world halts the robot from the next step on.
   [[nodiscard]] bool lost() const { return lost_; }
+  /// After lost(): true when a new agent has said hello since; the robot's steps go to it from
+  /// step `step` on (the world resumes the robot) and lost() is false again.
+  [[nodiscard]] bool rejoin(int step);
   /// The step its agent did not answer (−1 while it answers).
   [[nodiscard]] int lost_at_step() const { return lost_ ? step_ : -1; }
   /// The agent's round trips and late commands so far.

@@ -100,18 +100,31 @@ std::string trace_jsonl(const sim::RunRecord& record, int robot) {
 }
 
 // metrics.json with a "middleware" object: the clock, the round trips' latency (p50, p99, max,
-// over every answer of every agent) and the late commands and lost agents.
+// over every answer of every agent), the late commands, the lost and rejoined agents, and the
+// samples and bytes of the answered sensings and their answers as DDS carried them.
 std::string with_middleware(const std::string& metrics_json, const std::string& clock,
-                            const std::vector<const RemoteController*>& agents,
-                            std::size_t lost_agents) {
+                            const std::vector<RemoteController*>& agents, int lost_agents) {
   std::vector<double> round_trips;
   long late = 0;
+  long rejoins = 0;
+  WireCount sensing;
+  WireCount step;
   for (const RemoteController* agent : agents) {
     if (agent == nullptr) continue;
     const AgentTraffic& t = agent->traffic();
     round_trips.insert(round_trips.end(), t.round_trip_ms.begin(), t.round_trip_ms.end());
     late += t.late_commands;
+    rejoins += t.rejoins;
+    for (auto [total, part] : {std::pair{&sensing, &t.sensing}, std::pair{&step, &t.step}}) {
+      total->samples += part->samples;
+      total->bytes += part->bytes;
+      total->max_bytes = std::max(total->max_bytes, part->max_bytes);
+    }
   }
+  const auto wire = [](const WireCount& c) {
+    return nlohmann::ordered_json{
+        {"samples", c.samples}, {"bytes", c.bytes}, {"max_bytes", c.max_bytes}};
+  };
   std::sort(round_trips.begin(), round_trips.end());
   const auto quantile = [&](double q) {
     if (round_trips.empty()) return nlohmann::ordered_json();
@@ -126,7 +139,9 @@ std::string with_middleware(const std::string& metrics_json, const std::string& 
       {"answers", round_trips.size()},
       {"round_trip_ms", {{"p50", quantile(0.5)}, {"p99", quantile(0.99)}, {"max", quantile(1.0)}}},
       {"late_commands", late},
-      {"lost_agents", lost_agents}};
+      {"lost_agents", lost_agents},
+      {"rejoined_agents", rejoins},
+      {"wire", {{"sensing", wire(sensing)}, {"step", wire(step)}}}};
   return j.dump(2) + "\n";
 }
 
@@ -190,7 +205,7 @@ int run_scenario(const RunOptions& options) {
   sim::ControllerFactory make = scenario::controller_factory(s);
   std::unique_ptr<DdsParticipant> participant;
   // safeform world: each robot's remote controller, to halt the robots whose agents are lost.
-  std::vector<const RemoteController*> remotes(static_cast<std::size_t>(s.simulation.team.size()));
+  std::vector<RemoteController*> remotes(static_cast<std::size_t>(s.simulation.team.size()));
   RealtimeClock clock;
   const bool realtime = options.clock == "realtime";
   if (options.clock != "lockstep" && !realtime) {
@@ -250,21 +265,39 @@ int run_scenario(const RunOptions& options) {
       s.simulation.dt_s);
   sim::Simulation simulation(s.simulation, make);
   if (sim::StepObserver observer = estimates.observer()) simulation.set_observer(observer);
-  std::vector<std::string> lost;
+  int lost_agents = 0;
   std::vector<std::uint8_t> halted(remotes.size(), 0);
+  std::vector<int> rejoins_seen(remotes.size(), 0);
   clock.start = std::chrono::steady_clock::now();
   for (bool more = true; more;) {
     if (realtime) std::this_thread::sleep_until(clock.step_start(simulation.steps_done()));
     more = simulation.step();
     progress(simulation.steps_done(), s.simulation.steps);
+    const int next = simulation.steps_done();
     for (std::size_t i = 0; i < remotes.size(); ++i) {
-      if (remotes[i] == nullptr || !remotes[i]->lost() || halted[i] != 0) continue;
-      lost.push_back(fmt::format(
-          "robot {}'s agent was lost at step {} (t = {:.1f} s): the robot "
-          "is halted from then on",
-          i, remotes[i]->lost_at_step(), remotes[i]->lost_at_step() * s.simulation.dt_s));
-      simulation.halt(static_cast<int>(i));
-      halted[i] = 1;
+      if (remotes[i] == nullptr) continue;
+      if (halted[i] != 0 && remotes[i]->rejoin(next) && simulation.resume(static_cast<int>(i))) {
+        fmt::print("robot {}'s agent rejoined at step {} (t = {:.1f} s): the robot runs again\n", i,
+                   next, next * s.simulation.dt_s);
+        std::fflush(stdout);
+        halted[i] = 0;
+      } else if (halted[i] == 0 && remotes[i]->lost()) {
+        fmt::print(
+            "robot {}'s agent was lost at step {} (t = {:.1f} s): the robot is halted until an "
+            "agent says hello\n",
+            i, remotes[i]->lost_at_step(), remotes[i]->lost_at_step() * s.simulation.dt_s);
+        simulation.halt(static_cast<int>(i));
+        halted[i] = 1;
+        std::fflush(stdout);
+        ++lost_agents;
+      } else if (remotes[i]->traffic().rejoins > rejoins_seen[i]) {
+        fmt::print(
+            "robot {}'s agent was restarted at step {} (t = {:.1f} s): the new agent answered it, "
+            "the robot did not stop\n",
+            i, next - 1, (next - 1) * s.simulation.dt_s);
+        std::fflush(stdout);
+      }
+      rejoins_seen[i] = remotes[i]->traffic().rejoins;
     }
   }
   const sim::RunRecord record = simulation.take_record();
@@ -275,7 +308,7 @@ int run_scenario(const RunOptions& options) {
   const metrics::RunMetrics& m = files.metrics;
   if (options.dds_domain) {
     for (auto& [name, text] : files.files) {
-      if (name == "metrics.json") text = with_middleware(text, options.clock, remotes, lost.size());
+      if (name == "metrics.json") text = with_middleware(text, options.clock, remotes, lost_agents);
     }
   }
 
@@ -289,7 +322,6 @@ int run_scenario(const RunOptions& options) {
     written.push_back(name);
   }
   out.commit();
-  for (const std::string& line : lost) fmt::print("{}\n", line);
   print_summary(m);
   fmt::print("wrote {} to {}\n", fmt::join(written, ", "), out.folder().string());
   return 0;

@@ -832,6 +832,21 @@ void Simulation::halt(int robot) {
   at = std::min(at, s.steps_done * s.spec.dt_s);
 }
 
+bool Simulation::resume(int robot) {
+  State& s = *state_;
+  const auto i = static_cast<std::size_t>(robot);
+  double fault_at_s = std::numeric_limits<double>::infinity();
+  for (const RobotFault& fault : s.spec.faults) {
+    if (fault.robot == robot) fault_at_s = fault.halt_at_s;
+  }
+  if (s.steps_done * s.spec.dt_s >= fault_at_s - 1e-9) return false;
+  s.halt_at_s.at(i) = fault_at_s;
+  if (s.lidar_mode) {
+    s.trackers[i] = perception::ObstacleTracker(s.spec.tracker, s.spec.lidar.range_noise_m);
+  }
+  return true;
+}
+
 void Simulation::set_observer(StepObserver observer) {
   state_->observer = std::move(observer);
 }

@@ -1,6 +1,8 @@
 // The world–agent link over Cyclone DDS (apps/safeform/dds_link.hpp), in one process: every field
-// of a controller's input and answer arrives as sent, and a RemoteController steps exactly as
-// the controller its agent runs. Each test has a DDS domain of its own.
+// of a controller's input and answer arrives as sent, with the serialized sizes worked out here
+// by hand; a RemoteController steps exactly as the controller its agent runs, gives a restarted
+// agent the step again and takes back a lost one that says hello. Each test has a DDS domain of
+// its own.
 #include "dds_link.hpp"
 
 #include <gtest/gtest.h>
@@ -24,13 +26,75 @@ control::TeamSpec pair_team() {
   return team;
 }
 
+// An XCDR1 body's length: each primitive at the next multiple of its size (none: no padding).
+struct CdrLength {
+  std::size_t bytes = 0;
+  void put(std::size_t size, std::size_t count = 1) {
+    if (count > 0) bytes = (bytes + size - 1) / size * size + size * count;
+  }
+  void put_points(std::size_t count) {
+    put(4);
+    put(8, 2 * count);
+  }
+  void put_message(const control::NeighborMessage& m) {
+    put(4);     // sender
+    put(8, 5);  // stamp, position, velocity
+    put(4);     // payload's length
+    put(8, m.payload.size());
+    put(1, 2);  // escaping, yielding
+    put(8);     // escape clearance
+  }
+  [[nodiscard]] std::uint32_t with_header() const { return static_cast<std::uint32_t>(4 + bytes); }
+};
+
+std::uint32_t sensing_cdr_bytes(const control::AgentInput& in) {
+  CdrLength c;
+  c.put(4, 2);  // robot, step
+  c.put(8, 6);  // time, position, heading, velocity
+  c.put(4);     // obstacles' length
+  for (const control::ObstacleEstimate& o : in.obstacles) {
+    c.put_points(o.polygon.vertices().size());
+    c.put(8, 6);  // velocity, acceleration, margin, confidence
+  }
+  c.put(4);
+  for (const control::NeighborMessage& m : in.inbox) c.put_message(m);
+  c.put(4);
+  for (std::size_t b = 0; b < in.beacons.size(); ++b) {
+    c.put(4);     // sender
+    c.put(8, 5);  // stamp, position, velocity
+    c.put(1, 2);  // escaping, yielding
+    c.put(8);     // escape clearance
+  }
+  c.put_points(in.sensed_robots_m.size());
+  c.put_points(in.scan_points_m.size());
+  return c.with_header();
+}
+
+std::uint32_t step_cdr_bytes(const control::AgentOutput& out, std::size_t tolerances) {
+  CdrLength c;
+  c.put(4, 3);  // robot, step, sensing_bytes
+  c.put(8, 6);  // cmd_vel
+  c.put_message(out.outbox);
+  c.put(4);  // the mode's length, then its characters and the terminating zero
+  c.put(1, out.mode.size() + 1);
+  c.put(1, 2);  // status, qp_status
+  c.put(4, 2);  // iterations, rows
+  c.put(8);     // safety slack
+  c.put(4);     // tolerances' length
+  for (std::size_t t = 0; t < tolerances; ++t) {
+    c.put(4);
+    c.put(8);
+  }
+  return c.with_header();
+}
+
 TEST(DdsLink, EveryFieldOfASensingAndAStepArrivesAsSent) {
   const DdsParticipant world_side(79, 2);
   const DdsParticipant agent_side(79, 2);
   RobotLink world(world_side, 2, RobotLink::Side::World);
   RobotLink agent(agent_side, 2, RobotLink::Side::Agent);
-  ASSERT_TRUE(world.wait_for_peer(5s));
-  ASSERT_TRUE(agent.wait_for_peer(5s));
+  ASSERT_TRUE(agent.wait_for_peer(5s));  // then it says hello
+  ASSERT_TRUE(world.wait_for_peer(5s));  // and the world has heard it
 
   const std::vector<control::ObstacleEstimate> obstacles{
       {geometry::Polygon({{0, 0}, {1, 0}, {1, 1}}), Vec2(0.1, -0.2), Vec2(0.01, 0.0), 0.03, 0.7},
@@ -99,8 +163,9 @@ TEST(DdsLink, EveryFieldOfASensingAndAStepArrivesAsSent) {
   out.qp_iterations = 7;
   out.qp_rows = 23;
   out.safety_slack_m = 0.02;
-  agent.publish_step(4, control::AgentOutput{}, control::StepStatus::Ok, {});
-  agent.publish_step(5, out, control::StepStatus::SafeFallback, {{1, 0.07}, {3, 0.2}});
+  agent.publish_step(4, control::AgentOutput{}, control::StepStatus::Ok, {}, 0);
+  agent.publish_step(5, out, control::StepStatus::SafeFallback, {{1, 0.07}, {3, 0.2}},
+                     got->wire_bytes);
   const std::optional<ReceivedStep> answer = world.step_answer(5, 5s);
   ASSERT_TRUE(answer);
   EXPECT_EQ(answer->step, 5);
@@ -115,6 +180,12 @@ TEST(DdsLink, EveryFieldOfASensingAndAStepArrivesAsSent) {
   EXPECT_EQ(answer->output.safety_slack_m, 0.02);
   EXPECT_EQ(answer->tolerances, (std::vector<std::pair<int, double>>{{1, 0.07}, {3, 0.2}}));
   EXPECT_FALSE(world.step_answer(6, 50ms));  // none came: a timeout, not a hang
+
+  // The sizes as taken: XCDR1, every primitive aligned to its own size from the body's start,
+  // after the 4-byte encapsulation header, counted here field by field.
+  EXPECT_EQ(got->wire_bytes, sensing_cdr_bytes(in));
+  EXPECT_EQ(answer->sensing_wire_bytes, got->wire_bytes);
+  EXPECT_EQ(answer->wire_bytes, step_cdr_bytes(out, 2));
 }
 
 // An agent thread runs a composed controller on what the link brings; the RemoteController's
@@ -125,6 +196,7 @@ TEST(DdsLink, ARemoteControllerStepsAsTheControllerItsAgentRuns) {
   const DdsParticipant agent_side(80, 2);
   auto link = std::make_unique<RobotLink>(world_side, 0, RobotLink::Side::World);
   RobotLink agent_link(agent_side, 0, RobotLink::Side::Agent);
+  ASSERT_TRUE(agent_link.wait_for_peer(5s));
   ASSERT_TRUE(link->wait_for_peer(5s));
   int agent_steps = 0;
   std::thread agent([&] {
@@ -134,7 +206,8 @@ TEST(DdsLink, ARemoteControllerStepsAsTheControllerItsAgentRuns) {
     while (std::optional<ReceivedSensing> s = agent_link.next_sensing(10s)) {
       if (s->step < 0) return;
       const control::StepStatus status = controller->step(s->input, out);
-      agent_link.publish_step(s->step, out, status, formation_tolerances(*controller, team, 0));
+      agent_link.publish_step(s->step, out, status, formation_tolerances(*controller, team, 0),
+                              s->wire_bytes);
       ++agent_steps;
     }
   });
@@ -173,6 +246,96 @@ TEST(DdsLink, ARemoteControllerStepsAsTheControllerItsAgentRuns) {
   }                         // the RemoteController tells its agent the run is over
   agent.join();
   EXPECT_EQ(agent_steps, 40);
+}
+
+// Serves `link` as robot 0's agent with a fresh composed controller: answers every sensing until
+// step `stop` (left unanswered, as by a process that died on it) or the run's end; returns the
+// steps it answered.
+int serve(RobotLink& link, const control::TeamSpec& team, int stop) {
+  const std::unique_ptr<control::Controller> controller =
+      control::make_controller("composed", 0, team);
+  control::AgentOutput out;
+  int answered = 0;
+  while (std::optional<ReceivedSensing> s = link.next_sensing(10s)) {
+    if (s->step < 0 || s->step == stop) break;
+    const control::StepStatus status = controller->step(s->input, out);
+    link.publish_step(s->step, out, status, formation_tolerances(*controller, team, 0),
+                      s->wire_bytes);
+    ++answered;
+  }
+  return answered;
+}
+
+control::AgentInput still_input(int k) {
+  control::AgentInput in;
+  in.robot = 0;
+  in.time_s = 0.1 * k;
+  return in;
+}
+
+// Agent A answers steps 0–4 and dies on step 5 before its reader is known to be gone; agent B
+// says hello while the world waits, gets step 5 again and answers 5–7, then goes away: the
+// robot's agent is lost at step 8. Agent C says hello: the controller rejoins at step 9 and C
+// answers from there to the end.
+TEST(DdsLink, ARestartedAgentGetsTheStepAgainAndALostOneRejoins) {
+  const control::TeamSpec team = pair_team();
+  const DdsParticipant world_side(81, 4);
+  const DdsParticipant a_side(81, 4);
+  const DdsParticipant b_side(81, 4);
+  const DdsParticipant c_side(81, 4);
+  auto link = std::make_unique<RobotLink>(world_side, 0, RobotLink::Side::World);
+  auto a_link = std::make_unique<RobotLink>(a_side, 0, RobotLink::Side::Agent);
+  ASSERT_TRUE(a_link->wait_for_peer(5s));
+  ASSERT_TRUE(link->wait_for_peer(5s));
+  int a_steps = 0;
+  int b_steps = 0;
+  int c_steps = 0;
+  std::thread a([&] { a_steps = serve(*a_link, team, 5); });
+  std::thread b([&] {
+    a.join();  // A has taken step 5 and left it unanswered; its link stays a while
+    RobotLink b_link(b_side, 0, RobotLink::Side::Agent);
+    if (b_link.wait_for_peer(5s)) b_steps = serve(b_link, team, 8);
+    a_link.reset();
+  });
+  std::thread c;
+  {
+    RemoteController remote(std::move(link), control::make_controller("composed", 0, team), 10s);
+    control::AgentOutput out;
+    for (int k = 0; k < 8; ++k) {
+      ASSERT_NE(remote.step(still_input(k), out), control::StepStatus::InvalidInput) << k;
+      ASSERT_FALSE(remote.lost()) << k;
+    }
+    EXPECT_EQ(remote.traffic().rejoins, 1);
+    (void)remote.step(still_input(8), out);
+    b.join();
+    ASSERT_TRUE(remote.lost());
+    EXPECT_EQ(remote.lost_at_step(), 8);
+    EXPECT_FALSE(remote.rejoin(9));  // no agent has said hello
+    c = std::thread([&] {
+      RobotLink c_link(c_side, 0, RobotLink::Side::Agent);
+      if (c_link.wait_for_peer(5s)) c_steps = serve(c_link, team, -2);
+    });
+    bool back = false;
+    for (int tries = 0; tries < 500 && !back; ++tries) {
+      back = remote.rejoin(9);
+      if (!back) std::this_thread::sleep_for(10ms);
+    }
+    ASSERT_TRUE(back);
+    EXPECT_FALSE(remote.lost());
+    for (int k = 9; k < 12; ++k) {
+      ASSERT_NE(remote.step(still_input(k), out), control::StepStatus::InvalidInput) << k;
+      ASSERT_FALSE(remote.lost()) << k;
+    }
+    EXPECT_EQ(remote.traffic().rejoins, 2);
+    EXPECT_EQ(remote.traffic().round_trip_ms.size(), 11U);
+    EXPECT_EQ(remote.traffic().step.samples, 11);
+    EXPECT_EQ(remote.traffic().sensing.samples, 11);
+    EXPECT_EQ(remote.traffic().sensing.bytes, 11 * sensing_cdr_bytes(still_input(0)));
+  }  // the run is over: C is told
+  c.join();
+  EXPECT_EQ(a_steps, 5);
+  EXPECT_EQ(b_steps, 3);
+  EXPECT_EQ(c_steps, 3);
 }
 
 }  // namespace

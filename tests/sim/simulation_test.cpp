@@ -146,6 +146,52 @@ TEST(Simulation, HaltStopsARobotFromTheNextStepAsAFaultWould) {
   EXPECT_NE(record.samples[9][0].pose.position_m, record.samples[39][0].pose.position_m);
 }
 
+// resume undoes halt from the next step on: halted in between, moving again after; undone before
+// any step, the run is the unhalted one exactly. A scenario's fault is never undone.
+TEST(Simulation, ResumeUndoesAHaltFromTheNextStepButNotAFault) {
+  SimulationSpec spec = square_team();
+  spec.steps = 40;
+  const RunRecord free_run = run_simulation(spec, by_name("composed"));
+  Simulation undone(spec, by_name("composed"));
+  for (int k = 0; k < 10; ++k) ASSERT_TRUE(undone.step());
+  undone.halt(1);
+  EXPECT_TRUE(undone.resume(1));
+  while (undone.step()) {
+  }
+  ASSERT_EQ(undone.record().samples.size(), free_run.samples.size());
+  for (std::size_t k = 0; k < free_run.samples.size(); ++k) {
+    for (std::size_t i = 0; i < free_run.samples[k].size(); ++i) {
+      ASSERT_EQ(undone.record().samples[k][i].pose.position_m,
+                free_run.samples[k][i].pose.position_m)
+          << k << " " << i;
+    }
+  }
+
+  Simulation paused(spec, by_name("composed"));
+  for (int k = 0; k < 10; ++k) ASSERT_TRUE(paused.step());
+  paused.halt(1);
+  for (int k = 10; k < 25; ++k) ASSERT_TRUE(paused.step());
+  EXPECT_TRUE(paused.resume(1));
+  while (paused.step()) {
+  }
+  const RunRecord& record = paused.record();
+  EXPECT_FALSE(record.samples[9][1].halted);
+  for (std::size_t k = 10; k < 25; ++k) EXPECT_TRUE(record.samples[k][1].halted) << k;
+  for (std::size_t k = 25; k < record.samples.size(); ++k) {
+    EXPECT_FALSE(record.samples[k][1].halted) << k;
+  }
+  EXPECT_EQ(record.samples[10][1].pose.position_m, record.samples[25][1].pose.position_m);
+  EXPECT_NE(record.samples[25][1].pose.position_m, record.samples[39][1].pose.position_m);
+
+  spec.faults = {{2, 1.0}};
+  Simulation faulted(spec, by_name("composed"));
+  for (int k = 0; k < 15; ++k) ASSERT_TRUE(faulted.step());
+  EXPECT_FALSE(faulted.resume(2));
+  while (faulted.step()) {
+  }
+  EXPECT_TRUE(faulted.record().samples[39][2].halted);
+}
+
 // goal_distance_m is what the goal test compares with the tolerance: the centre's distance, or
 // with every_slot the farthest robot's from its slot; halted robots do not count.
 TEST(Simulation, GoalDistanceIsWhatTheGoalTestCompares) {

@@ -239,6 +239,11 @@ class Simulation {
   /// it sends no messages or beacons and stands still, an obstacle to the others (a robot whose
   /// controller was lost mid-run).
   void halt(int robot);
+  /// Undoes halt() from the next step on: the robot's controller runs again (a restarted one,
+  /// where the factory's object stands for another process) and, with lidar, its tracker starts
+  /// afresh, as a restarted robot's perception would. False, and nothing changes, where a
+  /// scenario RobotFault has halted the robot by now: a fault is not undone.
+  bool resume(int robot);
   /// Sets the observer of every robot's step from the next step on (an empty one: none).
   void set_observer(StepObserver observer);
   /// Steps done so far.
