@@ -29,6 +29,12 @@
 extern char** environ;  // NOLINT(readability-redundant-declaration): POSIX declares it nowhere
 
 namespace safeform::app {
+namespace {
+
+// How long an agent waits for its teammates' agents before it says hello.
+constexpr std::chrono::milliseconds kTeamWait{5000};
+
+}  // namespace
 
 int run_agent(const AgentOptions& options) {
   scenario::Scenario s = scenario::load_scenario(options.scenario_path);
@@ -43,8 +49,16 @@ int run_agent(const AgentOptions& options) {
   const std::unique_ptr<control::Controller> controller =
       scenario::controller_factory(s)(options.robot, team);
   const DdsParticipant participant(options.domain, robots + 1);
+  TeamMessages team_messages(participant, options.robot, s.simulation.network.delay_steps + 1,
+                             s.simulation.dt_s);
   RobotLink link(participant, options.robot, RobotLink::Side::Agent);
   const std::chrono::milliseconds timeout(options.timeout_ms);
+  // Its teammates first, so that the first messages reach everyone (a restarted agent whose
+  // teammates are not all there goes on after the limit: what does not come is missing).
+  if (!team_messages.wait_for_team(robots, std::min(timeout, kTeamWait))) {
+    fmt::print("robot {}: not every teammate's agent found within {} ms; going on\n", options.robot,
+               std::min(timeout, kTeamWait).count());
+  }
   if (!link.wait_for_peer(timeout)) {
     throw Error(fmt::format("robot {}: no world on domain {} within {} ms", options.robot,
                             options.domain, options.timeout_ms));
@@ -68,9 +82,12 @@ int run_agent(const AgentOptions& options) {
       std::fflush(stdout);
       (void)raise(SIGKILL);
     }
+    team_messages.publish(own_message(options.robot, sensing->input, out));
+    AgentWireReport report = team_messages.gather(*sensing);
+    report.sensing_bytes = sensing->wire_bytes;
     const control::StepStatus status = controller->step(sensing->input, out);
     link.publish_step(sensing->step, out, status,
-                      formation_tolerances(*controller, team, options.robot), sensing->wire_bytes);
+                      formation_tolerances(*controller, team, options.robot), report);
     answered = sensing->step;
     ++steps;
   }

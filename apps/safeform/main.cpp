@@ -92,7 +92,6 @@ int run_cli(int argc, char** argv) {
   world_cmd->add_option("--seed", world.seed, "Seed (overrides the file)")->check(seed_range);
   world_cmd->add_option("--perception", world.perception,
                         "Perception mode, oracle or lidar (overrides the file)");
-  world_cmd->add_option("--threads", world.threads, "Threads the robots of each step run on");
   world_cmd
       ->add_option("--clock", world.clock,
                    "lockstep: wait for every robot's answer; realtime: a step every dt of wall "

@@ -34,14 +34,17 @@ control::StepStatus RemoteController::step(const control::AgentInput& in,
                                            control::AgentOutput& out) {
   if (lost_) return last_status_;
   const auto sent = std::chrono::steady_clock::now();
-  link_->publish_sensing(step_, in);
+  // In realtime the messages may take half the time a command has.
+  const std::chrono::microseconds message_wait =
+      clock_ != nullptr ? clock_->deadline / 2 : kLockstepMessageWait;
+  link_->publish_sensing(step_, in, message_wait);
   auto due = clock_ != nullptr ? clock_->step_start(step_) + clock_->deadline : sent + timeout_;
   std::optional<ReceivedStep> answer;
   while (true) {
     answer = link_->step_answer(step_, due);
     if (!answer || answer->step == step_) break;
     ++traffic_.rejoins;  // a hello: the restarted agent has not seen this step's sensing
-    link_->publish_sensing(step_, in);
+    link_->publish_sensing(step_, in, message_wait);
     if (clock_ == nullptr) due = std::chrono::steady_clock::now() + timeout_;
   }
   if (!answer && (clock_ == nullptr || !link_->peer_present())) {
@@ -57,8 +60,13 @@ control::StepStatus RemoteController::step(const control::AgentInput& in,
   late_in_a_row_ = 0;
   traffic_.round_trip_ms.push_back(
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sent).count());
-  traffic_.sensing.add(answer->sensing_wire_bytes);
+  const AgentWireReport& report = answer->report;
+  traffic_.sensing.add(report.sensing_bytes);
   traffic_.step.add(answer->wire_bytes);
+  traffic_.message.samples += report.messages_taken;
+  traffic_.message.bytes += report.message_bytes;
+  traffic_.message.max_bytes = std::max<long>(traffic_.message.max_bytes, report.message_max_bytes);
+  traffic_.messages_missing += report.messages_missing;
   const std::string_view mode = interned_mode(answer->mode);
   out = std::move(answer->output);
   out.mode = mode;

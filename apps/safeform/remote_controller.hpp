@@ -48,7 +48,13 @@ struct AgentTraffic {
   int rejoins = 0;                    ///< agents that said hello after the first
   WireCount sensing;                  ///< rt/robot<i>/sensing, as the agent took each it answered
   WireCount step;                     ///< rt/robot<i>/step answers, as the world took them
+  WireCount message;                  ///< rt/team/message, as the agent took its teammates'
+  long messages_missing = 0;          ///< of its inboxes and beacons, not come in time
 };
+
+/// In lockstep, how long an agent waits for a teammate's message the network delivers (one
+/// whose agent died on that step never comes).
+inline constexpr std::chrono::milliseconds kLockstepMessageWait{1000};
 
 /// Robot `robot`'s controller as its agent process runs it: step() publishes the input as the
 /// sensing of the next step and waits for the agent's answer. The same controller built here

@@ -109,13 +109,17 @@ std::string with_middleware(const std::string& metrics_json, const std::string& 
   long rejoins = 0;
   WireCount sensing;
   WireCount step;
+  WireCount message;
+  long missing = 0;
   for (const RemoteController* agent : agents) {
     if (agent == nullptr) continue;
     const AgentTraffic& t = agent->traffic();
     round_trips.insert(round_trips.end(), t.round_trip_ms.begin(), t.round_trip_ms.end());
     late += t.late_commands;
     rejoins += t.rejoins;
-    for (auto [total, part] : {std::pair{&sensing, &t.sensing}, std::pair{&step, &t.step}}) {
+    missing += t.messages_missing;
+    for (auto [total, part] : {std::pair{&sensing, &t.sensing}, std::pair{&step, &t.step},
+                               std::pair{&message, &t.message}}) {
       total->samples += part->samples;
       total->bytes += part->bytes;
       total->max_bytes = std::max(total->max_bytes, part->max_bytes);
@@ -141,7 +145,11 @@ std::string with_middleware(const std::string& metrics_json, const std::string& 
       {"late_commands", late},
       {"lost_agents", lost_agents},
       {"rejoined_agents", rejoins},
-      {"wire", {{"sensing", wire(sensing)}, {"step", wire(step)}}}};
+      {"wire",
+       {{"sensing", wire(sensing)},
+        {"step", wire(step)},
+        {"message", wire(message)},
+        {"messages_missing", missing}}}};
   return j.dump(2) + "\n";
 }
 
@@ -229,9 +237,10 @@ int run_scenario(const RunOptions& options) {
                         1e3 * s.simulation.dt_s, deadline_ms));
       }
       clock.deadline = std::chrono::microseconds(std::llround(1e3 * deadline_ms));
-      // Every robot's round trip at once: the run is the same for any thread count.
-      s.simulation.threads = s.simulation.team.size();
     }
+    // Every robot's round trip at once (the run is the same for any thread count): an agent
+    // waits for its teammates' messages of the step, which they send on their own sensings.
+    s.simulation.threads = s.simulation.team.size();
     const RealtimeClock* paced = realtime ? &clock : nullptr;
     make = [&participant, &remotes, timeout, paced, local = std::move(make)](
                int robot, const control::TeamSpec& team) {

@@ -56,23 +56,29 @@ std::uint32_t sensing_cdr_bytes(const control::AgentInput& in) {
     c.put_points(o.polygon.vertices().size());
     c.put(8, 6);  // velocity, acceleration, margin, confidence
   }
-  c.put(4);
-  for (const control::NeighborMessage& m : in.inbox) c.put_message(m);
-  c.put(4);
-  for (std::size_t b = 0; b < in.beacons.size(); ++b) {
-    c.put(4);     // sender
-    c.put(8, 5);  // stamp, position, velocity
-    c.put(1, 2);  // escaping, yielding
-    c.put(8);     // escape clearance
+  for (const std::size_t refs : {in.inbox.size(), in.beacons.size()}) {
+    c.put(4);
+    for (std::size_t r = 0; r < refs; ++r) {
+      c.put(4);  // sender
+      c.put(8);  // stamp
+    }
   }
+  c.put(4);  // message_wait_us
   c.put_points(in.sensed_robots_m.size());
   c.put_points(in.scan_points_m.size());
   return c.with_header();
 }
 
+std::uint32_t team_message_cdr_bytes(const control::NeighborMessage& m) {
+  CdrLength c;
+  c.put(4);  // the sender, the key
+  c.put_message(m);
+  return c.with_header();
+}
+
 std::uint32_t step_cdr_bytes(const control::AgentOutput& out, std::size_t tolerances) {
   CdrLength c;
-  c.put(4, 3);  // robot, step, sensing_bytes
+  c.put(4, 7);  // robot, step, sensing_bytes, the four message counts
   c.put(8, 6);  // cmd_vel
   c.put_message(out.outbox);
   c.put(4);  // the mode's length, then its characters and the terminating zero
@@ -88,9 +94,15 @@ std::uint32_t step_cdr_bytes(const control::AgentOutput& out, std::size_t tolera
   return c.with_header();
 }
 
+// Robot 2's sensing from the world, and the messages of robots 1 and 3 from their agents.
 TEST(DdsLink, EveryFieldOfASensingAndAStepArrivesAsSent) {
-  const DdsParticipant world_side(79, 2);
-  const DdsParticipant agent_side(79, 2);
+  const DdsParticipant world_side(79, 3);
+  const DdsParticipant agent_side(79, 3);
+  const DdsParticipant senders_side(79, 3);
+  TeamMessages team(agent_side, 2, 1, 0.1);
+  TeamMessages from1(senders_side, 1, 1, 0.1);
+  TeamMessages from3(senders_side, 3, 1, 0.1);
+  for (TeamMessages* t : {&team, &from1, &from3}) ASSERT_TRUE(t->wait_for_team(3, 5s));
   RobotLink world(world_side, 2, RobotLink::Side::World);
   RobotLink agent(agent_side, 2, RobotLink::Side::Agent);
   ASSERT_TRUE(agent.wait_for_peer(5s));  // then it says hello
@@ -115,9 +127,18 @@ TEST(DdsLink, EveryFieldOfASensingAndAStepArrivesAsSent) {
   in.beacons = beacons;
   in.sensed_robots_m = sensed;
   in.scan_points_m = scan;
-  world.publish_sensing(5, in);
-  const std::optional<ReceivedSensing> got = agent.next_sensing(5s);
+  from1.publish(inbox[0]);
+  from3.publish(inbox[1]);
+  world.publish_sensing(5, in, 5s);
+  std::optional<ReceivedSensing> got = agent.next_sensing(5s);
   ASSERT_TRUE(got);
+  EXPECT_EQ(got->message_wait, 5s);
+  const AgentWireReport report = team.gather(*got);
+  EXPECT_EQ(report.messages_taken, 2U);
+  EXPECT_EQ(report.message_bytes,
+            team_message_cdr_bytes(inbox[0]) + team_message_cdr_bytes(inbox[1]));
+  EXPECT_EQ(report.message_max_bytes, team_message_cdr_bytes(inbox[0]));
+  EXPECT_EQ(report.messages_missing, 0U);
   EXPECT_EQ(got->step, 5);
   EXPECT_EQ(got->input.robot, 2);
   EXPECT_EQ(got->input.time_s, 0.5);
@@ -146,8 +167,12 @@ TEST(DdsLink, EveryFieldOfASensingAndAStepArrivesAsSent) {
     EXPECT_EQ(a.escape_clearance_m, inbox[m].escape_clearance_m);
   }
   ASSERT_EQ(got->input.beacons.size(), 1U);
+  EXPECT_EQ(got->input.beacons[0].sender, 1);
+  EXPECT_EQ(got->input.beacons[0].stamp_s, 0.4);
   EXPECT_EQ(got->input.beacons[0].position_m, beacons[0].position_m);
+  EXPECT_EQ(got->input.beacons[0].velocity_mps, beacons[0].velocity_mps);
   EXPECT_EQ(got->input.beacons[0].escaping, true);
+  EXPECT_EQ(got->input.beacons[0].yielding, false);
   EXPECT_EQ(got->input.beacons[0].escape_clearance_m, -0.01);
   EXPECT_EQ(std::vector<Vec2>(got->input.sensed_robots_m.begin(), got->input.sensed_robots_m.end()),
             sensed);
@@ -163,9 +188,9 @@ TEST(DdsLink, EveryFieldOfASensingAndAStepArrivesAsSent) {
   out.qp_iterations = 7;
   out.qp_rows = 23;
   out.safety_slack_m = 0.02;
-  agent.publish_step(4, control::AgentOutput{}, control::StepStatus::Ok, {}, 0);
+  agent.publish_step(4, control::AgentOutput{}, control::StepStatus::Ok, {}, {});
   agent.publish_step(5, out, control::StepStatus::SafeFallback, {{1, 0.07}, {3, 0.2}},
-                     got->wire_bytes);
+                     {got->wire_bytes, 2, 100, 60, 1});
   const std::optional<ReceivedStep> answer = world.step_answer(5, 5s);
   ASSERT_TRUE(answer);
   EXPECT_EQ(answer->step, 5);
@@ -184,8 +209,31 @@ TEST(DdsLink, EveryFieldOfASensingAndAStepArrivesAsSent) {
   // The sizes as taken: XCDR1, every primitive aligned to its own size from the body's start,
   // after the 4-byte encapsulation header, counted here field by field.
   EXPECT_EQ(got->wire_bytes, sensing_cdr_bytes(in));
-  EXPECT_EQ(answer->sensing_wire_bytes, got->wire_bytes);
+  EXPECT_EQ(answer->report.sensing_bytes, got->wire_bytes);
+  EXPECT_EQ(answer->report.messages_taken, 2U);
+  EXPECT_EQ(answer->report.message_bytes, 100U);
+  EXPECT_EQ(answer->report.message_max_bytes, 60U);
+  EXPECT_EQ(answer->report.messages_missing, 1U);
   EXPECT_EQ(answer->wire_bytes, step_cdr_bytes(out, 2));
+
+  // The next step (kept 1 step after their stamps): robot 1's message of 0.4 s is still there,
+  // robot 3's of 0.3 s has been forgotten, and its message of 0.5 s never comes; the two are
+  // left out after the wait and counted missing.
+  const std::vector<control::NeighborMessage> next_inbox{
+      inbox[0], inbox[1], {3, 0.5, Vec2::Zero(), Vec2::Zero(), {}, false, false, 0.0}};
+  in.time_s = 0.6;
+  in.inbox = next_inbox;
+  in.beacons = {};
+  world.publish_sensing(6, in, 20ms);
+  got = agent.next_sensing(5s);
+  ASSERT_TRUE(got);
+  const AgentWireReport late = team.gather(*got);
+  EXPECT_EQ(late.messages_taken, 0U);
+  EXPECT_EQ(late.messages_missing, 2U);
+  ASSERT_EQ(got->input.inbox.size(), 1U);
+  EXPECT_EQ(got->input.inbox[0].sender, 1);
+  EXPECT_EQ(got->input.inbox[0].stamp_s, 0.4);
+  EXPECT_EQ(got->input.inbox[0].payload, inbox[0].payload);
 }
 
 // An agent thread runs a composed controller on what the link brings; the RemoteController's
@@ -194,20 +242,29 @@ TEST(DdsLink, ARemoteControllerStepsAsTheControllerItsAgentRuns) {
   const control::TeamSpec team = pair_team();
   const DdsParticipant world_side(80, 2);
   const DdsParticipant agent_side(80, 2);
+  TeamMessages agent_team(agent_side, 0, 1, 0.1);
+  TeamMessages from1(world_side, 1, 1, 0.1);  // robot 1's agent, as far as robot 0 can tell
+  ASSERT_TRUE(agent_team.wait_for_team(2, 5s));
+  ASSERT_TRUE(from1.wait_for_team(2, 5s));
   auto link = std::make_unique<RobotLink>(world_side, 0, RobotLink::Side::World);
   RobotLink agent_link(agent_side, 0, RobotLink::Side::Agent);
   ASSERT_TRUE(agent_link.wait_for_peer(5s));
   ASSERT_TRUE(link->wait_for_peer(5s));
   int agent_steps = 0;
+  long messages_missing = 0;
   std::thread agent([&] {
     const std::unique_ptr<control::Controller> controller =
         control::make_controller("composed", 0, team);
     control::AgentOutput out;
     while (std::optional<ReceivedSensing> s = agent_link.next_sensing(10s)) {
       if (s->step < 0) return;
+      agent_team.publish(own_message(0, s->input, out));
+      AgentWireReport report = agent_team.gather(*s);
+      messages_missing += report.messages_missing;
+      report.sensing_bytes = s->wire_bytes;
       const control::StepStatus status = controller->step(s->input, out);
       agent_link.publish_step(s->step, out, status, formation_tolerances(*controller, team, 0),
-                              s->wire_bytes);
+                              report);
       ++agent_steps;
     }
   });
@@ -232,6 +289,7 @@ TEST(DdsLink, ARemoteControllerStepsAsTheControllerItsAgentRuns) {
       in.obstacles = obstacles;
       in.inbox = inbox;
       in.sensed_robots_m = sensed;
+      from1.publish(inbox[0]);
       const control::StepStatus a = remote.step(in, from_remote);
       const control::StepStatus b = local->step(in, from_local);
       ASSERT_EQ(a, b) << k;
@@ -246,6 +304,7 @@ TEST(DdsLink, ARemoteControllerStepsAsTheControllerItsAgentRuns) {
   }                         // the RemoteController tells its agent the run is over
   agent.join();
   EXPECT_EQ(agent_steps, 40);
+  EXPECT_EQ(messages_missing, 0);
 }
 
 // Serves `link` as robot 0's agent with a fresh composed controller: answers every sensing until
@@ -260,7 +319,7 @@ int serve(RobotLink& link, const control::TeamSpec& team, int stop) {
     if (s->step < 0 || s->step == stop) break;
     const control::StepStatus status = controller->step(s->input, out);
     link.publish_step(s->step, out, status, formation_tolerances(*controller, team, 0),
-                      s->wire_bytes);
+                      {s->wire_bytes});
     ++answered;
   }
   return answered;
