@@ -49,8 +49,7 @@ int run_agent(const AgentOptions& options) {
   const std::unique_ptr<control::Controller> controller =
       scenario::controller_factory(s)(options.robot, team);
   const DdsParticipant participant(options.domain, robots + 1);
-  TeamMessages team_messages(participant, options.robot, s.simulation.network.delay_steps + 1,
-                             s.simulation.dt_s);
+  TeamMessages team_messages(participant, s.simulation.network.delay_steps + 1, s.simulation.dt_s);
   RobotLink link(participant, options.robot, RobotLink::Side::Agent);
   const std::chrono::milliseconds timeout(options.timeout_ms);
   // Its teammates first, so that the first messages reach everyone (a restarted agent whose

@@ -427,7 +427,6 @@ bool RobotLink::take_hello() {
 constexpr int kTeamMessageHistory = 8;
 
 struct TeamMessages::Impl {
-  int robot = 0;
   double keep_s = 0.0;
   dds_entity_t topic = 0;
   dds_entity_t writer = 0;
@@ -452,11 +451,9 @@ struct TeamMessages::Impl {
   }
 };
 
-TeamMessages::TeamMessages(const DdsParticipant& participant, int robot, int keep_steps,
-                           double dt_s)
+TeamMessages::TeamMessages(const DdsParticipant& participant, int keep_steps, double dt_s)
     : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
-  s.robot = robot;
   s.keep_s = (keep_steps + 0.5) * dt_s;
   // Transient-local: a reader that matches a writer late (an agent started again, or one whose
   // discovery of a teammate lags) still gets the writer's recent messages.

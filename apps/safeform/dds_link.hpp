@@ -5,10 +5,10 @@
 /// this step, the teammates' messages the network delivers named, not copied), the agent takes
 /// those messages from its teammates on rt/team/message (TeamMessages), answers on
 /// rt/robot<i>/step (its command, message and status) and publishes the command on
-/// rt/robot<i>/cmd_vel as a geometry_msgs/msg/Twist. An agent that has
-/// matched the world says hello on rt/robot<i>/step (step kAgentHello), so that the world knows
-/// when a new or restarted agent is ready. Every participant is confined to the loopback
-/// interface unless CYCLONEDDS_URI says otherwise.
+/// rt/robot<i>/cmd_vel as a geometry_msgs/msg/Twist. An agent that has matched the world says
+/// hello on rt/robot<i>/step (step kAgentHello), so that the world knows when a new or restarted
+/// agent is ready. Every participant is confined to the loopback interface unless
+/// CYCLONEDDS_URI says otherwise.
 
 #include <chrono>
 #include <cstdint>
@@ -140,10 +140,10 @@ class RobotLink {
 /// and keeps every teammate's for as long as the network's delay may still deliver it.
 class TeamMessages {
  public:
-  /// Joins rt/team/message as robot `robot`'s agent; a message is kept `keep_steps` steps of
-  /// `dt_s` after its stamp (the network's delay and one more).
+  /// Joins rt/team/message; a message is kept `keep_steps` steps of `dt_s` after its stamp (the
+  /// network's delay and one more).
   /// @throws safeform::Error when Cyclone DDS refuses the topic, writer or reader.
-  TeamMessages(const DdsParticipant& participant, int robot, int keep_steps, double dt_s);
+  TeamMessages(const DdsParticipant& participant, int keep_steps, double dt_s);
   ~TeamMessages();
   TeamMessages(const TeamMessages&) = delete;
   TeamMessages& operator=(const TeamMessages&) = delete;

@@ -99,9 +99,9 @@ TEST(DdsLink, EveryFieldOfASensingAndAStepArrivesAsSent) {
   const DdsParticipant world_side(79, 3);
   const DdsParticipant agent_side(79, 3);
   const DdsParticipant senders_side(79, 3);
-  TeamMessages team(agent_side, 2, 1, 0.1);
-  TeamMessages from1(senders_side, 1, 1, 0.1);
-  TeamMessages from3(senders_side, 3, 1, 0.1);
+  TeamMessages team(agent_side, 1, 0.1);
+  TeamMessages from1(senders_side, 1, 0.1);
+  TeamMessages from3(senders_side, 1, 0.1);
   for (TeamMessages* t : {&team, &from1, &from3}) ASSERT_TRUE(t->wait_for_team(3, 5s));
   RobotLink world(world_side, 2, RobotLink::Side::World);
   RobotLink agent(agent_side, 2, RobotLink::Side::Agent);
@@ -242,8 +242,8 @@ TEST(DdsLink, ARemoteControllerStepsAsTheControllerItsAgentRuns) {
   const control::TeamSpec team = pair_team();
   const DdsParticipant world_side(80, 2);
   const DdsParticipant agent_side(80, 2);
-  TeamMessages agent_team(agent_side, 0, 1, 0.1);
-  TeamMessages from1(world_side, 1, 1, 0.1);  // robot 1's agent, as far as robot 0 can tell
+  TeamMessages agent_team(agent_side, 1, 0.1);
+  TeamMessages from1(world_side, 1, 0.1);  // robot 1's agent, as far as robot 0 can tell
   ASSERT_TRUE(agent_team.wait_for_team(2, 5s));
   ASSERT_TRUE(from1.wait_for_team(2, 5s));
   auto link = std::make_unique<RobotLink>(world_side, 0, RobotLink::Side::World);
