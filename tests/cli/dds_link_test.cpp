@@ -2,11 +2,19 @@
 // of a controller's input and answer arrives as sent, with the serialized sizes worked out here
 // by hand; a RemoteController steps exactly as the controller its agent runs, gives a restarted
 // agent the step again and takes back a lost one that says hello. Each test has a DDS domain of
-// its own.
+// its own, and the test process a network namespace of its own whose only interface is lo (where
+// the kernel allows one), so that the same domains in tests of another build tree run at the same
+// time are never heard.
 #include "dds_link.hpp"
 
 #include <gtest/gtest.h>
+#include <net/if.h>
+#include <sched.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
+#include <cstring>
 #include <thread>
 
 #include "remote_controller.hpp"
@@ -16,6 +24,27 @@ namespace safeform::app {
 namespace {
 
 using namespace std::chrono_literals;
+
+// Before any DDS participant: a network namespace of this process's own with lo up. Where
+// neither root nor a user namespace allows one, the tests run on the loopback configuration alone.
+class OwnNetwork : public ::testing::Environment {
+ public:
+  void SetUp() override {
+    if (unshare(CLONE_NEWNET) != 0 && unshare(CLONE_NEWUSER | CLONE_NEWNET) != 0) return;
+    const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+    ASSERT_GE(fd, 0) << std::strerror(errno);
+    ifreq request{};
+    std::strncpy(request.ifr_name, "lo", IFNAMSIZ - 1);
+    ASSERT_EQ(ioctl(fd, SIOCGIFFLAGS, &request), 0) << std::strerror(errno);
+    request.ifr_flags = static_cast<short>(request.ifr_flags | IFF_UP);
+    ASSERT_EQ(ioctl(fd, SIOCSIFFLAGS, &request), 0)
+        << "lo cannot come up: " << std::strerror(errno);
+    close(fd);
+  }
+};
+// gtest owns the environment.
+[[maybe_unused]] const ::testing::Environment* const g_own_network =
+    ::testing::AddGlobalTestEnvironment(new OwnNetwork);  // NOLINT(cppcoreguidelines-owning-memory)
 
 control::TeamSpec pair_team() {
   control::TeamSpec team;
