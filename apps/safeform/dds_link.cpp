@@ -95,6 +95,45 @@ bool take_serialized(dds_entity_t reader, TakenSample<Sample>& out) {
   }
 }
 
+// A reader's waitset: woken when the reader has a sample to take (RAII).
+class ReaderWait {
+ public:
+  ReaderWait(dds_entity_t participant, dds_entity_t reader)
+      : waitset_(dds_create_waitset(participant)) {
+    check(waitset_, "creating a waitset");
+    readable_ = dds_create_readcondition(reader, DDS_ANY_STATE);
+    check(readable_, "creating a read condition");
+    check(dds_waitset_attach(waitset_, readable_, reader), "attaching the read condition");
+  }
+  ~ReaderWait() {
+    (void)dds_delete(waitset_);
+    (void)dds_delete(readable_);
+  }
+  ReaderWait(const ReaderWait&) = delete;
+  ReaderWait& operator=(const ReaderWait&) = delete;
+
+  // Waits up to `timeout` for a sample; true when one is there to take.
+  [[nodiscard]] bool wait(std::chrono::nanoseconds timeout) const {
+    const dds_return_t n = dds_waitset_wait(waitset_, nullptr, 0, timeout.count());
+    check(n, "waiting for a sample");
+    return n > 0;
+  }
+
+ private:
+  dds_entity_t waitset_;
+  dds_entity_t readable_ = 0;
+};
+
+// Whether `writer` and `reader` are each matched with at least `count` endpoints.
+bool matched_at_least(dds_entity_t writer, dds_entity_t reader, int count) {
+  dds_publication_matched_status_t published{};
+  dds_subscription_matched_status_t subscribed{};
+  check(dds_get_publication_matched_status(writer, &published), "matching the writer");
+  check(dds_get_subscription_matched_status(reader, &subscribed), "matching the reader");
+  return static_cast<int>(published.current_count) >= count &&
+         static_cast<int>(subscribed.current_count) >= count;
+}
+
 control::NeighborMessage message_in(const safeform_msg_dds__NeighborMessage_& m) {
   control::NeighborMessage out;
   out.sender = m.sender;
@@ -145,8 +184,7 @@ struct RobotLink::Impl {
   dds_entity_t step_topic = 0;
   dds_entity_t writer = 0;
   dds_entity_t reader = 0;
-  dds_entity_t waitset = 0;
-  dds_entity_t readable = 0;
+  std::unique_ptr<ReaderWait> arrivals;
   // Agent side: the command again as geometry_msgs/msg/Twist on rt/robot<i>/cmd_vel, for ROS 2's
   // tools (best effort, keep last: a robot's driver wants the newest).
   dds_entity_t cmd_vel_topic = 0;
@@ -164,13 +202,6 @@ struct RobotLink::Impl {
 
   // Takes what has arrived up to the answer to `step` or a hello, dropping other answers.
   [[nodiscard]] std::optional<ReceivedStep> take_answer(int step);
-
-  // Waits up to `timeout` for a sample; true when one is there to take.
-  [[nodiscard]] bool wait(std::chrono::nanoseconds timeout) const {
-    const dds_return_t n = dds_waitset_wait(waitset, nullptr, 0, timeout.count());
-    check(n, "waiting for a sample");
-    return n > 0;
-  }
 };
 
 RobotLink::RobotLink(const DdsParticipant& participant, int robot, Side side)
@@ -215,11 +246,7 @@ RobotLink::RobotLink(const DdsParticipant& participant, int robot, Side side)
     check(s.cmd_vel_writer, "creating the cmd_vel writer");
     dds_delete_qos(latest);
   }
-  s.waitset = dds_create_waitset(participant.handle());
-  check(s.waitset, "creating a waitset");
-  s.readable = dds_create_readcondition(s.reader, DDS_ANY_STATE);
-  check(s.readable, "creating a read condition");
-  check(dds_waitset_attach(s.waitset, s.readable, s.reader), "attaching the read condition");
+  s.arrivals = std::make_unique<ReaderWait>(participant.handle(), s.reader);
 }
 
 RobotLink::~RobotLink() {
@@ -227,8 +254,7 @@ RobotLink::~RobotLink() {
     (void)dds_delete(impl_->cmd_vel_writer);
     (void)dds_delete(impl_->cmd_vel_topic);
   }
-  (void)dds_delete(impl_->waitset);
-  (void)dds_delete(impl_->readable);
+  impl_->arrivals.reset();
   (void)dds_delete(impl_->reader);
   (void)dds_delete(impl_->writer);
   (void)dds_delete(impl_->step_topic);
@@ -238,11 +264,7 @@ RobotLink::~RobotLink() {
 bool RobotLink::wait_for_peer(std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (std::chrono::steady_clock::now() < deadline) {
-    dds_publication_matched_status_t published{};
-    dds_subscription_matched_status_t subscribed{};
-    check(dds_get_publication_matched_status(impl_->writer, &published), "matching the writer");
-    check(dds_get_subscription_matched_status(impl_->reader, &subscribed), "matching the reader");
-    if (published.current_count > 0 && subscribed.current_count > 0) {
+    if (matched_at_least(impl_->writer, impl_->reader, 1)) {
       if (impl_->cmd_vel_writer != 0) {  // the agent
         publish_step(kAgentHello, control::AgentOutput{}, control::StepStatus::Ok, {}, {});
         return true;
@@ -305,7 +327,7 @@ std::optional<ReceivedSensing> RobotLink::next_sensing(std::chrono::milliseconds
   Impl& s = *impl_;
   TakenSample<safeform_msg_dds__Sensing_> taken(safeform_msg_dds__Sensing__desc);
   while (!take_serialized(s.reader, taken)) {
-    if (!s.wait(timeout)) return std::nullopt;
+    if (!s.arrivals->wait(timeout)) return std::nullopt;
   }
   const safeform_msg_dds__Sensing_& in = taken.value;
   ReceivedSensing r;
@@ -411,7 +433,8 @@ std::optional<ReceivedStep> RobotLink::step_answer(int step,
     if (left.count() < 0) return std::nullopt;  // what comes now comes too late
     if (std::optional<ReceivedStep> answer = s.take_answer(step)) return answer;
     // Woken every 50 ms to see whether the agent is still there.
-    if (!s.wait(std::min<std::chrono::nanoseconds>(left, std::chrono::milliseconds(50))) &&
+    if (!s.arrivals->wait(
+            std::min<std::chrono::nanoseconds>(left, std::chrono::milliseconds(50))) &&
         !peer_present()) {
       return std::nullopt;
     }
@@ -431,8 +454,7 @@ struct TeamMessages::Impl {
   dds_entity_t topic = 0;
   dds_entity_t writer = 0;
   dds_entity_t reader = 0;
-  dds_entity_t waitset = 0;
-  dds_entity_t readable = 0;
+  std::unique_ptr<ReaderWait> arrivals;
   MessageScratch scratch;
   // Every teammate's messages taken, by (sender, stamp).
   std::map<std::pair<int, double>, control::NeighborMessage> kept;
@@ -475,16 +497,11 @@ TeamMessages::TeamMessages(const DdsParticipant& participant, int keep_steps, do
   check(s.reader, "creating the team message reader");
   dds_delete_qos(recent);
   dds_delete_qos(qos);
-  s.waitset = dds_create_waitset(participant.handle());
-  check(s.waitset, "creating a waitset");
-  s.readable = dds_create_readcondition(s.reader, DDS_ANY_STATE);
-  check(s.readable, "creating a read condition");
-  check(dds_waitset_attach(s.waitset, s.readable, s.reader), "attaching the read condition");
+  s.arrivals = std::make_unique<ReaderWait>(participant.handle(), s.reader);
 }
 
 TeamMessages::~TeamMessages() {
-  (void)dds_delete(impl_->waitset);
-  (void)dds_delete(impl_->readable);
+  impl_->arrivals.reset();
   (void)dds_delete(impl_->reader);
   (void)dds_delete(impl_->writer);
   (void)dds_delete(impl_->topic);
@@ -493,14 +510,7 @@ TeamMessages::~TeamMessages() {
 bool TeamMessages::wait_for_team(int agents, std::chrono::milliseconds limit) {
   const auto deadline = std::chrono::steady_clock::now() + limit;
   while (true) {
-    dds_publication_matched_status_t published{};
-    dds_subscription_matched_status_t subscribed{};
-    check(dds_get_publication_matched_status(impl_->writer, &published), "matching the writer");
-    check(dds_get_subscription_matched_status(impl_->reader, &subscribed), "matching the reader");
-    if (static_cast<int>(published.current_count) >= agents &&
-        static_cast<int>(subscribed.current_count) >= agents) {
-      return true;
-    }
+    if (matched_at_least(impl_->writer, impl_->reader, agents)) return true;
     if (std::chrono::steady_clock::now() >= deadline) return false;
     dds_sleepfor(DDS_MSECS(5));
   }
@@ -529,9 +539,7 @@ AgentWireReport TeamMessages::gather(ReceivedSensing& sensing) {
   while (!all_there()) {
     const auto left = deadline - std::chrono::steady_clock::now();
     if (left.count() <= 0) break;
-    const dds_return_t n = dds_waitset_wait(
-        s.waitset, nullptr, 0, std::chrono::duration_cast<std::chrono::nanoseconds>(left).count());
-    check(n, "waiting for a team message");
+    (void)s.arrivals->wait(left);
     s.take_all();
   }
   AgentWireReport report = s.taken;

@@ -63,9 +63,7 @@ control::StepStatus RemoteController::step(const control::AgentInput& in,
   const AgentWireReport& report = answer->report;
   traffic_.sensing.add(report.sensing_bytes);
   traffic_.step.add(answer->wire_bytes);
-  traffic_.message.samples += report.messages_taken;
-  traffic_.message.bytes += report.message_bytes;
-  traffic_.message.max_bytes = std::max<long>(traffic_.message.max_bytes, report.message_max_bytes);
+  traffic_.message.merge({report.messages_taken, report.message_bytes, report.message_max_bytes});
   traffic_.messages_missing += report.messages_missing;
   const std::string_view mode = interned_mode(answer->mode);
   out = std::move(answer->output);

@@ -38,6 +38,12 @@ struct WireCount {
     bytes += bytes_in;
     max_bytes = std::max(max_bytes, bytes_in);
   }
+  /// Counts `other`'s samples too.
+  void merge(const WireCount& other) {
+    samples += other.samples;
+    bytes += other.bytes;
+    max_bytes = std::max(max_bytes, other.max_bytes);
+  }
 };
 
 /// What a world saw of one robot's agent: the round trips of its answers, its late commands, its

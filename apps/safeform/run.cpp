@@ -118,12 +118,9 @@ std::string with_middleware(const std::string& metrics_json, const std::string& 
     late += t.late_commands;
     rejoins += t.rejoins;
     missing += t.messages_missing;
-    for (auto [total, part] : {std::pair{&sensing, &t.sensing}, std::pair{&step, &t.step},
-                               std::pair{&message, &t.message}}) {
-      total->samples += part->samples;
-      total->bytes += part->bytes;
-      total->max_bytes = std::max(total->max_bytes, part->max_bytes);
-    }
+    sensing.merge(t.sensing);
+    step.merge(t.step);
+    message.merge(t.message);
   }
   const auto wire = [](const WireCount& c) {
     return nlohmann::ordered_json{
