@@ -247,7 +247,10 @@ void bm_robot_cycle_over_run(benchmark::State& state, const std::string& scenari
   const sim::ControllerFactory make = scenario::controller_factory(run.scenario);
   PerCallTimer timer;
   perception::Scan live = run.cycles.front().scan;
-  std::vector<control::ObstacleEstimate> perceived;
+  // Each robot's estimates as its controller reads them, in storage kept between its steps (as
+  // the simulator keeps it): a step assigns over the last step's polygons.
+  std::vector<std::vector<control::ObstacleEstimate>> perceived(
+      static_cast<std::size_t>(spec.team.size()));
   control::AgentOutput out;
   long mismatches = 0;
   for (auto _ : state) {
@@ -264,16 +267,26 @@ void bm_robot_cycle_over_run(benchmark::State& state, const std::string& scenari
       const auto i = static_cast<std::size_t>(c.robot);
       timer.time([&] {
         trackers[i].update(live, c.teammates, c.time_s);
-        perceived.clear();
-        for (const perception::EstimatedObstacle& e : trackers[i].estimates()) {
-          perceived.push_back(
-              {e.polygon, e.velocity_mps, e.acceleration_mps2, e.margin_m, e.confidence});
+        const std::vector<perception::EstimatedObstacle>& estimates = trackers[i].estimates();
+        std::vector<control::ObstacleEstimate>& mine = perceived[i];
+        for (std::size_t k = 0; k < estimates.size(); ++k) {
+          const perception::EstimatedObstacle& e = estimates[k];
+          if (k == mine.size()) {
+            mine.push_back(
+                {e.polygon, e.velocity_mps, e.acceleration_mps2, e.margin_m, e.confidence});
+            continue;
+          }
+          mine[k].polygon = e.polygon;
+          mine[k].velocity_mps = e.velocity_mps;
+          mine[k].acceleration_mps2 = e.acceleration_mps2;
+          mine[k].margin_m = e.margin_m;
+          mine[k].confidence = e.confidence;
         }
         control::AgentInput in;
         in.robot = c.robot;
         in.time_s = c.time_s;
         in.self = c.self;
-        in.obstacles = perceived;
+        in.obstacles = std::span(mine).first(estimates.size());
         in.inbox = c.inbox;
         in.beacons = c.beacons;
         in.sensed_robots_m = c.sensed_robots_m;

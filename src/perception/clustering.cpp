@@ -5,6 +5,7 @@
 #include <numbers>
 #include <optional>
 
+#include "safeform/core/angles.hpp"
 #include "safeform/core/error.hpp"
 #include "safeform/geometry/convex_hull.hpp"
 #include "safeform/geometry/polygon.hpp"
@@ -283,12 +284,14 @@ void ClusterParams::validate() const {
 
 namespace {
 
-// Marks unusable the returns of `scan` within `margin_m` of teammate disc `d`. Only the beams
-// whose direction can pass within that reach are tested: those within asin(reach / distance) of
-// the disc's bearing, one beam more either side against round-off, a turn either way included
-// (the interval may straddle beam 0); all of them when the sensor is within reach.
+// Marks unusable the returns of `scan` within `margin_m` of teammate disc `d`; `farthest_m` is at
+// least the range of every return. Only the beams whose direction can pass within that reach are
+// tested: those within asin(reach / distance) of the disc's bearing (bounded above by
+// tan(asin(reach / distance)) plus approximate_atan2's error), one beam more either side against
+// round-off, a turn either way included (the interval may straddle beam 0); all of them when the
+// sensor is within reach, and none when the disc is out of the returns' reach.
 void drop_returns_within(const Scan& scan, const geometry::Disc& d, double margin_m,
-                         std::vector<char>& usable) {
+                         double farthest_m, std::vector<char>& usable) {
   const double reach = d.radius_m + margin_m;
   const auto test = [&](std::size_t k) {
     if (usable[k] != 0 && (scan.point_m(k) - d.center_m).squaredNorm() <= reach * reach) {
@@ -298,24 +301,30 @@ void drop_returns_within(const Scan& scan, const geometry::Disc& d, double margi
   const auto beams = static_cast<std::ptrdiff_t>(usable.size());
   const Vec2 to_disc = d.center_m - scan.sensor_pose.position_m;
   const double distance = to_disc.norm();
+  if (beams == 0 || distance > farthest_m + reach) return;
   const double step = scan.angle_step_rad;
   if (!(distance > reach) || !(step > 0.0) || !std::isfinite(distance)) {
     for (std::size_t k = 0; k < usable.size(); ++k) test(k);
     return;
   }
-  const double half = std::asin(reach / distance);
-  // The bearing from beam 0, in [0, 2π); beams lie in [0, 2π) from it.
+  const double sine = reach / distance;
+  // ≥ asin(sine), plus the bearing's error [rad]
+  const double half = sine / std::sqrt(1.0 - sine * sine) + kApproximateAtan2ErrorRad;
+  // The bearing from beam 0, in [0, 2π); beams lie in [0, 2π) from it. In beams below.
   constexpr double kTurn = 2.0 * std::numbers::pi;
-  double bearing = std::fmod(
-      std::atan2(to_disc.y(), to_disc.x()) - scan.sensor_pose.heading_rad - scan.first_angle_rad,
-      kTurn);
+  const Vec2& beam0 = scan.direction(0);
+  double bearing = approximate_atan2(cross(beam0, to_disc), beam0.dot(to_disc));
   if (bearing < 0.0) bearing += kTurn;
+  const double per_rad = 1.0 / step;
+  const double half_beams = half * per_rad;
+  const double last_beam = static_cast<double>(beams - 1);
   for (const double turns : {-1.0, 0.0, 1.0}) {
-    const double centre = bearing + turns * kTurn;
-    const auto first = std::max<std::ptrdiff_t>(
-        0, static_cast<std::ptrdiff_t>(std::floor((centre - half) / step)) - 1);
-    const auto last = std::min<std::ptrdiff_t>(
-        beams - 1, static_cast<std::ptrdiff_t>(std::ceil((centre + half) / step)) + 1);
+    const double centre = (bearing + turns * kTurn) * per_rad;
+    const double low = centre - half_beams - 1.0;
+    const double high = centre + half_beams + 1.0;
+    if (high < 0.0 || low > last_beam) continue;  // (wholly before beam 0 or past the last)
+    const auto first = static_cast<std::ptrdiff_t>(std::max(0.0, std::floor(low)));
+    const auto last = static_cast<std::ptrdiff_t>(std::min(last_beam, std::ceil(high)));
     for (std::ptrdiff_t k = first; k <= last; ++k) test(static_cast<std::size_t>(k));
   }
 }
@@ -324,12 +333,24 @@ void drop_returns_within(const Scan& scan, const geometry::Disc& d, double margi
 
 std::vector<Cluster> cluster_scan(const Scan& scan, std::span<const geometry::Disc> teammates,
                                   double range_noise_m, const ClusterParams& params) {
+  ScanClusters out;
+  cluster_scan(scan, teammates, range_noise_m, params, out);
+  return std::move(out.clusters);
+}
+
+void cluster_scan(const Scan& scan, std::span<const geometry::Disc> teammates, double range_noise_m,
+                  const ClusterParams& params, ScanClusters& out) {
   const std::size_t beams = scan.ranges_m.size();
   // Which beams carry a usable (non-teammate) return.
-  std::vector<char> usable(beams, 0);
-  for (std::size_t k = 0; k < beams; ++k) usable[k] = scan.hit(k) ? 1 : 0;
+  std::vector<char>& usable = out.usable;
+  usable.resize(beams);
+  double farthest_m = 0.0;
+  for (std::size_t k = 0; k < beams; ++k) {
+    usable[k] = scan.hit(k) ? 1 : 0;
+    if (usable[k] != 0) farthest_m = std::max(farthest_m, scan.ranges_m[k]);
+  }
   for (const geometry::Disc& d : teammates) {
-    drop_returns_within(scan, d, params.teammate_margin_m, usable);
+    drop_returns_within(scan, d, params.teammate_margin_m, farthest_m, usable);
   }
   const bool full_circle = scan.full_circle();
   // Whether a return at range r starts a new cluster after one at last_range with `gap` unusable
@@ -365,32 +386,46 @@ std::vector<Cluster> cluster_scan(const Scan& scan, std::span<const geometry::Di
       previous = k;
     }
   }
-  std::vector<Cluster> clusters;
-  Cluster current;
+  // The cluster being built is clusters[kept], in storage kept from earlier scans where there is.
+  std::vector<Cluster>& clusters = out.clusters;
+  std::size_t kept = 0;
+  const auto current = [&]() -> Cluster& {
+    if (kept == clusters.size()) clusters.emplace_back();
+    return clusters[kept];
+  };
+  const auto restart = [&] {
+    Cluster& c = current();
+    c.beams.clear();
+    c.points_m.clear();
+    c.max_range_m = 0.0;
+    c.missing_beams = 0;
+    c.first_is_silhouette = c.last_is_silhouette = false;
+  };
+  restart();
   double last_range = 0.0;
   int gap = 0;
   const auto close = [&] {
-    if (static_cast<int>(current.points_m.size()) >= params.min_points) {
-      clusters.push_back(std::move(current));
-    }
-    current = Cluster{};
+    if (static_cast<int>(current().points_m.size()) >= params.min_points) ++kept;
+    restart();
   };
   for (std::size_t i = 0, k = start; i < beams; ++i, k = k + 1 == beams ? 0 : k + 1) {
     if (!usable[k]) {
       ++gap;
-      if (gap > params.max_gap_beams && !current.beams.empty()) close();
+      if (gap > params.max_gap_beams && !current().beams.empty()) close();
       continue;
     }
     const double r = scan.ranges_m[k];
-    if (!current.beams.empty() && breaks(r, last_range, gap)) close();
-    if (!current.beams.empty()) current.missing_beams += gap;
+    if (!current().beams.empty() && breaks(r, last_range, gap)) close();
+    Cluster& c = current();
+    if (!c.beams.empty()) c.missing_beams += gap;
     gap = 0;
-    current.beams.push_back(k);
-    current.points_m.push_back(scan.point_m(k));
-    current.max_range_m = std::max(current.max_range_m, r);
+    c.beams.push_back(k);
+    c.points_m.push_back(scan.point_m(k));
+    c.max_range_m = std::max(c.max_range_m, r);
     last_range = r;
   }
-  if (!current.beams.empty()) close();
+  if (!current().beams.empty()) close();
+  clusters.resize(kept);
   // Whether a cluster's first (or last) return is a silhouette. Its range grows toward the end
   // by `growth` a beam (the mean over its last kGrowthBeams): continued at that rate, the surface
   // may leave the sensor's range at the next beam, or go on to the next return, farther but
@@ -435,7 +470,6 @@ std::vector<Cluster> cluster_scan(const Scan& scan, std::span<const geometry::Di
     c.first_is_silhouette = silhouette(c, true);
     c.last_is_silhouette = silhouette(c, false);
   }
-  return clusters;
 }
 
 std::vector<BoundaryRun> boundary_runs(std::span<const Vec2> points_m, double tolerance_m) {

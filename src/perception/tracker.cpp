@@ -100,40 +100,69 @@ void for_each_cell_around(const Vec2& point_m, double cells_per_m, int reach_cel
   }
 }
 
+/// An open-addressing table from cell keys to item indices (Fibonacci hashing, linear probing),
+/// over storage that the caller keeps between uses.
+class CellTable {
+ public:
+  using Entry = std::pair<std::int64_t, std::size_t>;  // (cell key, item index)
+
+  /// An empty table for up to `keys` keys, in `storage`.
+  CellTable(std::vector<Entry>& storage, std::size_t keys) : table_(storage) {
+    while ((std::size_t{1} << bits_) < 2 * keys) ++bits_;
+    mask_ = (std::size_t{1} << bits_) - 1;
+    table_.assign(mask_ + 1, {kEmpty, 0});
+  }
+
+  /// The entry of `cell`, or the empty entry where it would go (its key is then kEmpty).
+  Entry& slot(std::int64_t cell) {
+    std::size_t at = static_cast<std::size_t>(
+        (static_cast<std::uint64_t>(cell) * 0x9E3779B97F4A7C15ULL) >> (64 - bits_));
+    while (table_[at].first != kEmpty && table_[at].first != cell) at = (at + 1) & mask_;
+    return table_[at];
+  }
+
+  /// Files `index` under `cell` unless the cell already holds an item.
+  void add(std::int64_t cell, std::size_t index) {
+    Entry& entry = slot(cell);
+    if (entry.first == kEmpty) entry = {cell, index};
+  }
+
+  /// The item filed under `cell`, if any.
+  [[nodiscard]] std::optional<std::size_t> find(std::int64_t cell) {
+    const Entry& entry = slot(cell);
+    if (entry.first != cell) return std::nullopt;
+    return entry.second;
+  }
+
+  /// The key of an empty entry (no cell_key).
+  static constexpr std::int64_t kEmpty = std::numeric_limits<std::int64_t>::min();
+
+ private:
+  std::vector<Entry>& table_;
+  int bits_ = 4;
+  std::size_t mask_ = 0;
+};
+
 /// Adds each of `fresh` to `items`: one item per cell (Item::cell, a cell key). Each fresh item
 /// is filed under the cell refile(item, held) names, where held(cell) is the item a cell holds
 /// so far (nullptr for none); an item filed under a cell that already holds one is merged into it
 /// with merge(held, fresh). The items' order is unchanged and new cells are appended in order.
-/// `table` is scratch: an open-addressing table from cell keys to item indices. `placed`, when
-/// given, receives the index each fresh item ended in.
+/// `storage` is the cell table's scratch. `placed`, when given, receives the index each fresh
+/// item ended in.
 template <class Item, class Merge, class Refile>
 void merge_by_cell(std::vector<Item>& items, std::span<const Item> fresh,
-                   std::vector<std::pair<std::int64_t, std::size_t>>& table, const Merge& merge,
-                   const Refile& refile, std::vector<std::size_t>* placed = nullptr) {
+                   std::vector<CellTable::Entry>& storage, const Merge& merge, const Refile& refile,
+                   std::vector<std::size_t>* placed = nullptr) {
   if (placed != nullptr) placed->clear();
-  constexpr std::int64_t kEmpty = std::numeric_limits<std::int64_t>::min();  // no cell_key
-  int bits = 4;
-  while ((std::size_t{1} << bits) < 2 * (items.size() + fresh.size())) ++bits;
-  const std::size_t mask = (std::size_t{1} << bits) - 1;
-  table.assign(mask + 1, {kEmpty, 0});
-  // Fibonacci hashing, then linear probing.
-  const auto slot = [&](std::int64_t cell) -> std::pair<std::int64_t, std::size_t>& {
-    std::size_t at = static_cast<std::size_t>(
-        (static_cast<std::uint64_t>(cell) * 0x9E3779B97F4A7C15ULL) >> (64 - bits));
-    while (table[at].first != kEmpty && table[at].first != cell) at = (at + 1) & mask;
-    return table[at];
-  };
-  for (std::size_t i = 0; i < items.size(); ++i) {
-    auto& entry = slot(items[i].cell);
-    if (entry.first == kEmpty) entry = {items[i].cell, i};
-  }
+  CellTable table(storage, items.size() + fresh.size());
+  for (std::size_t i = 0; i < items.size(); ++i) table.add(items[i].cell, i);
   const auto held = [&](std::int64_t cell) -> const Item* {
-    const auto& entry = slot(cell);
+    const auto& entry = table.slot(cell);
     return entry.first == cell ? &items[entry.second] : nullptr;
   };
   for (const Item& item : fresh) {
     const std::int64_t cell = refile(item, held);
-    auto& entry = slot(cell);
+    auto& entry = table.slot(cell);
     if (entry.first == cell) {
       merge(items[entry.second], item);
     } else {
@@ -639,15 +668,8 @@ void ObstacleTracker::merge_twins(std::vector<Remembered>& memory, std::vector<s
                                   double normal_reach_m, int reach_cells) {
   const double cells_per_m = 1.0 / params_.memory_cell_m;
   const double tangent_reach_m = 0.5 * params_.memory_cell_m;
-  by_cell_scratch_.clear();
-  for (std::size_t i = 0; i < memory.size(); ++i) by_cell_scratch_.emplace_back(memory[i].cell, i);
-  std::sort(by_cell_scratch_.begin(), by_cell_scratch_.end());
-  const auto find = [&](std::int64_t key) -> std::optional<std::size_t> {
-    const auto at = std::lower_bound(by_cell_scratch_.begin(), by_cell_scratch_.end(),
-                                     std::pair<std::int64_t, std::size_t>{key, 0});
-    if (at == by_cell_scratch_.end() || at->first != key) return std::nullopt;
-    return at->second;
-  };
+  CellTable by_cell(by_cell_scratch_, memory.size());  // the first item of each cell
+  for (std::size_t i = 0; i < memory.size(); ++i) by_cell.add(memory[i].cell, i);
   // survivor_scratch_[i]: the item that item i was merged into (i itself while it stands).
   survivor_scratch_.resize(memory.size());
   std::iota(survivor_scratch_.begin(), survivor_scratch_.end(), std::size_t{0});
@@ -658,7 +680,7 @@ void ObstacleTracker::merge_twins(std::vector<Remembered>& memory, std::vector<s
   for (const std::size_t seen : placed) {
     const std::size_t a = standing(seen);
     for_each_cell_around(memory[a].point_m, cells_per_m, reach_cells, [&](std::int64_t key) {
-      const std::optional<std::size_t> other = find(key);
+      const std::optional<std::size_t> other = by_cell.find(key);
       if (!other || standing(*other) != *other || *other == standing(a)) return;
       const std::size_t keep_index = standing(a);
       const Remembered& twin = memory[*other];
@@ -738,20 +760,17 @@ void ObstacleTracker::supersede(std::vector<Surfel>& model, const std::vector<Su
   const bool indexed = model_index_.build(model_points_, cell, reach_cells);
   const auto superseded = [&](const Surfel& old) {
     if (!reach.contains(old.point_m)) return false;
-    bool found = false;
-    const auto visit = [&](std::size_t k, const Vec2& at) {
-      if (found || k == geometry::LatticeIndex::kEmpty) return;
+    const auto sees_again = [&](std::size_t k, const Vec2& at) {
       const Vec2& normal = fresh[k].normal;
       const Vec2 offset = old.point_m - at;
-      found = normal.dot(old.normal) >= kSupersedeMinCosine &&
-              std::abs(normal.dot(offset)) <= gate && std::abs(cross(normal, offset)) <= cell;
+      return normal.dot(old.normal) >= kSupersedeMinCosine &&
+             std::abs(normal.dot(offset)) <= gate && std::abs(cross(normal, offset)) <= cell;
     };
-    if (indexed) {
-      model_index_.for_each_cell_near(old.point_m, reach_cells, visit);
-    } else {
-      for (std::size_t k = 0; k < fresh.size() && !found; ++k) visit(k, fresh[k].point_m);
+    if (indexed) return model_index_.any_point_near(old.point_m, reach_cells, sees_again);
+    for (std::size_t k = 0; k < fresh.size(); ++k) {
+      if (sees_again(k, fresh[k].point_m)) return true;
     }
-    return found;
+    return false;
   };
   std::erase_if(model, superseded);
 }
@@ -912,7 +931,8 @@ void ObstacleTracker::split_merged(std::vector<Cluster>& clusters, std::vector<i
 
 void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> teammates,
                              double time_s) {
-  std::vector<Cluster> clusters = cluster_scan(scan, teammates, range_noise_m_, params_.clusters);
+  cluster_scan(scan, teammates, range_noise_m_, params_.clusters, scan_clusters_);
+  std::vector<Cluster>& clusters = scan_clusters_.clusters;
   // A cluster that several tracks' models explain (obstacles that now touch in view) is split
   // between them.
   predict_model_boxes(time_s);

@@ -24,7 +24,7 @@ TEST(LatticeIndex, IndexIsTheFloorOfTheProduct) {
 
 // Against brute force over random point sets, one point per occupied cell: a query visits every
 // point within radius·cell of it in x and y, none whose cell is farther, and none twice; empty
-// cells come as kEmpty, far away.
+// cells come as kEmpty, far away. any_point_near agrees with the visit.
 TEST(LatticeIndex, VisitsExactlyTheCellsAroundAQuery) {
   Rng rng(11);
   LatticeIndex index;
@@ -59,6 +59,22 @@ TEST(LatticeIndex, VisitsExactlyTheCellsAroundAQuery) {
         EXPECT_EQ(p, points[k]);
         ++visits[k];
       });
+      // any_point_near accepts exactly when some visited point passes, and stops at the first.
+      bool some_right = false;
+      for (std::size_t k = 0; k < points.size(); ++k) {
+        some_right = some_right || (visits[k] == 1 && points[k].x() > at.x());
+      }
+      int asked_after_accepting = 0;
+      bool accepted = false;
+      EXPECT_EQ(index.any_point_near(at, radius,
+                                     [&](std::size_t k, const Vec2& p) {
+                                       EXPECT_EQ(p, points[k]);
+                                       asked_after_accepting += accepted ? 1 : 0;
+                                       accepted = p.x() > at.x();
+                                       return accepted;
+                                     }),
+                some_right);
+      EXPECT_EQ(asked_after_accepting, 0);
       // Every cell of the window, or none far from every point.
       EXPECT_TRUE(cells == 0 || cells == (2 * radius + 1) * (2 * radius + 1)) << cells;
       const std::int64_t i = lattice_index(at.x(), 1.0 / cell);

@@ -63,6 +63,28 @@ class LatticeIndex {
     }
   }
 
+  /// Whether accept(i, p) holds for a point of the (2·radius_cells + 1)² cells around the cell of
+  /// `point_m` (index i, position p), visited in for_each_cell_near's order and stopping at the
+  /// first accepted one; empty cells are passed over.
+  /// @pre radius_cells ≤ the build's max_radius_cells.
+  template <class Accept>
+  [[nodiscard]] bool any_point_near(const Vec2& point_m, int radius_cells, Accept&& accept) const {
+    const std::int64_t i = lattice_index(point_m.x(), cells_per_m_) - first_column_;
+    const std::int64_t j = lattice_index(point_m.y(), cells_per_m_) - first_row_;
+    if (i < max_radius_ || i >= columns_ - max_radius_ || j < max_radius_ ||
+        j >= rows_ - max_radius_) {
+      return false;
+    }
+    for (std::int64_t column = i - radius_cells; column <= i + radius_cells; ++column) {
+      const std::uint32_t* cell = &cells_[static_cast<std::size_t>(column * rows_ + j)];
+      for (int row = -radius_cells; row <= radius_cells; ++row) {
+        const std::uint32_t k = cell[row];
+        if (k != empty_slot_ && accept(static_cast<std::size_t>(k), points_[k])) return true;
+      }
+    }
+    return false;
+  }
+
   /// Coordinate of the position given for empty cells [m]: far from any point.
   static constexpr double kFar = 1e30;
 

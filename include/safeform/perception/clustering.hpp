@@ -67,6 +67,16 @@ struct Cluster {
                                                 std::span<const geometry::Disc> teammates,
                                                 double range_noise_m, const ClusterParams& params);
 
+/// cluster_scan's result with its scratch, kept between scans so that their storage is reused.
+struct ScanClusters {
+  std::vector<Cluster> clusters;  ///< the scan's clusters
+  std::vector<char> usable;       ///< scratch: whether each beam carries a usable return
+};
+
+/// cluster_scan into `out.clusters`, reusing the storage of `out` and of its clusters.
+void cluster_scan(const Scan& scan, std::span<const geometry::Disc> teammates, double range_noise_m,
+                  const ClusterParams& params, ScanClusters& out);
+
 /// One run of an ordered boundary: points [first, first + count).
 struct BoundaryRun {
   std::size_t first = 0;  ///< index of its first point

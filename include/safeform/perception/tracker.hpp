@@ -237,12 +237,14 @@ class ObstacleTracker {
   // Scratch of the surfel computation: its result and its prefix sums.
   std::vector<Surfel> surfels_;
   std::vector<PrefixMoments> prefix_;
-  std::vector<Vec2> normals_;  // local_normals' result
+  std::vector<Vec2> normals_;   // local_normals' result
+  ScanClusters scan_clusters_;  // this scan's clusters (split where tracks touch)
   // Scratch of the model and memory updates.
   std::vector<std::pair<std::int64_t, std::size_t>> cell_scratch_;
   std::vector<Surfel> surfel_scratch_;
   std::vector<Remembered> memory_scratch_;
-  // Scratch of merge_twins: the items by cell key, what each was merged into, new indices.
+  // Scratch of merge_twins: its table from cell keys to items, what each item was merged into,
+  // and the items' new indices.
   std::vector<std::pair<std::int64_t, std::size_t>> by_cell_scratch_;
   std::vector<std::size_t> survivor_scratch_;
   std::vector<std::size_t> index_scratch_;
