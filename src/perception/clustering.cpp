@@ -21,6 +21,9 @@ constexpr double kRangeLimitBandM = 0.03;
 /// dropouts (a run of 5 dropouts at a 5 % rate is a 3e-7 event).
 constexpr int kResumeBeams = 4;
 
+/// cluster_scan passes over exact copies of a teammate disc among at most this many discs.
+constexpr std::size_t kMaxDiscsChecked = 64;
+
 /// A cluster end's range growth a beam is the mean over this many beams toward its end.
 constexpr std::size_t kGrowthBeams = 3;
 
@@ -300,16 +303,18 @@ void drop_returns_within(const Scan& scan, const geometry::Disc& d, double margi
   };
   const auto beams = static_cast<std::ptrdiff_t>(usable.size());
   const Vec2 to_disc = d.center_m - scan.sensor_pose.position_m;
-  const double distance = to_disc.norm();
-  if (beams == 0 || distance > farthest_m + reach) return;
+  // (squared distances: no square root on the way to the common early return)
+  const double distance_squared = to_disc.squaredNorm();
+  const double out_of_reach = farthest_m + reach;
+  if (beams == 0 || !(distance_squared <= out_of_reach * out_of_reach)) return;
   const double step = scan.angle_step_rad;
-  if (!(distance > reach) || !(step > 0.0) || !std::isfinite(distance)) {
+  if (!(distance_squared > reach * reach) || !(step > 0.0)) {
     for (std::size_t k = 0; k < usable.size(); ++k) test(k);
     return;
   }
-  const double sine = reach / distance;
-  // ≥ asin(sine), plus the bearing's error [rad]
-  const double half = sine / std::sqrt(1.0 - sine * sine) + kApproximateAtan2ErrorRad;
+  // tan(asin(reach / distance)) ≥ asin(reach / distance), plus the bearing's error [rad]
+  const double half =
+      reach / std::sqrt(distance_squared - reach * reach) + kApproximateAtan2ErrorRad;
   // The bearing from beam 0, in [0, 2π); beams lie in [0, 2π) from it. In beams below.
   constexpr double kTurn = 2.0 * std::numbers::pi;
   const Vec2& beam0 = scan.direction(0);
@@ -349,7 +354,16 @@ void cluster_scan(const Scan& scan, std::span<const geometry::Disc> teammates, d
     usable[k] = scan.hit(k) ? 1 : 0;
     if (usable[k] != 0) farthest_m = std::max(farthest_m, scan.ranges_m[k]);
   }
-  for (const geometry::Disc& d : teammates) {
+  // A teammate often comes twice, from its message and from its beacon, at one position: the
+  // copy would test the same beams again. Past kMaxDiscsChecked the pairwise check would cost
+  // about what it saves, and copies are tested again.
+  const bool check_copies = teammates.size() <= kMaxDiscsChecked;
+  for (std::size_t a = 0; a < teammates.size(); ++a) {
+    const geometry::Disc& d = teammates[a];
+    const auto same = [&](const geometry::Disc& e) {
+      return e.center_m == d.center_m && e.radius_m == d.radius_m;
+    };
+    if (check_copies && std::any_of(teammates.begin(), teammates.begin() + a, same)) continue;
     drop_returns_within(scan, d, params.teammate_margin_m, farthest_m, usable);
   }
   const bool full_circle = scan.full_circle();

@@ -342,12 +342,12 @@ ObstacleTracker::ObstacleTracker(const TrackerParams& params, double range_noise
   }
 }
 
-void ObstacleTracker::local_normals(const std::vector<Vec2>& points) {
+void ObstacleTracker::local_normals(const std::vector<Vec2>& points, std::vector<Vec2>& normals) {
   // The normal of each inner return is the minor axis of the returns within normal_radius_m of it
   // along the boundary. The windows' moments come from prefix sums, taken relative to the first
   // return to keep them small.
   const std::size_t n = points.size();
-  normals_.assign(n, Vec2::Zero());
+  normals.assign(n, Vec2::Zero());
   if (n < 3) return;
   prefix_.assign(n + 1, PrefixMoments{});
   const Vec2& reference = points.front();
@@ -376,14 +376,14 @@ void ObstacleTracker::local_normals(const std::vector<Vec2>& points) {
     const double cos_double = spread > 0.0 ? (xx - yy) / spread : 1.0;
     const Eigen::Array2d halves =
         Eigen::Array2d(0.5 * (1.0 + cos_double), 0.5 * (1.0 - cos_double)).max(0.0).sqrt();
-    normals_[j] = Vec2(-std::copysign(halves[1], xy), halves[0]);
+    normals[j] = Vec2(-std::copysign(halves[1], xy), halves[0]);
   }
 }
 
-void ObstacleTracker::compute_surfels(const std::vector<Vec2>& points, double time_s) {
-  local_normals(points);
+void ObstacleTracker::compute_surfels(const std::vector<Vec2>& points,
+                                      const std::vector<Vec2>& normals, double time_s) {
   for (std::size_t j = 0; j < points.size(); ++j) {
-    if (!normals_[j].isZero()) surfels_.push_back({points[j], normals_[j], time_s});
+    if (!normals[j].isZero()) surfels_.push_back({points[j], normals[j], time_s});
   }
 }
 
@@ -1008,6 +1008,10 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
 
   // Each track seen now is updated with all its clusters' returns.
   const Vec2 sensor = scan.sensor_pose.position_m;
+  cluster_normals_.resize(clusters.size());
+  for (std::size_t c = 0; c < clusters.size(); ++c) {
+    local_normals(clusters[c].points_m, cluster_normals_[c]);
+  }
   std::vector<std::vector<std::size_t>> clusters_of(states_.size());
   for (std::size_t c = 0; c < clusters.size(); ++c) {
     clusters_of[static_cast<std::size_t>(cluster_state[c])].push_back(c);
@@ -1021,7 +1025,7 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     for (const std::size_t c : clusters_of[s]) {
       const std::vector<Vec2>& piece = clusters[c].points_m;
       returns.insert(returns.end(), piece.begin(), piece.end());
-      compute_surfels(piece, time_s);
+      compute_surfels(piece, cluster_normals_[c], time_s);
     }
     // The track's outer ends in view, and whether each is the obstacle's silhouette.
     const Cluster& first = clusters[clusters_of[s].front()];
@@ -1062,9 +1066,8 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
     // Its noise is centroid_sigma_m at least; an end's, more where the range noise or the beam's
     // footprint on the surface (end_covariance) make it so.
     const double floor_m2 = params_.centroid_sigma_m * params_.centroid_sigma_m;
-    // (normals_ holds the local normals of the track's last cluster: compute_surfels above.)
     if (clusters_of[s].size() == 1 && ends.first_is_silhouette && ends.last_is_silhouette &&
-        sampled_evenly(first.points_m, normals_, sensor)) {
+        sampled_evenly(first.points_m, cluster_normals_[clusters_of[s].front()], sensor)) {
       shift = Shift{centre - t.centroid_m, floor_m2 * Eigen::Matrix2d::Identity()};
     } else {
       Shift sum{Vec2::Zero(), Eigen::Matrix2d::Zero()};
@@ -1159,11 +1162,11 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
         state.remembering || time_s - state.track.slow_since_s >= params_.static_confirm_s;
     if (!state.remembering) continue;  // not yet static
     memory_scratch_.clear();
-    local_normals(clusters[c].points_m);
+    const std::vector<Vec2>& normals = cluster_normals_[c];
     for (std::size_t j = 0; j < clusters[c].points_m.size(); ++j) {
       const Vec2& p = clusters[c].points_m[j];
       // Where the returns round it give no normal (a cluster's ends), it faces the sensor.
-      const Vec2 normal = normals_[j].isZero() ? Vec2((sensor - p).normalized()) : normals_[j];
+      const Vec2 normal = normals[j].isZero() ? Vec2((sensor - p).normalized()) : normals[j];
       memory_scratch_.push_back({p, sensor, time_s, cell_of(p, cells_per_m), normal});
     }
     // A return consistent with a cell's mean (within the cell's diagonal plus the noise bound of
@@ -1224,16 +1227,15 @@ void ObstacleTracker::update(const Scan& scan, std::span<const geometry::Disc> t
                   [&](const Remembered& r) { return time_s - r.seen_s > params_.memory_s; });
   }
   std::vector<int> remap(states_.size(), -1);
-  {
-    std::vector<TrackState> alive;
-    for (std::size_t s = 0; s < states_.size(); ++s) {
-      if (time_s - states_[s].track.last_seen_s <= params_.memory_s) {
-        remap[s] = static_cast<int>(alive.size());
-        alive.push_back(std::move(states_[s]));
-      }
+  std::size_t alive = 0;  // the tracks seen within memory_s, moved forward in order
+  for (std::size_t s = 0; s < states_.size(); ++s) {
+    if (time_s - states_[s].track.last_seen_s <= params_.memory_s) {
+      remap[s] = static_cast<int>(alive);
+      if (alive != s) states_[alive] = std::move(states_[s]);
+      ++alive;
     }
-    states_ = std::move(alive);
   }
+  states_.erase(states_.begin() + static_cast<std::ptrdiff_t>(alive), states_.end());
   for (int& s : cluster_state) s = remap[static_cast<std::size_t>(s)];
 
   // Estimates: the current pieces of every track seen now, and the remembered, currently unseen

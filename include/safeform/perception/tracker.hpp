@@ -164,12 +164,13 @@ class ObstacleTracker {
   /// coarse point (docs/composed.md#what-the-robot-knows-of-a-wall).
   void add_chain_pieces(const BoundaryChain& chain, double beam_spacing_rad, double coarse_margin_m,
                         double confidence, int track);
-  /// Sets normals_ to the local surface normal of each of the ordered returns (unit; zero at the
+  /// Sets `normals` to the local surface normal of each of the ordered returns (unit; zero at the
   /// ends and where fewer than three returns lie within normal_radius_m).
-  void local_normals(const std::vector<Vec2>& points);
-  /// Appends to surfels_ the returns of one cluster with their local normals (the end returns are
-  /// left out).
-  void compute_surfels(const std::vector<Vec2>& points, double time_s);
+  void local_normals(const std::vector<Vec2>& points, std::vector<Vec2>& normals);
+  /// Appends to surfels_ the returns of one cluster with their local normals (`normals`, from
+  /// local_normals; the returns without one are left out).
+  void compute_surfels(const std::vector<Vec2>& points, const std::vector<Vec2>& normals,
+                       double time_s);
   /// Where the state's model frame is predicted to be at time_s.
   static Vec2 predicted_origin(const TrackState& state, double time_s);
   /// Sets model_boxes_ to each track's model bounds at its predicted position at time_s, padded by
@@ -237,7 +238,7 @@ class ObstacleTracker {
   // Scratch of the surfel computation: its result and its prefix sums.
   std::vector<Surfel> surfels_;
   std::vector<PrefixMoments> prefix_;
-  std::vector<Vec2> normals_;   // local_normals' result
+  std::vector<std::vector<Vec2>> cluster_normals_;  // local_normals of each of this scan's clusters
   ScanClusters scan_clusters_;  // this scan's clusters (split where tracks touch)
   // Scratch of the model and memory updates.
   std::vector<std::pair<std::int64_t, std::size_t>> cell_scratch_;
