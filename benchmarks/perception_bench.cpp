@@ -8,6 +8,7 @@
 //   taskset -c 1 build/release/bin/perception_bench --benchmark_repetitions=5
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -237,12 +238,26 @@ RecordedCycles record_cycles(const std::string& scenario_file) {
   return run;
 }
 
+/// The order a replay takes the recorded robot-steps in.
+enum class ReplayOrder {
+  StepByStep,    // every robot's step k before any robot's step k + 1, as the simulator steps
+  RobotByRobot,  // each robot's whole run before the next robot's, as one robot's computer runs
+};
+
 // What a robot would run on board each step, on recorded scans: its tracker's update and its
 // controller's step (not the simulated scan), for every robot of the run, timed per robot-step.
 // Each iteration replays the whole run with fresh trackers and controllers; the commands must
-// be the recorded ones (the replay is the run), or the benchmark fails.
-void bm_robot_cycle_over_run(benchmark::State& state, const std::string& scenario_file) {
-  const RecordedCycles run = record_cycles(scenario_file);
+// be the recorded ones (the replay is the run), or the benchmark fails. Step by step, the other
+// robots' cycles come between two of one robot's and take its state out of the caches; robot by
+// robot, nothing does.
+void bm_robot_cycle_over_run(benchmark::State& state, const std::string& scenario_file,
+                             ReplayOrder order) {
+  RecordedCycles run = record_cycles(scenario_file);
+  if (order == ReplayOrder::RobotByRobot) {
+    std::stable_sort(
+        run.cycles.begin(), run.cycles.end(),
+        [](const RecordedCycle& a, const RecordedCycle& b) { return a.robot < b.robot; });
+  }
   const sim::SimulationSpec& spec = run.scenario.simulation;
   const sim::ControllerFactory make = scenario::controller_factory(run.scenario);
   PerCallTimer timer;
@@ -303,7 +318,11 @@ void bm_robot_cycle_over_run(benchmark::State& state, const std::string& scenari
   timer.publish(state);
   state.counters["robot_steps"] = static_cast<double>(run.cycles.size());
 }
-BENCHMARK_CAPTURE(bm_robot_cycle_over_run, o2_n20, std::string("table1_o2_n20.yaml"))
+BENCHMARK_CAPTURE(bm_robot_cycle_over_run, o2_n20, std::string("table1_o2_n20.yaml"),
+                  ReplayOrder::StepByStep)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(bm_robot_cycle_over_run, o2_n20_robot_by_robot, std::string("table1_o2_n20.yaml"),
+                  ReplayOrder::RobotByRobot)
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace
