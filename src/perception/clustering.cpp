@@ -403,11 +403,9 @@ void cluster_scan(const Scan& scan, std::span<const geometry::Disc> teammates, d
   // The cluster being built is clusters[kept], in storage kept from earlier scans where there is.
   std::vector<Cluster>& clusters = out.clusters;
   std::size_t kept = 0;
-  const auto current = [&]() -> Cluster& {
-    if (kept == clusters.size()) clusters.emplace_back();
-    return clusters[kept];
-  };
+  const auto current = [&]() -> Cluster& { return clusters[kept]; };
   const auto restart = [&] {
+    if (kept == clusters.size()) clusters.emplace_back();
     Cluster& c = current();
     c.beams.clear();
     c.points_m.clear();

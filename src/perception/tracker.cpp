@@ -157,8 +157,8 @@ void merge_by_cell(std::vector<Item>& items, std::span<const Item> fresh,
   CellTable table(storage, items.size() + fresh.size());
   for (std::size_t i = 0; i < items.size(); ++i) table.add(items[i].cell, i);
   const auto held = [&](std::int64_t cell) -> const Item* {
-    const auto& entry = table.slot(cell);
-    return entry.first == cell ? &items[entry.second] : nullptr;
+    const std::optional<std::size_t> at = table.find(cell);
+    return at ? &items[*at] : nullptr;
   };
   for (const Item& item : fresh) {
     const std::int64_t cell = refile(item, held);

@@ -47,20 +47,10 @@ class LatticeIndex {
   /// @pre radius_cells ≤ the build's max_radius_cells.
   template <class Visit>
   void for_each_cell_near(const Vec2& point_m, int radius_cells, Visit&& visit) const {
-    const std::int64_t i = lattice_index(point_m.x(), cells_per_m_) - first_column_;
-    const std::int64_t j = lattice_index(point_m.y(), cells_per_m_) - first_row_;
-    // Beyond the padding no point is within max_radius_ cells.
-    if (i < max_radius_ || i >= columns_ - max_radius_ || j < max_radius_ ||
-        j >= rows_ - max_radius_) {
-      return;
-    }
-    for (std::int64_t column = i - radius_cells; column <= i + radius_cells; ++column) {
-      const std::uint32_t* cell = &cells_[static_cast<std::size_t>(column * rows_ + j)];
-      for (int row = -radius_cells; row <= radius_cells; ++row) {
-        const std::uint32_t k = cell[row];
-        visit(k == empty_slot_ ? kEmpty : static_cast<std::size_t>(k), points_[k]);
-      }
-    }
+    (void)each_cell_near(point_m, radius_cells, [&](std::uint32_t k) {
+      visit(k == empty_slot_ ? kEmpty : static_cast<std::size_t>(k), points_[k]);
+      return false;
+    });
   }
 
   /// Whether accept(i, p) holds for a point of the (2·radius_cells + 1)² cells around the cell of
@@ -69,26 +59,35 @@ class LatticeIndex {
   /// @pre radius_cells ≤ the build's max_radius_cells.
   template <class Accept>
   [[nodiscard]] bool any_point_near(const Vec2& point_m, int radius_cells, Accept&& accept) const {
-    const std::int64_t i = lattice_index(point_m.x(), cells_per_m_) - first_column_;
-    const std::int64_t j = lattice_index(point_m.y(), cells_per_m_) - first_row_;
-    if (i < max_radius_ || i >= columns_ - max_radius_ || j < max_radius_ ||
-        j >= rows_ - max_radius_) {
-      return false;
-    }
-    for (std::int64_t column = i - radius_cells; column <= i + radius_cells; ++column) {
-      const std::uint32_t* cell = &cells_[static_cast<std::size_t>(column * rows_ + j)];
-      for (int row = -radius_cells; row <= radius_cells; ++row) {
-        const std::uint32_t k = cell[row];
-        if (k != empty_slot_ && accept(static_cast<std::size_t>(k), points_[k])) return true;
-      }
-    }
-    return false;
+    return each_cell_near(point_m, radius_cells, [&](std::uint32_t k) {
+      return k != empty_slot_ && accept(static_cast<std::size_t>(k), points_[k]);
+    });
   }
 
   /// Coordinate of the position given for empty cells [m]: far from any point.
   static constexpr double kFar = 1e30;
 
  private:
+  /// Calls cell(k) with the slot k of each cell of the window (empty_slot_ when empty), in
+  /// for_each_cell_near's order, until it returns true; returns whether one did.
+  template <class Cell>
+  bool each_cell_near(const Vec2& point_m, int radius_cells, Cell&& cell) const {
+    const std::int64_t i = lattice_index(point_m.x(), cells_per_m_) - first_column_;
+    const std::int64_t j = lattice_index(point_m.y(), cells_per_m_) - first_row_;
+    // Beyond the padding no point is within max_radius_ cells.
+    if (i < max_radius_ || i >= columns_ - max_radius_ || j < max_radius_ ||
+        j >= rows_ - max_radius_) {
+      return false;
+    }
+    for (std::int64_t column = i - radius_cells; column <= i + radius_cells; ++column) {
+      const std::uint32_t* slots = &cells_[static_cast<std::size_t>(column * rows_ + j)];
+      for (int row = -radius_cells; row <= radius_cells; ++row) {
+        if (cell(slots[row])) return true;
+      }
+    }
+    return false;
+  }
+
   double cells_per_m_ = 1.0;
   int max_radius_ = 0;
   std::int64_t first_column_ = 0;  // lattice index of grid column 0
